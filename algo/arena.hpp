@@ -1,0 +1,53 @@
+// Arena: the fixed block of memory the pipeline's stages take their buffers from at construction.
+// Once the stages are built nothing is taken or returned; exhausting it is a start-up error.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <cstddef>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace roomsense::algo {
+
+// Thrown at start-up only, when a stage asks for more than the configured budget holds.
+class ArenaExhausted : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+class Arena {
+public:
+    // capacity_bytes is the whole budget; budget_key names the config key that sets it, for messages.
+    Arena(std::size_t capacity_bytes, std::string budget_key);
+
+    Arena(const Arena&) = delete;
+    Arena& operator=(const Arena&) = delete;
+
+    // Returns `bytes` bytes aligned to `alignment` (a power of two); throws ArenaExhausted.
+    void* allocate(std::size_t bytes, std::size_t alignment, const char* what);
+
+    // A cv::Mat header over arena memory: OpenCV's create() on it is a no-op for the same size and type,
+    // so functions that write into it take no heap memory. Rows are 64-byte aligned.
+    cv::Mat mat(cv::Size size, int type, const char* what);
+
+    template <typename T>
+    T* array(std::size_t count, const char* what) {
+        return static_cast<T*>(allocate(sizeof(T) * count, alignof(T) < 16 ? 16 : alignof(T), what));
+    }
+
+    std::size_t used_bytes() const { return used_; }
+    std::size_t capacity_bytes() const { return capacity_; }
+
+private:
+    struct FreeDeleter {
+        void operator()(std::byte* p) const;
+    };
+    std::unique_ptr<std::byte, FreeDeleter> storage_;
+    std::size_t capacity_ = 0;
+    std::size_t used_ = 0;
+    std::string budget_key_;
+};
+
+}  // namespace roomsense::algo

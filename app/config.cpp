@@ -1,0 +1,310 @@
+#include "app/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace roomsense::app {
+namespace {
+
+// The schema. Order is the order of --print-config and config/default.yaml.
+// Defaults that come from a seed say so in their doc line.
+const ConfigKey kSchema[] = {
+    {"budget_ms", KeyType::Real, "100", 1, 10000, 0, "", "ms",
+     "Frame budget: a frame whose total time exceeds it is reported as a deadline miss.",
+     [](Config& c, const ConfigValue& v) { c.budget_ms = v.number; }},
+    {"source", KeyType::Choice, "replay", 0, 0, 0, "replay", "",
+     "Where 'roomsense run' takes stereo pairs from: replay = a recorded capture (replay.path).",
+     [](Config& c, const ConfigValue& v) { c.source = v.text; }},
+
+    {"replay.path", KeyType::Text, "\"\"", 0, 0, 0, "", "",
+     "Capture directory replayed by 'run' with source replay ('roomsense replay CAPTURE' overrides it).",
+     [](Config& c, const ConfigValue& v) { c.replay.path = v.text; }},
+    {"replay.frame_period_ms", KeyType::Real, "50", 0.001, 100000, 0, "", "ms",
+     "Frame directories carry no timestamps: frame k is stamped k times this period.",
+     [](Config& c, const ConfigValue& v) { c.replay.frame_period_ms = v.number; }},
+    {"replay.max_skew_ms", KeyType::Real, "2", 0, 1000, 0, "", "ms",
+     "ASL captures: a right image further than this in time from the left one makes no pair.",
+     [](Config& c, const ConfigValue& v) { c.replay.max_skew_ms = v.number; }},
+    {"replay.realtime", KeyType::Boolean, "false", 0, 0, 0, "", "",
+     "Deliver frames at the pace of their timestamps, as the camera did; false = as fast as the loop runs.",
+     [](Config& c, const ConfigValue& v) { c.replay.realtime = v.flag; }},
+
+    {"calibration.path", KeyType::Text, "\"\"", 0, 0, 0, "", "",
+     "Calibration file used instead of the capture's own (calib.yaml, intrinsics.yml, sensor.yaml, ...); "
+     "empty = the capture's.",
+     [](Config& c, const ConfigValue& v) { c.calibration.path = v.text; }},
+    {"calibration.extrinsics_path", KeyType::Text, "\"\"", 0, 0, 0, "", "",
+     "Second calibration file where the format has two (extrinsics.yml, cam1 sensor.yaml, right camera_info).",
+     [](Config& c, const ConfigValue& v) { c.calibration.extrinsics_path = v.text; }},
+    {"calibration.translation_scale_to_m", KeyType::Real, "1", 1e-6, 1000, 0, "", "",
+     "Factor that turns the file's T into metres (0.001 for a T in millimetres).",
+     [](Config& c, const ConfigValue& v) { c.calibration.translation_scale_to_m = v.number; }},
+    {"calibration.min_baseline_m", KeyType::Real, "0.005", 0.0001, 10, 0, "", "m",
+     "Smallest plausible stereo baseline; a smaller one is reported as a unit error.",
+     [](Config& c, const ConfigValue& v) { c.calibration.min_baseline_m = v.number; }},
+    {"calibration.max_baseline_m", KeyType::Real, "1", 0.001, 100, 0, "", "m",
+     "Largest plausible stereo baseline; a larger one is reported as a unit error.",
+     [](Config& c, const ConfigValue& v) { c.calibration.max_baseline_m = v.number; }},
+
+    {"rectify.alpha", KeyType::Real, "0", -1, 1, 0, "", "",
+     "cv::stereoRectify free scaling: 0 = only valid pixels, 1 = all source pixels, -1 = OpenCV's default.",
+     [](Config& c, const ConfigValue& v) { c.rectify.alpha = v.number; }},
+    {"rectify.use_calibration_rectification", KeyType::Boolean, "true", 0, 0, 0, "", "",
+     "Use R1 R2 P1 P2 from the calibration when it has them; false = always compute them from R and T.",
+     [](Config& c, const ConfigValue& v) { c.rectify.use_calibration_rectification = v.flag; }},
+
+    {"stereo.num_disparities", KeyType::Integer, "64", 16, 256, 16, "", "px",
+     "Disparity search range of the stereo matcher, a multiple of 16 (the matcher stage is not in this "
+     "build yet).",
+     [](Config& c, const ConfigValue& v) { c.stereo.num_disparities = static_cast<int>(v.number); }},
+
+    {"memory.arena_mb", KeyType::Integer, "64", 1, 4096, 0, "", "MiB",
+     "Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.",
+     [](Config& c, const ConfigValue& v) { c.memory.arena_mb = static_cast<int>(v.number); }},
+
+    {"telemetry.warmup_frames", KeyType::Integer, "3", 0, 1000, 0, "", "frames",
+     "Frames at the start excluded from the steady-state heap-allocation figure.",
+     [](Config& c, const ConfigValue& v) { c.telemetry.warmup_frames = static_cast<int>(v.number); }},
+};
+
+std::string format_number(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.10g", v);
+    return buf;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+    std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        cur[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j)
+            cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        std::swap(prev, cur);
+    }
+    return prev[b.size()];
+}
+
+const ConfigKey* find_key(std::string_view path) {
+    for (const auto& k : kSchema)
+        if (k.path == path) return &k;
+    return nullptr;
+}
+
+[[noreturn]] void unknown_key(const std::string& origin, const std::string& path) {
+    const ConfigKey* best = nullptr;
+    std::size_t best_d = 1000;
+    for (const auto& k : kSchema) {
+        const std::size_t d = edit_distance(path, k.path);
+        if (d < best_d) {
+            best_d = d;
+            best = &k;
+        }
+    }
+    std::string hint = best != nullptr && best_d <= 3 ? " (did you mean '" + std::string(best->path) + "'?)" : "";
+    throw ConfigError(origin + ": unknown key '" + path + "'" + hint);
+}
+
+std::string expected_text(const ConfigKey& k) {
+    switch (k.type) {
+        case KeyType::Integer:
+            return "an integer in " + format_number(k.min) + ".." + format_number(k.max) +
+                   (k.multiple_of > 0 ? ", a multiple of " + std::to_string(k.multiple_of) : "");
+        case KeyType::Real: return "a number in " + format_number(k.min) + ".." + format_number(k.max);
+        case KeyType::Boolean: return "true or false";
+        case KeyType::Text: return "a string";
+        case KeyType::Choice: {
+            std::string c(k.choices);
+            std::replace(c.begin(), c.end(), '|', ',');
+            return "one of " + c;
+        }
+    }
+    return "";
+}
+
+// Parses the YAML text of a scalar by the key's type; throws with origin, key, value and expectation.
+ConfigValue parse_value(const ConfigKey& k, const std::string& text, const std::string& origin) {
+    auto bad = [&](const std::string& why) {
+        throw ConfigError(origin + ": key '" + std::string(k.path) + "': value '" + text + "' " + why + " (expected " +
+                          expected_text(k) + ")");
+    };
+    ConfigValue v;
+    switch (k.type) {
+        case KeyType::Integer:
+        case KeyType::Real: {
+            errno = 0;
+            char* end = nullptr;
+            const double d = std::strtod(text.c_str(), &end);
+            if (text.empty() || end == text.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(d))
+                bad("is not a number");
+            if (k.type == KeyType::Integer && d != std::floor(d)) bad("is not an integer");
+            if (d < k.min || d > k.max) bad("is out of range");
+            if (k.type == KeyType::Integer && k.multiple_of > 0 &&
+                static_cast<long long>(d) % k.multiple_of != 0)
+                bad("is not a multiple of " + std::to_string(k.multiple_of));
+            v.number = d;
+            break;
+        }
+        case KeyType::Boolean:
+            if (text == "true") v.flag = true;
+            else if (text == "false") v.flag = false;
+            else bad("is not a boolean");
+            break;
+        case KeyType::Text: v.text = text; break;
+        case KeyType::Choice: {
+            bool found = false;
+            std::string_view rest = k.choices;
+            while (!rest.empty()) {
+                const auto bar = rest.find('|');
+                if (rest.substr(0, bar) == text) found = true;
+                rest = bar == std::string_view::npos ? std::string_view{} : rest.substr(bar + 1);
+            }
+            if (!found) bad("is not a known choice");
+            v.text = text;
+            break;
+        }
+    }
+    return v;
+}
+
+std::string default_text(const ConfigKey& k) {
+    std::string d(k.default_value);
+    if (d == "\"\"") return "";
+    return d;
+}
+
+void flatten(const YAML::Node& node, const std::string& prefix, const std::string& file,
+             std::vector<std::pair<std::string, YAML::Node>>& out) {
+    for (const auto& item : node) {
+        std::string key;
+        try {
+            key = item.first.as<std::string>();
+        } catch (const YAML::Exception&) {
+            throw ConfigError(file + ": a key at line " + std::to_string(item.first.Mark().line + 1) +
+                              " is not a string");
+        }
+        const std::string path = prefix.empty() ? key : prefix + "." + key;
+        if (item.second.IsMap()) {
+            flatten(item.second, path, file, out);
+        } else {
+            out.emplace_back(path, item.second);
+        }
+    }
+}
+
+std::string yaml_quote(const std::string& s) {
+    std::string out = "\"";
+    for (char ch : s) {
+        if (ch == '"' || ch == '\\') out += '\\';
+        out += ch;
+    }
+    return out + "\"";
+}
+
+}  // namespace
+
+std::span<const ConfigKey> config_schema() { return kSchema; }
+
+ConfigStore::ConfigStore() {
+    for (const auto& k : kSchema) {
+        const std::string text = default_text(k);
+        parse_value(k, text, "built-in default");  // the schema's own defaults must pass its checks
+        text_[std::string(k.path)] = text;
+    }
+}
+
+void ConfigStore::set_value(const ConfigKey& key, const std::string& text, const std::string& origin) {
+    parse_value(key, text, origin);
+    text_[std::string(key.path)] = text;
+}
+
+void ConfigStore::load_file(const std::string& path) {
+    YAML::Node root;
+    {
+        std::ifstream probe(path);
+        if (!probe) throw ConfigError(path + ": cannot open config file");
+    }
+    try {
+        root = YAML::LoadFile(path);
+    } catch (const YAML::ParserException& e) {
+        throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+    } catch (const YAML::Exception& e) {
+        throw ConfigError(path + ": " + e.what());
+    }
+    if (root.IsNull()) return;  // an empty file changes nothing
+    if (!root.IsMap()) throw ConfigError(path + ": expected a map of keys at the top level");
+    std::vector<std::pair<std::string, YAML::Node>> items;
+    flatten(root, "", path, items);
+    for (const auto& [key_path, node] : items) {
+        const ConfigKey* key = find_key(key_path);
+        const std::string origin = path + ":" + std::to_string(node.Mark().line + 1);
+        if (key == nullptr) unknown_key(origin, key_path);
+        if (!node.IsScalar() && !node.IsNull())
+            throw ConfigError(origin + ": key '" + key_path + "': expected " + expected_text(*key) +
+                              ", got a list or map");
+        set_value(*key, node.IsNull() ? std::string() : node.Scalar(), origin);
+    }
+}
+
+void ConfigStore::apply_set(const std::string& assignment) {
+    const auto eq = assignment.find('=');
+    const std::string origin = "--set " + assignment;
+    if (eq == std::string::npos || eq == 0) throw ConfigError(origin + ": expected KEY=VALUE");
+    const std::string key_path = assignment.substr(0, eq);
+    const ConfigKey* key = find_key(key_path);
+    if (key == nullptr) unknown_key(origin, key_path);
+    std::string value = assignment.substr(eq + 1);
+    if (value.size() >= 2 && value.front() == '"' && value.back() == '"') value = value.substr(1, value.size() - 2);
+    set_value(*key, value, origin);
+}
+
+Config ConfigStore::typed() const {
+    Config c;
+    for (const auto& k : kSchema) k.apply(c, parse_value(k, text_.at(std::string(k.path)), "config"));
+    return c;
+}
+
+std::string ConfigStore::to_yaml() const {
+    std::ostringstream out;
+    out << "# roomsense configuration: every key with its unit, range and default.\n"
+           "# Written by 'roomsense --print-config'; config/default.yaml is this output with the defaults.\n";
+    std::string section;
+    for (const auto& k : kSchema) {
+        const std::string path(k.path);
+        const auto dot = path.find('.');
+        const std::string sec = dot == std::string::npos ? "" : path.substr(0, dot);
+        const std::string name = dot == std::string::npos ? path : path.substr(dot + 1);
+        if (sec != section) {
+            out << "\n";
+            if (!sec.empty()) out << sec << ":\n";
+            section = sec;
+        } else if (sec.empty()) {
+            out << "\n";
+        }
+        const std::string indent = sec.empty() ? "" : "  ";
+        std::string range = expected_text(k);
+        out << indent << "# " << k.doc << "\n"
+            << indent << "# " << (k.unit.empty() ? "" : "unit: " + std::string(k.unit) + "; ") << range
+            << "; default: " << k.default_value << "\n";
+        const std::string& value = text_.at(path);
+        const bool quoted = k.type == KeyType::Text;
+        out << indent << name << ": " << (quoted ? yaml_quote(value) : value) << "\n";
+    }
+    return out.str();
+}
+
+ConfigStore load_config(const std::string& file, const std::vector<std::string>& sets) {
+    ConfigStore store;
+    if (!file.empty()) store.load_file(file);
+    for (const auto& s : sets) store.apply_set(s);
+    return store;
+}
+
+}  // namespace roomsense::app

@@ -1,0 +1,96 @@
+// The firmware's configuration: one YAML file, a schema that documents and checks every key, and
+// the typed struct the rest of the program reads. Unknown keys and bad values fail at start-up.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace roomsense::app {
+
+class ConfigError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+struct Config {
+    double budget_ms = 0;
+    std::string source;
+    struct Replay {
+        std::string path;
+        double frame_period_ms = 0;
+        double max_skew_ms = 0;
+        bool realtime = false;
+    } replay;
+    struct Calibration {
+        std::string path;
+        std::string extrinsics_path;
+        double translation_scale_to_m = 1;
+        double min_baseline_m = 0;
+        double max_baseline_m = 0;
+    } calibration;
+    struct Rectify {
+        double alpha = 0;
+        bool use_calibration_rectification = true;
+    } rectify;
+    struct Stereo {
+        int num_disparities = 0;
+    } stereo;
+    struct Memory {
+        int arena_mb = 0;
+    } memory;
+    struct Telemetry {
+        int warmup_frames = 0;
+    } telemetry;
+};
+
+enum class KeyType { Integer, Real, Boolean, Text, Choice };
+
+struct ConfigValue {
+    double number = 0;  // Integer, Real
+    bool flag = false;  // Boolean
+    std::string text;   // Text, Choice
+};
+
+// One documented key of the schema.
+struct ConfigKey {
+    std::string_view path;           // dotted: "stereo.num_disparities"
+    KeyType type;
+    std::string_view default_value;  // as it would be written in YAML
+    double min = 0, max = 0;         // Integer, Real: inclusive range
+    int multiple_of = 0;             // Integer: 0 = any
+    std::string_view choices;        // Choice: "a|b|c"
+    std::string_view unit;           // "ms", "m", "px", "" for none
+    std::string_view doc;            // one sentence: what it does
+    void (*apply)(Config&, const ConfigValue&);
+};
+
+std::span<const ConfigKey> config_schema();
+
+// The effective configuration: the schema's defaults, then a file, then --set overrides.
+class ConfigStore {
+public:
+    ConfigStore();  // the defaults
+
+    // Reads a YAML file; every key must be in the schema with a valid value. Throws ConfigError.
+    void load_file(const std::string& path);
+    // Applies one "KEY=VALUE" override, validated like the file. Throws ConfigError.
+    void apply_set(const std::string& assignment);
+
+    Config typed() const;
+    // The effective configuration as YAML, every key commented with unit, range and default.
+    std::string to_yaml() const;
+
+private:
+    void set_value(const ConfigKey& key, const std::string& text, const std::string& origin);
+    std::map<std::string, std::string, std::less<>> text_;  // path -> YAML text of the value
+};
+
+// Loads defaults + optional file + overrides; throws ConfigError.
+ConfigStore load_config(const std::string& file, const std::vector<std::string>& sets);
+
+}  // namespace roomsense::app

@@ -1,0 +1,103 @@
+#include "app/frame_loop.hpp"
+
+#include "app/heap_counter.hpp"
+#include "app/json_line.hpp"
+#include "app/signals.hpp"
+#include "hal/clock.hpp"
+
+#include <string>
+
+namespace roomsense::app {
+namespace {
+
+// One CONTRACT.md JSON line. `timing_ms` lists the stages that ran for this frame; `total` runs from
+// the start of acquire to the end of the last stage (emitting this very line is counted under
+// `emit` in the summary, not here).
+void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& frame, const FrameResult& result,
+                  const Telemetry& telemetry, const LoopOptions& options, bool deadline_miss,
+                  std::uint64_t heap_allocations) {
+    line.clear();
+    line.begin_object();
+    line.field("frame", index);
+    line.field("t_ns", static_cast<std::int64_t>(frame.t_ns));
+    line.field("sequence", static_cast<std::uint64_t>(frame.sequence));
+    line.field("skew_ns", static_cast<std::int64_t>(frame.skew_ns));
+    line.field("valid", result.valid);
+    if (!result.valid) line.field("reason", result.reason);
+    line.begin_object("timing_ms");
+    const FrameTiming& timing = telemetry.frame();
+    for (std::size_t i = 0; i < kStageCount; ++i)
+        if (timing.ran[i]) line.field(stage_name(static_cast<Stage>(i)), static_cast<double>(timing.ns[i]) / 1e6, 3);
+    line.end_object();
+    line.field("budget_ms", options.budget_ms, 1);
+    line.field("deadline_miss", deadline_miss);
+    if (heap_counting_enabled()) line.field("heap_allocs", heap_allocations);
+    else line.null_field("heap_allocs");
+    line.end_object();
+    line.end_line();
+    if (line.overflow()) {  // cannot happen with today's fields; never emit a cut line
+        line.clear();
+        line.begin_object();
+        line.field("frame", index);
+        line.field("valid", false);
+        line.field("reason", "per-frame JSON line exceeded its 8 KiB buffer");
+        line.end_object();
+        line.end_line();
+    }
+}
+
+void dump_frame(hal::ImageWriter& dump, std::uint64_t index, const FrameResult& result) {
+    if (!result.valid) return;
+    std::string error;
+    if (!dump.write_frame_image(index, "rectified_left.png", result.rectified_left, error) ||
+        !dump.write_frame_image(index, "rectified_right.png", result.rectified_right_gray, error))
+        std::fprintf(stderr, "roomsense: --dump: %s\n", error.c_str());
+}
+
+}  // namespace
+
+void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOptions& options, LoopOutputs& outputs,
+                    Telemetry& telemetry) {
+    hal::StereoFrame frame;
+    static JsonLine line;  // 8 KiB: kept off the stack, allocated once with the program
+    std::uint64_t heap_mark = heap_allocation_count();
+
+    for (std::uint64_t index = 0; !stop_requested() && (options.max_frames == 0 || index < options.max_frames);
+         ++index) {
+        telemetry.begin_frame();
+        const std::int64_t start_ns = hal::monotonic_ns();
+        if (source.next(frame) == hal::NextResult::EndOfStream) break;
+        telemetry.record(Stage::acquire, hal::monotonic_ns() - start_ns);
+
+        const FrameResult& result = pipeline.process(frame, telemetry);
+
+        const std::int64_t total_ns = hal::monotonic_ns() - start_ns;
+        telemetry.record(Stage::total, total_ns);
+        const bool deadline_miss = static_cast<double>(total_ns) / 1e6 > options.budget_ms;
+
+        // Allocations since the previous line was formatted: this frame's work and the last emit.
+        const std::uint64_t heap_now = heap_allocation_count();
+        const std::uint64_t heap_frame = heap_now - heap_mark;
+        heap_mark = heap_now;
+        (index < static_cast<std::uint64_t>(options.warmup_frames) ? telemetry.warmup_heap_allocations
+                                                                    : telemetry.steady_heap_allocations) += heap_frame;
+        ++telemetry.frames;
+        if (!result.valid) ++telemetry.invalid_frames;
+        if (deadline_miss) ++telemetry.deadline_misses;
+
+        const std::int64_t emit_start_ns = hal::monotonic_ns();
+        if (outputs.json != nullptr) {
+            format_frame(line, index, frame, result, telemetry, options, deadline_miss, heap_frame);
+            std::fwrite(line.data(), 1, line.size(), outputs.json);
+            std::fflush(outputs.json);
+        }
+        if (outputs.dump != nullptr) dump_frame(*outputs.dump, index, result);
+        telemetry.record(Stage::emit, hal::monotonic_ns() - emit_start_ns);
+    }
+    // The last frame's emit.
+    const std::uint64_t tail = heap_allocation_count() - heap_mark;
+    (telemetry.frames > static_cast<std::uint64_t>(options.warmup_frames) ? telemetry.steady_heap_allocations
+                                                                            : telemetry.warmup_heap_allocations) += tail;
+}
+
+}  // namespace roomsense::app

@@ -1,0 +1,29 @@
+// The frame loop: acquire -> pipeline -> emit, one frame at a time, on one thread.
+#pragma once
+
+#include "app/pipeline.hpp"
+#include "app/telemetry.hpp"
+#include "hal/image_writer.hpp"
+#include "hal/stereo_source.hpp"
+
+#include <cstdint>
+#include <cstdio>
+
+namespace roomsense::app {
+
+struct LoopOptions {
+    std::uint64_t max_frames = 0;  // 0 = until the source ends or a stop signal
+    double budget_ms = 100;
+    int warmup_frames = 3;         // frames whose heap allocations are not held against the steady state
+};
+
+struct LoopOutputs {
+    std::FILE* json = nullptr;           // per-frame JSON lines (CONTRACT.md), or none
+    hal::ImageWriter* dump = nullptr;    // intermediate images, or none
+};
+
+// Runs until the source ends, max_frames, or SIGINT/SIGTERM. Counts into `telemetry`.
+void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOptions& options, LoopOutputs& outputs,
+                    Telemetry& telemetry);
+
+}  // namespace roomsense::app

@@ -1,0 +1,155 @@
+// roomsense: the firmware's entry point and command line (CONTRACT.md, "Commands").
+// Start-up errors print one line naming the file, key or value and exit with status 2.
+#include "app/config.hpp"
+#include "app/heap_counter.hpp"
+#include "app/session.hpp"
+#include "app/signals.hpp"
+#include "app/version.hpp"
+#include "hal/calibration.hpp"
+#include "hal/image_writer.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+namespace {
+
+using namespace roomsense;
+
+struct ConfigArgs {
+    std::string file;
+    std::vector<std::string> sets;
+    bool print = false;
+};
+
+void add_config_options(CLI::App& cmd, ConfigArgs& args) {
+    cmd.add_option("--config", args.file, "YAML config file (keys: roomsense --print-config)");
+    cmd.add_option("--set", args.sets, "override one key, KEY=VALUE (dotted path), validated like the file");
+    cmd.add_flag("--print-config", args.print, "print the effective config and exit");
+}
+
+struct LoopArgs {
+    std::string json;
+    std::string labels;
+    std::string dump;
+    std::uint64_t frames = 0;
+};
+
+int run_loop(const app::Config& cfg, const std::string& capture, const LoopArgs& args) {
+    app::Session session(cfg, capture);
+    std::fputs(session.startup_report().c_str(), stderr);
+
+    std::FILE* json = nullptr;
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> json_file(nullptr, std::fclose);
+    if (args.json == "-") {
+        json = stdout;
+    } else if (!args.json.empty()) {
+        json_file.reset(std::fopen(args.json.c_str(), "w"));
+        if (!json_file) throw std::runtime_error(args.json + ": cannot open for writing (--json)");
+        json = json_file.get();
+    }
+    std::optional<hal::ImageWriter> dump;
+    if (!args.dump.empty()) {
+        dump.emplace(args.dump);
+        std::fputs("roomsense: --dump writes PNG files, which allocates: the heap figures include it\n", stderr);
+    }
+    if (!args.labels.empty())
+        std::fprintf(stderr, "roomsense: --labels %s: no stage of this build labels pixels yet; nothing is written\n",
+                     args.labels.c_str());
+
+    app::LoopOutputs outputs;
+    outputs.json = json;
+    outputs.dump = dump ? &*dump : nullptr;
+    app::install_stop_handlers();
+    session.run(app::loop_options(cfg, args.frames), outputs);
+    std::fputs(session.telemetry().summary(app::heap_counting_enabled()).c_str(), stderr);
+    return 0;
+}
+
+cv::Size parse_size(const std::string& text) {
+    int w = 0, h = 0;
+    char x = 0;
+    if (std::sscanf(text.c_str(), "%d%c%d", &w, &x, &h) != 3 || (x != 'x' && x != 'X') || w <= 0 || h <= 0)
+        throw std::runtime_error("--size '" + text + "': expected WxH, e.g. 640x480");
+    return {w, h};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    app::use_one_thread();
+
+    CLI::App cli{"roomsense: stereo room perception firmware for cleaning robots"};
+    cli.require_subcommand(0, 1);
+    bool show_version = false;
+    cli.add_flag("--version", show_version, "print versions (app, git revision, OpenCV, libcamera) and exit");
+    ConfigArgs top_config;
+    add_config_options(cli, top_config);
+
+    ConfigArgs replay_config, run_config;
+    LoopArgs replay_args, run_args;
+    std::string capture;
+    CLI::App* replay = cli.add_subcommand("replay", "run the frame loop over a recorded capture");
+    replay->add_option("CAPTURE", capture, "capture directory: ASL layout (cam0/ cam1/) or frame directories")
+        ->required();
+    add_config_options(*replay, replay_config);
+    replay->add_option("--json", replay_args.json, "per-frame JSON lines to FILE, '-' = stdout");
+    replay->add_option("--labels", replay_args.labels, "label images to DIR/<frame>.png");
+    replay->add_option("--dump", replay_args.dump, "intermediate images to DIR/<frame>/");
+    replay->add_option("--frames", replay_args.frames, "stop after N frames (0 = all)");
+
+    CLI::App* run = cli.add_subcommand("run", "the board's entry point: source from the config");
+    add_config_options(*run, run_config);
+    run->add_option("--json", run_args.json, "per-frame JSON lines to FILE, '-' = stdout");
+    run->add_option("--frames", run_args.frames, "stop after N frames (0 = until stopped)");
+
+    std::vector<std::string> calib_files;
+    std::string calib_size;
+    double calib_scale = 1.0;
+    CLI::App* calib = cli.add_subcommand("calib", "read and check a stereo calibration, print what it says");
+    calib->add_option("FILES", calib_files, "one file, or two (intrinsics + extrinsics, cam0 + cam1, left + right)")
+        ->required()
+        ->expected(1, 2);
+    calib->add_option("--size", calib_size, "frame size WxH to check the calibration against");
+    calib->add_option("--translation-scale", calib_scale, "factor turning T into metres (0.001 for millimetres)");
+
+    try {
+        cli.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return cli.exit(e);
+    }
+
+    try {
+        if (show_version) {
+            std::fputs(app::version_text().c_str(), stdout);
+            return 0;
+        }
+        const ConfigArgs& cfg_args = replay->parsed() ? replay_config : run->parsed() ? run_config : top_config;
+        const app::ConfigStore store = app::load_config(cfg_args.file, cfg_args.sets);
+        if (cfg_args.print || top_config.print) {
+            std::fputs(store.to_yaml().c_str(), stdout);
+            return 0;
+        }
+        const app::Config cfg = store.typed();
+        if (replay->parsed()) return run_loop(cfg, capture, replay_args);
+        if (run->parsed()) return run_loop(cfg, "", run_args);
+        if (calib->parsed()) {
+            hal::CalibrationOptions opt;
+            opt.translation_scale_to_m = calib_scale;
+            opt.min_baseline_m = cfg.calibration.min_baseline_m;
+            opt.max_baseline_m = cfg.calibration.max_baseline_m;
+            hal::StereoCalibration c = hal::read_calibration(calib_files, opt);
+            if (!calib_size.empty()) hal::check_image_size(c, parse_size(calib_size), "--size " + calib_size);
+            std::printf("%s\n", hal::describe(c).c_str());
+            return 0;
+        }
+        std::fputs(cli.help().c_str(), stdout);
+        return 0;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "roomsense: %s\n", e.what());
+        return 2;
+    }
+}

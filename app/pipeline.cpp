@@ -1,0 +1,93 @@
+#include "app/pipeline.hpp"
+
+#include "hal/clock.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <cstring>
+#include <stdexcept>
+
+namespace roomsense::app {
+namespace {
+
+// Times one stage into the telemetry registry.
+class StageTimer {
+public:
+    StageTimer(Telemetry& t, Stage s) : telemetry_(t), stage_(s), start_ns_(hal::monotonic_ns()) {}
+    ~StageTimer() { telemetry_.record(stage_, hal::monotonic_ns() - start_ns_); }
+    StageTimer(const StageTimer&) = delete;
+    StageTimer& operator=(const StageTimer&) = delete;
+
+private:
+    Telemetry& telemetry_;
+    Stage stage_;
+    std::int64_t start_ns_;
+};
+
+algo::RectifierConfig rectifier_config(const Config& cfg) {
+    algo::RectifierConfig r;
+    r.alpha = cfg.rectify.alpha;
+    r.use_calibration_rectification = cfg.rectify.use_calibration_rectification;
+    return r;
+}
+
+void check_type(int type, const char* which) {
+    if (type != CV_8UC1 && type != CV_8UC3)
+        throw std::invalid_argument(std::string(which) + " images must be 8-bit grey or BGR");
+}
+
+}  // namespace
+
+algo::StereoRig to_rig(const hal::StereoCalibration& c) {
+    algo::StereoRig rig;
+    rig.image_size = c.image_size;
+    rig.K_left = c.M1;
+    rig.K_right = c.M2;
+    rig.dist_left = c.D1;
+    rig.dist_right = c.D2;
+    rig.R = c.R;
+    rig.T = c.T;
+    rig.has_rectification = c.has_rectification;
+    rig.R1 = c.R1;
+    rig.R2 = c.R2;
+    rig.P1 = c.P1;
+    rig.P2 = c.P2;
+    return rig;
+}
+
+Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::Size frame_size, int left_type,
+                   int right_type)
+    : arena_(static_cast<std::size_t>(cfg.memory.arena_mb) << 20, "memory.arena_mb"),
+      rectifier_(rectifier_config(cfg), to_rig(calib), arena_),
+      left_type_(left_type),
+      right_type_(right_type) {
+    check_type(left_type, "left");
+    check_type(right_type, "right");
+    if (calib.image_size != frame_size) throw std::invalid_argument("calibration and frames differ in size");
+    if (right_type == CV_8UC3) right_gray_raw_ = arena_.mat(frame_size, CV_8UC1, "right grey conversion");
+    result_.rectified_left = arena_.mat(frame_size, left_type_, "rectified left");
+    result_.rectified_left_gray =
+        left_type_ == CV_8UC1 ? result_.rectified_left : arena_.mat(frame_size, CV_8UC1, "rectified left grey");
+    result_.rectified_right_gray = arena_.mat(frame_size, CV_8UC1, "rectified right");
+}
+
+const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& telemetry) {
+    FrameResult& result = result_;
+    result.valid = frame.valid;
+    std::memcpy(result.reason, frame.reason, sizeof result.reason);
+    if (!frame.valid) return result;
+    {
+        StageTimer timer(telemetry, Stage::rectify);
+        rectifier_.rectify_left(frame.left, result.rectified_left);
+        if (left_type_ == CV_8UC3) cv::cvtColor(result.rectified_left, result.rectified_left_gray, cv::COLOR_BGR2GRAY);
+        if (right_type_ == CV_8UC3) {
+            cv::cvtColor(frame.right, right_gray_raw_, cv::COLOR_BGR2GRAY);
+            rectifier_.rectify_right(right_gray_raw_, result.rectified_right_gray);
+        } else {
+            rectifier_.rectify_right(frame.right, result.rectified_right_gray);
+        }
+    }
+    return result;
+}
+
+}  // namespace roomsense::app

@@ -1,0 +1,49 @@
+// Pipeline: the algo/ stages of one frame, built once from the config and the camera geometry.
+// Each stage claims its memory from the arena at construction; process() only computes.
+// Stages in this build: rectify. Later stages are added here, in the order of DESIGN.md.
+#pragma once
+
+#include "algo/arena.hpp"
+#include "algo/rectifier.hpp"
+#include "app/config.hpp"
+#include "app/telemetry.hpp"
+#include "hal/calibration.hpp"
+#include "hal/stereo_source.hpp"
+
+#include <opencv2/core.hpp>
+
+namespace roomsense::app {
+
+// What one frame produced; buffers live in the pipeline's arena and are overwritten each frame.
+struct FrameResult {
+    bool valid = false;
+    char reason[256] = {};
+    cv::Mat rectified_left;        // left view in the camera's own format (grey or BGR), rectified
+    cv::Mat rectified_left_gray;   // the same in grey (an alias of rectified_left for grey cameras)
+    cv::Mat rectified_right_gray;  // right view, grey, rectified
+};
+
+algo::StereoRig to_rig(const hal::StereoCalibration& calib);
+
+class Pipeline {
+public:
+    // Throws algo::ArenaExhausted (memory budget) or std::invalid_argument (unsupported image type).
+    Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::Size frame_size, int left_type,
+             int right_type);
+
+    // Runs every stage on one frame; an invalid frame is passed through with its reason.
+    // The result is the pipeline's own and stays valid until the next call.
+    const FrameResult& process(const hal::StereoFrame& frame, Telemetry& telemetry);
+
+    const algo::RectifiedGeometry& geometry() const { return rectifier_.geometry(); }
+    const algo::Arena& arena() const { return arena_; }
+
+private:
+    algo::Arena arena_;
+    algo::Rectifier rectifier_;
+    int left_type_, right_type_;
+    cv::Mat right_gray_raw_;  // grey copy of a colour right image before rectification
+    FrameResult result_;
+};
+
+}  // namespace roomsense::app

@@ -1,0 +1,45 @@
+// Session: turns a config (and a capture path) into a running source + pipeline, with start-up checks,
+// then runs the frame loop. Shared by 'run', 'replay' and the tests, so all run the same code.
+#pragma once
+
+#include "app/config.hpp"
+#include "app/frame_loop.hpp"
+#include "app/pipeline.hpp"
+#include "app/telemetry.hpp"
+#include "hal/stereo_source.hpp"
+
+#include <memory>
+#include <string>
+
+namespace roomsense::app {
+
+class Session {
+public:
+    // Builds the source and the pipeline; throws (ConfigError, hal::CaptureError, hal::CalibrationError,
+    // algo::ArenaExhausted, std::exception) with a one-line message at start-up.
+    Session(const Config& cfg, const std::string& capture_path);
+
+    // Runs the loop until the source ends, max_frames, or a stop signal.
+    void run(const LoopOptions& options, LoopOutputs& outputs);
+
+    // Start-up facts for people: source, calibration, rectified geometry, memory.
+    std::string startup_report() const;
+
+    hal::StereoSource& source() { return *source_; }
+    Pipeline& pipeline() { return *pipeline_; }
+    Telemetry& telemetry() { return telemetry_; }
+
+private:
+    std::unique_ptr<hal::StereoSource> source_;
+    std::unique_ptr<Pipeline> pipeline_;
+    Telemetry telemetry_;
+};
+
+// One thread: switches OpenCV's parallel_for_ to sequential. Call first thing in main(), before any
+// OpenCV call could start its thread pool (the tests call it too).
+void use_one_thread();
+
+// The loop options the config implies.
+LoopOptions loop_options(const Config& cfg, std::uint64_t max_frames);
+
+}  // namespace roomsense::app

@@ -1,0 +1,68 @@
+// Telemetry: a fixed registry of per-stage timers and event counters (PX4's perf counters are the model).
+// Recording is O(1) and allocation-free; percentiles come from log-linear histograms (<= 1.6 % error).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+namespace roomsense::app {
+
+// Stage names are CONTRACT.md's `timing_ms` keys.
+enum class Stage : std::uint8_t {
+    acquire, rectify, stereo, filter, reflectance, segment, texture, diffuse, edges, planes, room, doors,
+    function, emit, total, count
+};
+inline constexpr std::size_t kStageCount = static_cast<std::size_t>(Stage::count);
+const char* stage_name(Stage s);
+
+// Latency histogram in microseconds: exact below 64 us, then 32 buckets per power of two.
+class LatencyHistogram {
+public:
+    void record(std::int64_t ns);
+    std::uint64_t count() const { return count_; }
+    // Value at quantile q in [0, 1] (nearest rank, bucket midpoint, capped at the maximum), in ns.
+    std::int64_t quantile_ns(double q) const;
+    std::int64_t max_ns() const { return max_ns_; }
+
+private:
+    static constexpr int kLinear = 64, kPerOctave = 32, kOctaves = 40;
+    static constexpr int kBuckets = kLinear + kPerOctave * kOctaves;
+    static int bucket_of(std::uint64_t us);
+    static double bucket_mid_us(int bucket);
+    std::array<std::uint32_t, kBuckets> buckets_{};
+    std::uint64_t count_ = 0;
+    std::int64_t max_ns_ = 0;
+};
+
+struct FrameTiming {
+    std::array<std::int64_t, kStageCount> ns{};  // this frame, per stage
+    std::array<bool, kStageCount> ran{};         // stage ran this frame
+};
+
+class Telemetry {
+public:
+    void begin_frame() { frame_ = FrameTiming{}; }
+    void record(Stage s, std::int64_t ns);
+    const FrameTiming& frame() const { return frame_; }
+    const LatencyHistogram& stage(Stage s) const { return stages_[static_cast<std::size_t>(s)]; }
+
+    // Event counters.
+    std::uint64_t frames = 0;
+    std::uint64_t invalid_frames = 0;
+    std::uint64_t deadline_misses = 0;
+    std::uint64_t steady_heap_allocations = 0;  // after warm-up
+    std::uint64_t warmup_heap_allocations = 0;
+
+    // Multi-line summary for people (allocates: call at exit only).
+    std::string summary(bool heap_counted) const;
+
+private:
+    FrameTiming frame_;
+    std::array<LatencyHistogram, kStageCount> stages_{};
+};
+
+// Threads of this process, from /proc/self/status (allocates; at exit only). -1 when unknown.
+int process_thread_count();
+
+}  // namespace roomsense::app

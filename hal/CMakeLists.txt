@@ -1,0 +1,11 @@
+# hal/: everything that touches devices and files: stereo sources, calibration files, image files, clock.
+add_library(roomsense_hal STATIC
+  calibration.cpp
+  image_writer.cpp
+  png_reader.cpp
+  replay_source.cpp
+)
+target_include_directories(roomsense_hal PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(roomsense_hal
+  PUBLIC opencv_core
+  PRIVATE opencv_imgcodecs yaml-cpp PNG::PNG roomsense_warnings)

@@ -1,0 +1,27 @@
+// ImageWriter: writes diagnostic images (--dump, --labels) as PNG files under a directory.
+// It is a debugging aid: cv::imwrite allocates, so runs with it on are not allocation-free.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <string>
+
+namespace roomsense::hal {
+
+class ImageWriter {
+public:
+    // Creates `root` (and parents) now; throws std::runtime_error naming it when that fails.
+    explicit ImageWriter(std::string root);
+
+    // Writes root/<frame index, 6 digits>/<name>; false with `error` set when it fails.
+    bool write_frame_image(std::uint64_t frame_index, const char* name, const cv::Mat& image, std::string& error);
+    // Writes root/<frame index, 6 digits>.png.
+    bool write_indexed(std::uint64_t frame_index, const cv::Mat& image, std::string& error);
+
+    const std::string& root() const { return root_; }
+
+private:
+    std::string root_;
+};
+
+}  // namespace roomsense::hal

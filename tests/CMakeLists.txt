@@ -1,0 +1,39 @@
+# tests/: unit tests per module, replay tests on real captures, the allocation guard, CLI tests.
+# Tests read ../shared/data (ROOMSENSE_TEST_DATA_DIR); they skip what needs it when it is absent.
+include(GoogleTest)
+set(ROOMSENSE_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "shared data the tests read")
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+add_library(roomsense_test_support STATIC support/synthetic_capture.cpp)
+target_include_directories(roomsense_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(roomsense_test_support PUBLIC opencv_core opencv_imgcodecs opencv_calib3d PRIVATE roomsense_warnings)
+
+# The synthetic capture writer (test bench; the README's main job uses it too).
+add_executable(roomsense_make_capture tools/make_capture.cpp)
+target_link_libraries(roomsense_make_capture PRIVATE roomsense_test_support roomsense_warnings)
+set_target_properties(roomsense_make_capture PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+function(roomsense_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE roomsense_app roomsense_heap_counter roomsense_test_support
+    opencv_features2d opencv_imgproc GTest::gtest_main roomsense_warnings)
+  target_compile_definitions(${name} PRIVATE ROOMSENSE_TEST_DATA_DIR="${ROOMSENSE_TEST_DATA_DIR}"
+    ROOMSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+roomsense_test(roomsense_unit_tests
+  test_calibration.cpp
+  test_config.cpp
+  test_png_reader.cpp
+  test_rectifier.cpp
+  test_replay.cpp
+  test_telemetry.cpp)
+# The guard runs in its own process, so the thread count and the heap figures are its own.
+roomsense_test(roomsense_alloc_guard test_alloc_guard.cpp)
+
+# The command line, end to end, as users and CI call it.
+add_test(NAME cli COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py
+  --roomsense $<TARGET_FILE:roomsense> --make-capture $<TARGET_FILE:roomsense_make_capture>
+  --data ${ROOMSENSE_TEST_DATA_DIR} --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -1,0 +1,221 @@
+#!/usr/bin/env python3
+"""The roomsense command line end to end, as integrators, test engineers and CI call it."""
+import argparse
+import json
+import os
+import re
+import signal
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+ARGS = None
+
+# Keys every per-frame JSON line carries (CONTRACT.md), whatever stages exist.
+FRAME_KEYS = {"frame", "t_ns", "valid", "timing_ms", "budget_ms", "deadline_miss"}
+
+
+def roomsense(*argv, timeout=120):
+    return subprocess.run([ARGS.roomsense, *argv], capture_output=True, text=True, timeout=timeout)
+
+
+def make_capture(path, *extra):
+    subprocess.run([ARGS.make_capture, path, *extra], check=True, capture_output=True, timeout=120)
+    return path
+
+
+def png_size(path):
+    with open(path, "rb") as f:
+        head = f.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", path
+    return struct.unpack(">II", head[16:24])
+
+
+def euroc():
+    return os.path.join(ARGS.data, "euroc_v1_01_easy")
+
+
+def need_data(test):
+    if not os.path.isdir(ARGS.data):
+        test.skipTest("shared data not found")
+
+
+def one_line_error(test, result):
+    test.assertEqual(result.returncode, 2, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    test.assertEqual(len(lines), 1, result.stderr)
+    test.assertTrue(lines[0].startswith("roomsense: "), lines[0])
+    return lines[0]
+
+
+class Version(unittest.TestCase):
+    def test_version_names_app_git_opencv_libcamera(self):
+        r = roomsense("--version")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        lines = r.stdout.splitlines()
+        self.assertRegex(lines[0], r"^roomsense \d+\.\d+\.\d+ \(git ([0-9a-f]{12}(-dirty)?|unknown)\)")
+        self.assertRegex(lines[1], r"^OpenCV 4\.6")
+        self.assertRegex(lines[2], r"^libcamera 0\.0\.3")
+
+
+class Config(unittest.TestCase):
+    def test_print_config_is_default_yaml(self):
+        r = roomsense("--print-config")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(ARGS.source, "config", "default.yaml")) as f:
+            self.assertEqual(r.stdout, f.read())
+
+    def test_set_shows_in_print_config(self):
+        r = roomsense("replay", "x", "--set", "stereo.num_disparities=128", "--print-config")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("  num_disparities: 128\n", r.stdout)
+
+    def test_bad_set_is_one_line(self):
+        line = one_line_error(self, roomsense("replay", "x", "--set", "stereo.num_disparities=100"))
+        self.assertIn("stereo.num_disparities", line)
+        self.assertIn("multiple of 16", line)
+
+    def test_unknown_key_in_file_is_one_line(self):
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "c.yaml")
+            with open(path, "w") as f:
+                f.write("budget_ms: 50\nsteroe:\n  num_disparities: 64\n")
+            line = one_line_error(self, roomsense("replay", "x", "--config", path))
+            self.assertIn(path + ":3", line)
+            self.assertIn("unknown key 'steroe.num_disparities'", line)
+
+
+class Replay(unittest.TestCase):
+    def test_euroc_json_lines_no_allocation_one_thread(self):
+        need_data(self)
+        r = roomsense("replay", euroc(), "--json", "-")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        lines = r.stdout.splitlines()
+        self.assertEqual(len(lines), 40)
+        frames = [json.loads(l) for l in lines]
+        for i, f in enumerate(frames):
+            self.assertTrue(FRAME_KEYS <= f.keys(), f)
+            self.assertEqual(f["frame"], i)
+            self.assertTrue(f["valid"], f)
+            self.assertIn("rectify", f["timing_ms"])
+            self.assertGreaterEqual(f["timing_ms"]["total"], f["timing_ms"]["rectify"])
+            self.assertNotIn("room", f)  # no room stage yet: nothing invented
+            if i >= 3 and f["heap_allocs"] is not None:  # telemetry.warmup_frames = 3
+                self.assertEqual(f["heap_allocs"], 0, f)
+        self.assertEqual(frames[0]["t_ns"], 1403715273262142976)
+        self.assertIn("roomsense: threads: 1", r.stderr)
+        self.assertRegex(r.stderr, r"roomsense: 40 frames, 0 invalid")
+
+    def test_truncated_png_is_an_invalid_frame(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "3", "--size", "160x120")
+            left = os.path.join(cap, "000001", "left.png")
+            os.truncate(left, os.path.getsize(left) // 2)
+            r = roomsense("replay", cap, "--json", "-")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            frames = [json.loads(l) for l in r.stdout.splitlines()]
+            self.assertEqual([f["valid"] for f in frames], [True, False, True])
+            self.assertIn("truncated", frames[1]["reason"])
+            self.assertIn("000001/left.png", frames[1]["reason"])
+            self.assertRegex(r.stderr, r"3 frames, 1 invalid")
+
+    def test_inconsistent_calibration_is_one_line(self):
+        need_data(self)
+        thaytan = os.path.join(ARGS.data, "calib", "opencv_stereo_yml_thaytan")
+        line = one_line_error(self, roomsense("calib", os.path.join(thaytan, "intrinsics.yml"),
+                                              os.path.join(thaytan, "extrinsics.yml")))
+        self.assertIn("Q does not match P1/P2", line)
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "1", "--size", "160x120")
+            line = one_line_error(self, roomsense(
+                "replay", cap, "--set", "calibration.path=" + os.path.join(thaytan, "intrinsics.yml"),
+                "--set", "calibration.extrinsics_path=" + os.path.join(thaytan, "extrinsics.yml"),
+                "--set", "calibration.translation_scale_to_m=0.001"))
+            self.assertIn("Q does not match P1/P2", line)
+
+    def test_calib_check_prints_the_rig(self):
+        need_data(self)
+        r = roomsense("calib", os.path.join(euroc(), "cam0", "sensor.yaml"), os.path.join(euroc(), "cam1", "sensor.yaml"),
+                      "--size", "752x480")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("baseline 0.1101 m", r.stdout)
+        line = one_line_error(self, roomsense("calib", os.path.join(euroc(), "cam0", "sensor.yaml"),
+                                              os.path.join(euroc(), "cam1", "sensor.yaml"), "--size", "640x480"))
+        self.assertIn("does not match the frames", line)
+
+    def test_missing_capture_is_one_line(self):
+        line = one_line_error(self, roomsense("replay", "/nonexistent/capture"))
+        self.assertIn("/nonexistent/capture", line)
+
+    def test_dump_writes_rectified_pair(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "2", "--size", "200x150", "--distorted")
+            out = os.path.join(d, "dump")
+            r = roomsense("replay", cap, "--dump", out, "--labels", os.path.join(d, "labels"))
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("--labels", r.stderr)
+            for i in range(2):
+                for name in ("rectified_left.png", "rectified_right.png"):
+                    self.assertEqual(png_size(os.path.join(out, "%06d" % i, name)), (200, 150))
+            self.assertFalse(os.path.exists(os.path.join(d, "labels")))
+
+    def test_frames_limits_the_run(self):
+        need_data(self)
+        r = roomsense("replay", euroc(), "--json", "-", "--frames", "5")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(len(r.stdout.splitlines()), 5)
+
+
+class Run(unittest.TestCase):
+    def test_run_without_capture_says_which_key(self):
+        line = one_line_error(self, roomsense("run"))
+        self.assertIn("replay.path", line)
+
+    def test_run_replays_the_configured_capture(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "3", "--size", "160x120")
+            r = roomsense("run", "--set", "replay.path=" + cap, "--json", "-")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(len(r.stdout.splitlines()), 3)
+
+    def test_sigint_stops_cleanly_with_a_summary(self):
+        need_data(self)
+        # At the capture's own pace (20 Hz) the 40 frames take 2 s; stop after the third line.
+        proc = subprocess.Popen([ARGS.roomsense, "replay", euroc(), "--json", "-", "--set", "replay.realtime=true"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        lines = [proc.stdout.readline() for _ in range(3)]
+        proc.send_signal(signal.SIGINT)
+        rest, err = proc.communicate(timeout=30)
+        self.assertEqual(proc.returncode, 0, err)
+        lines += rest.splitlines()
+        for l in lines:
+            json.loads(l)
+        m = re.findall(r"^roomsense: (\d+) frames, \d+ invalid", err, re.M)
+        self.assertEqual(len(m), 1, err)
+        n = int(m[0])
+        self.assertGreaterEqual(n, 3)
+        self.assertLess(n, 40)
+        self.assertEqual(n, len(lines))
+        self.assertIn("p50 ms", err)
+
+
+def main():
+    global ARGS
+    p = argparse.ArgumentParser()
+    p.add_argument("--roomsense", required=True)
+    p.add_argument("--make-capture", required=True)
+    p.add_argument("--data", required=True)
+    p.add_argument("--source", required=True)
+    ARGS, rest = p.parse_known_args()
+    result = unittest.main(argv=[sys.argv[0]] + rest, exit=False, verbosity=2).result
+    failed = len(result.failures) + len(result.errors)
+    print("cli: %d passed, %d failed, %d skipped" % (result.testsRun - failed - len(result.skipped), failed,
+                                                      len(result.skipped)))
+    sys.exit(1 if failed else 0)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,93 @@
+// The allocation guard: the real frame loop (Session: replay source + every pipeline stage + JSON
+// emit) must take no heap memory per frame after warm-up, and must not start a thread.
+// Every stage added to app::Pipeline is covered here without changing this file; add a capture
+// below when a stage needs inputs these do not exercise.
+#include "app/config.hpp"
+#include "app/heap_counter.hpp"
+#include "app/session.hpp"
+#include "tests/support/synthetic_capture.hpp"
+#include "tests/support/test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+using roomsense::app::ConfigStore;
+using roomsense::app::LoopOutputs;
+using roomsense::app::Session;
+using roomsense::testing::ScratchDir;
+
+namespace {
+
+// As main() does, before anything else in this process touches OpenCV.
+const bool kOneThread = (roomsense::app::use_one_thread(), true);
+
+struct GuardResult {
+    std::uint64_t frames = 0, invalid = 0, warmup_allocations = 0, steady_allocations = 0;
+    int threads = 0;
+};
+
+GuardResult run_guarded(const std::string& capture, const std::vector<std::string>& sets = {}) {
+    ConfigStore store;
+    for (const auto& s : sets) store.apply_set(s);
+    const auto cfg = store.typed();
+    Session session(cfg, capture);
+    std::FILE* json = std::tmpfile();
+    LoopOutputs outputs;
+    outputs.json = json;
+    session.run(roomsense::app::loop_options(cfg, 0), outputs);
+    std::fclose(json);
+    const auto& t = session.telemetry();
+    return {t.frames, t.invalid_frames, t.warmup_heap_allocations, t.steady_heap_allocations,
+            roomsense::app::process_thread_count()};
+}
+
+void expect_guarded(const GuardResult& r, std::uint64_t frames) {
+    EXPECT_EQ(r.frames, frames);
+    EXPECT_EQ(r.invalid, 0u);
+    if (roomsense::app::heap_counting_enabled()) {
+        EXPECT_EQ(r.steady_allocations, 0u) << "heap allocations after warm-up over " << r.frames << " frames";
+    }
+    EXPECT_EQ(r.threads, 1) << "the loop must run on one thread";
+}
+
+}  // namespace
+
+TEST(AllocationGuard, CountingIsLive) {
+    if (!roomsense::app::heap_counting_enabled()) GTEST_SKIP() << "heap counting is off in this build (sanitizers)";
+    // The guard would be blind if the counter missed allocations: check it sees one.
+    const auto before = roomsense::app::heap_allocation_count();
+    volatile auto* p = new std::uint64_t[64];
+    delete[] p;
+    cv::Mat m(100, 100, CV_8UC1);
+    EXPECT_GE(roomsense::app::heap_allocation_count() - before, 2u);
+}
+
+TEST(AllocationGuard, DistortedColourCapture) {
+    ScratchDir dir;
+    roomsense::testing::SyntheticRig rig;
+    rig.size = {320, 240};
+    rig.fx = rig.fy = 210;
+    rig.distorted = true;
+    std::string error;
+    ASSERT_TRUE(roomsense::testing::write_capture(dir.str(), rig, 12, error)) << error;
+    expect_guarded(run_guarded(dir.str()), 12);
+}
+
+TEST(AllocationGuard, EuRoCCapture) {
+    REQUIRE_SHARED_DATA();
+    expect_guarded(run_guarded((roomsense::testing::data_dir() / "euroc_v1_01_easy").string()), 40);
+}
+
+TEST(AllocationGuard, RecomputedRectificationOnRectifiedInput) {
+    // Forces the remap path on an already rectified capture, and the pass-through path by default.
+    ScratchDir dir;
+    roomsense::testing::SyntheticRig rig;
+    rig.size = {256, 192};
+    rig.fx = rig.fy = 170;
+    rig.colour = false;
+    std::string error;
+    ASSERT_TRUE(roomsense::testing::write_capture(dir.str(), rig, 8, error)) << error;
+    expect_guarded(run_guarded(dir.str()), 8);
+    expect_guarded(run_guarded(dir.str(), {"rectify.alpha=1", "rectify.use_calibration_rectification=false"}), 8);
+}

@@ -1,0 +1,120 @@
+// The allocation-free PNG decoder against OpenCV's, and its answers to bad files.
+#include "app/heap_counter.hpp"
+#include "hal/png_reader.hpp"
+#include "tests/support/test_support.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+using roomsense::hal::PngInfo;
+using roomsense::hal::PngReader;
+using roomsense::testing::ScratchDir;
+
+namespace {
+
+cv::Mat random_image(cv::Size size, int type, int seed) {
+    cv::Mat m(size, type);
+    cv::RNG rng(static_cast<std::uint64_t>(seed));
+    rng.fill(m, cv::RNG::UNIFORM, 0, CV_MAT_DEPTH(type) == CV_16U ? 65535 : 255);
+    return m;
+}
+
+std::string read_error(PngReader& reader, const std::string& path, cv::Mat& dst) {
+    char error[256] = {};
+    EXPECT_FALSE(reader.read(path.c_str(), dst, error, sizeof error)) << path;
+    return error;
+}
+
+}  // namespace
+
+TEST(PngReader, DecodesLikeOpenCV) {
+    ScratchDir dir;
+    PngReader reader(640, 480);
+    int seed = 1;
+    for (int type : {CV_8UC1, CV_8UC3, CV_16UC1}) {
+        const cv::Mat image = random_image({173, 91}, type, seed++);
+        const std::string path = (dir.path() / ("img" + std::to_string(type) + ".png")).string();
+        ASSERT_TRUE(cv::imwrite(path, image));
+        PngInfo info;
+        char error[256] = {};
+        ASSERT_TRUE(reader.probe(path.c_str(), info, error, sizeof error)) << error;
+        EXPECT_EQ(info.width, 173);
+        EXPECT_EQ(info.height, 91);
+        EXPECT_EQ(info.cv_type(), type);
+        cv::Mat decoded(91, 173, type);
+        ASSERT_TRUE(reader.read(path.c_str(), decoded, error, sizeof error)) << error;
+        EXPECT_EQ(cv::norm(decoded, cv::imread(path, cv::IMREAD_UNCHANGED), cv::NORM_INF), 0.0);
+    }
+}
+
+TEST(PngReader, DropsAlphaAndKeepsBgrOrder) {
+    ScratchDir dir;
+    cv::Mat bgra = random_image({64, 32}, CV_8UC4, 9);
+    const std::string path = (dir.path() / "a.png").string();
+    ASSERT_TRUE(cv::imwrite(path, bgra));
+    PngReader reader(64, 32);
+    cv::Mat bgr(32, 64, CV_8UC3);
+    char error[256] = {};
+    ASSERT_TRUE(reader.read(path.c_str(), bgr, error, sizeof error)) << error;
+    cv::Mat expected;
+    cv::cvtColor(bgra, expected, cv::COLOR_BGRA2BGR);
+    EXPECT_EQ(cv::norm(bgr, expected, cv::NORM_INF), 0.0);
+}
+
+TEST(PngReader, BadFilesAreRefusedWithAReason) {
+    ScratchDir dir;
+    const cv::Mat image = random_image({200, 100}, CV_8UC3, 3);
+    const std::string good = (dir.path() / "good.png").string();
+    ASSERT_TRUE(cv::imwrite(good, image));
+    std::ifstream in(good, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto write = [&](const std::string& name, const std::string& content) {
+        const std::string p = (dir.path() / name).string();
+        std::ofstream(p, std::ios::binary) << content;
+        return p;
+    };
+    PngReader reader(640, 480);
+    cv::Mat dst(100, 200, CV_8UC3);
+
+    const std::string truncated = write("truncated.png", bytes.substr(0, bytes.size() / 2));
+    EXPECT_NE(read_error(reader, truncated, dst).find("truncated"), std::string::npos);
+
+    std::string flipped = bytes;
+    flipped[flipped.size() / 2] = static_cast<char>(flipped[flipped.size() / 2] ^ 0x5a);
+    const std::string corrupt = write("corrupt.png", flipped);
+    const std::string corrupt_msg = read_error(reader, corrupt, dst);
+    EXPECT_NE(corrupt_msg.find("corrupt.png: "), std::string::npos) << corrupt_msg;
+
+    EXPECT_NE(read_error(reader, write("text.png", "this is not an image"), dst).find("not a PNG"), std::string::npos);
+    EXPECT_NE(read_error(reader, write("empty.png", ""), dst).find("empty"), std::string::npos);
+    EXPECT_NE(read_error(reader, (dir.path() / "missing.png").string(), dst).find("cannot open"), std::string::npos);
+
+    cv::Mat wrong_size(100, 201, CV_8UC3);
+    EXPECT_NE(read_error(reader, good, wrong_size).find("image is 200x100 8-bit BGR, expected 201x100 8-bit BGR"),
+              std::string::npos);
+    cv::Mat wrong_type(100, 200, CV_8UC1);
+    EXPECT_NE(read_error(reader, good, wrong_type).find("expected 200x100 8-bit grey"), std::string::npos);
+
+    // After all that, a good file still decodes.
+    char error[256] = {};
+    EXPECT_TRUE(reader.read(good.c_str(), dst, error, sizeof error)) << error;
+    EXPECT_EQ(cv::norm(dst, image, cv::NORM_INF), 0.0);
+}
+
+TEST(PngReader, DecodingTakesNoHeapMemory) {
+    if (!roomsense::app::heap_counting_enabled()) GTEST_SKIP() << "heap counting is off in this build";
+    ScratchDir dir;
+    const std::string path = (dir.path() / "f.png").string();
+    ASSERT_TRUE(cv::imwrite(path, random_image({752, 480}, CV_8UC1, 5)));
+    PngReader reader(752, 480);
+    cv::Mat dst(480, 752, CV_8UC1);
+    char error[256] = {};
+    ASSERT_TRUE(reader.read(path.c_str(), dst, error, sizeof error));
+    const auto before = roomsense::app::heap_allocation_count();
+    for (int i = 0; i < 5; ++i) ASSERT_TRUE(reader.read(path.c_str(), dst, error, sizeof error));
+    EXPECT_EQ(roomsense::app::heap_allocation_count() - before, 0u);
+}
