@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cstdio>
 
 using roomsense::algo::Arena;
 using roomsense::algo::Rectifier;
@@ -48,14 +49,35 @@ double median(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-// Median |y_left - y_right| over matches with a plausible (positive, bounded) disparity.
-double median_row_error(const std::vector<Match>& matches, std::size_t& used) {
-    std::vector<double> dy;
+// Sub-pixel offsets of matches: ORB keypoints are only good to about a pixel, so each match is
+// refined by phase correlation of the 32x32 patches around it. Returns (disparity, dy) pairs.
+struct Offset {
+    cv::Point2f left;
+    double disparity, dy;
+};
+
+std::vector<Offset> refine(const std::vector<Match>& matches, const cv::Mat& left, const cv::Mat& right) {
+    cv::Mat lf, rf;
+    left.convertTo(lf, CV_32F);
+    right.convertTo(rf, CV_32F);
+    const cv::Rect inner(20, 20, left.cols - 40, left.rows - 40);
+    std::vector<Offset> out;
     for (const auto& m : matches) {
-        const double d = m.left.x - m.right.x;
-        if (d > 0 && d < 200 && std::abs(m.left.y - m.right.y) < 8) dy.push_back(std::abs(m.left.y - m.right.y));
+        if (!inner.contains(m.left) || !inner.contains(m.right)) continue;
+        cv::Mat pl, pr;
+        cv::getRectSubPix(lf, {32, 32}, m.left, pl);
+        cv::getRectSubPix(rf, {32, 32}, m.right, pr);
+        const cv::Point2d shift = cv::phaseCorrelate(pl, pr);
+        const double d = (m.left.x - m.right.x) - shift.x, dy = (m.left.y - m.right.y) - shift.y;
+        if (d > 0 && d < 200 && std::abs(dy) < 8) out.push_back({m.left, d, dy});
     }
-    used = dy.size();
+    return out;
+}
+
+// Median |y_left - y_right| (sub-pixel) over matches with a plausible disparity.
+double median_row_error(const std::vector<Offset>& offsets) {
+    std::vector<double> dy;
+    for (const auto& o : offsets) dy.push_back(std::abs(o.dy));
     return median(dy);
 }
 
@@ -126,47 +148,34 @@ TEST(Rectifier, SyntheticDistortedRigRowsAlignAndDepthIsRight) {
     calib.R = rig.R();
     calib.T = rig.T();
     const RectifiedPair pair = rectify(calib, left, right);
-    const auto matches = match_features(pair.left, pair.right);
-    std::size_t used = 0;
-    const double dy = median_row_error(matches, used);
-    ASSERT_GT(used, 100u);
-    EXPECT_LT(dy, 0.35) << "median row error after rectification (px)";
+    const auto offsets = refine(match_features(pair.left, pair.right), pair.left, pair.right);
+    ASSERT_GT(offsets.size(), 100u);
+    const double dy = median_row_error(offsets);
+    EXPECT_LT(dy, 0.1) << "median row error after rectification (px)";
 
     // Without rectification the rows do not align: the test can tell.
-    std::size_t raw_used = 0;
-    EXPECT_GT(median_row_error(match_features(left, right), raw_used), 0.6);
+    const double dy_raw = median_row_error(refine(match_features(left, right), left, right));
+    EXPECT_GT(dy_raw, 0.6);
 
-    // Depth from rectified disparity vs the true wall. ORB keypoints are only good to about a pixel,
-    // so each match is refined to sub-pixel by phase correlation of the patches around it.
+    // Disparity vs the true wall: the rectified left pixel's ray, back in the raw left frame, meets it.
     const auto plane = roomsense::testing::synthetic_plane(0);
     const auto& g = pair.geometry;
-    cv::Mat left_f, right_f;
-    pair.left.convertTo(left_f, CV_32F);
-    pair.right.convertTo(right_f, CV_32F);
-    const cv::Size patch(32, 32);
-    const cv::Rect inner(20, 20, rig.size.width - 40, rig.size.height - 40);
     std::vector<double> abs_px, signed_rel;
-    for (const auto& m : matches) {
-        if (!inner.contains(m.left) || !inner.contains(m.right)) continue;
-        cv::Mat pl, pr;
-        cv::getRectSubPix(left_f, patch, m.left, pl);
-        cv::getRectSubPix(right_f, patch, m.right, pr);
-        const cv::Point2d shift = cv::phaseCorrelate(pl, pr);
-        const double d = (m.left.x - m.right.x) - shift.x;
-        if (d <= 1 || std::abs(m.left.y - m.right.y - shift.y) > 1) continue;
-        // Ray of the rectified left pixel, back in the raw left frame, meets the wall.
-        const cv::Vec3d ray_rect((m.left.x - g.cx) / g.fx, (m.left.y - g.cy) / g.fy, 1.0);
+    for (const auto& o : offsets) {
+        const cv::Vec3d ray_rect((o.left.x - g.cx) / g.fx, (o.left.y - g.cy) / g.fy, 1.0);
         const cv::Vec3d ray = g.R1.t() * ray_rect;
         const double t = -plane.d / plane.n.dot(ray);
         const double z_true = (g.R1 * (t * ray))[2];
         const double d_true = g.fx * g.baseline_m / z_true;
-        abs_px.push_back(std::abs(d - d_true));
-        signed_rel.push_back((d - d_true) / d_true);
+        abs_px.push_back(std::abs(o.disparity - d_true));
+        signed_rel.push_back((o.disparity - d_true) / d_true);
     }
-    ASSERT_GT(abs_px.size(), 100u);
     // Disparities here are 7-12 px: a focal or baseline error of 1 % would bias them by ~0.1 px.
     EXPECT_LT(median(abs_px), 0.2) << "median disparity error (px)";
     EXPECT_LT(std::abs(median(signed_rel)), 0.005) << "median signed relative disparity error";
+    std::printf("[ measured ] synthetic distorted rig: median |dy| %.3f px (raw %.3f), median |d - d_true| %.3f px, "
+                "bias %.4f\n",
+                dy, dy_raw, median(abs_px), median(signed_rel));
 }
 
 TEST(Rectifier, EuRoCRowsAlignWithOurAndOrbSlamRectification) {
@@ -180,17 +189,19 @@ TEST(Rectifier, EuRoCRowsAlignWithOurAndOrbSlamRectification) {
     ASSERT_TRUE(frame.valid);
 
     const RectifiedPair ours = rectify(source.calibration(), frame.left, frame.right);
-    std::size_t used = 0;
-    const double dy_ours = median_row_error(match_features(ours.left, ours.right), used);
-    EXPECT_GT(used, 100u);
-    EXPECT_LT(dy_ours, 0.5) << "median row error with the sensor.yaml rectification (px)";
+    const auto ours_offsets = refine(match_features(ours.left, ours.right), ours.left, ours.right);
+    EXPECT_GT(ours_offsets.size(), 100u);
+    const double dy_ours = median_row_error(ours_offsets);
+    EXPECT_LT(dy_ours, 0.25) << "median row error with the sensor.yaml rectification (px)";
 
     const auto orb_calib = roomsense::hal::read_calibration({(data_dir() / "calib/orbslam2/EuRoC.yaml").string()}, {});
     const RectifiedPair orb = rectify(orb_calib, frame.left, frame.right);
-    const double dy_orb = median_row_error(match_features(orb.left, orb.right), used);
-    EXPECT_LT(dy_orb, 0.5) << "median row error with ORB-SLAM2's rectification (px)";
+    const double dy_orb = median_row_error(refine(match_features(orb.left, orb.right), orb.left, orb.right));
+    EXPECT_LT(dy_orb, 0.25) << "median row error with ORB-SLAM2's rectification (px)";
 
-    std::size_t raw_used = 0;
-    const double dy_raw = median_row_error(match_features(frame.left, frame.right), raw_used);
-    EXPECT_GT(dy_raw, dy_ours) << "rectification must improve on the raw pair";
+    const double dy_raw = median_row_error(refine(match_features(frame.left, frame.right), frame.left, frame.right));
+    EXPECT_GT(dy_raw, 2 * dy_ours) << "rectification must improve on the raw pair";
+    std::printf("[ measured ] EuRoC frame 0 median |dy|: raw %.3f px, sensor.yaml rectification %.3f px (%zu matches), "
+                "ORB-SLAM2 rectification %.3f px\n",
+                dy_raw, dy_ours, ours_offsets.size(), dy_orb);
 }
