@@ -26,6 +26,18 @@ struct Config {
         double max_skew_ms = 0;
         bool realtime = false;
     } replay;
+    struct Sim {
+        int seed = 1;
+        std::string kind;
+        std::string motion;
+        int width = 0, height = 0;
+        double hfov_deg = 0;
+        double baseline_m = 0;
+        double frame_period_ms = 0;
+        std::string lighting;
+        int doors = -1;
+        double rectification_error_deg = 0;
+    } sim;
     struct Calibration {
         std::string path;
         std::string extrinsics_path;

@@ -7,6 +7,7 @@
 #include "app/version.hpp"
 #include "hal/calibration.hpp"
 #include "hal/image_writer.hpp"
+#include "hal/sim/capture_writer.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -106,6 +107,18 @@ int main(int argc, char** argv) {
     run->add_option("--json", run_args.json, "per-frame JSON lines to FILE, '-' = stdout");
     run->add_option("--frames", run_args.frames, "stop after N frames (0 = until stopped)");
 
+    ConfigArgs sim_config;
+    std::optional<int> sim_seed;
+    std::string sim_kind, sim_out;
+    int sim_frames = 1;
+    CLI::App* simulate = cli.add_subcommand("simulate", "write a simulated capture with ground truth (CONTRACT.md)");
+    simulate->add_option("--seed", sim_seed, "room seed (sim.seed)");
+    simulate->add_option("--kind", sim_kind, "auto, hall, corridor, kitchen, dining, bedroom or bathroom (sim.kind)");
+    simulate->add_option("--frames", sim_frames, "frames; more than 1 writes OUT/000000, OUT/000001, ...")
+        ->check(CLI::Range(1, 100000));
+    simulate->add_option("--out", sim_out, "output directory")->required();
+    add_config_options(*simulate, sim_config);
+
     std::vector<std::string> calib_files;
     std::string calib_size;
     double calib_scale = 1.0;
@@ -127,8 +140,13 @@ int main(int argc, char** argv) {
             std::fputs(app::version_text().c_str(), stdout);
             return 0;
         }
-        const ConfigArgs& cfg_args = replay->parsed() ? replay_config : run->parsed() ? run_config : top_config;
-        const app::ConfigStore store = app::load_config(cfg_args.file, cfg_args.sets);
+        const ConfigArgs& cfg_args = replay->parsed()     ? replay_config
+                                     : run->parsed()      ? run_config
+                                     : simulate->parsed() ? sim_config
+                                                          : top_config;
+        app::ConfigStore store = app::load_config(cfg_args.file, cfg_args.sets);
+        if (sim_seed) store.apply_set("sim.seed=" + std::to_string(*sim_seed));
+        if (!sim_kind.empty()) store.apply_set("sim.kind=" + sim_kind);
         if (cfg_args.print || top_config.print) {
             std::fputs(store.to_yaml().c_str(), stdout);
             return 0;
@@ -136,6 +154,17 @@ int main(int argc, char** argv) {
         const app::Config cfg = store.typed();
         if (replay->parsed()) return run_loop(cfg, capture, replay_args);
         if (run->parsed()) return run_loop(cfg, "", run_args);
+        if (simulate->parsed()) {
+            const hal::sim::SimCamera camera(app::sim_options(cfg));
+            const auto report = hal::sim::write_sim_capture(camera, sim_frames, sim_out);
+            const auto& scene = camera.scene();
+            std::printf("roomsense: %s: %d frame%s of a %s (%.2f x %.2f x %.2f m, %zu openings, %s), %dx%d, "
+                        "%.3f s per rendered pair\n",
+                        sim_out.c_str(), report.frames, report.frames == 1 ? "" : "s", scene.kind.c_str(), scene.width_m,
+                        scene.depth_m, scene.height_m, scene.openings.size(), scene.dim ? "dim" : "normal light",
+                        cfg.sim.width, cfg.sim.height, report.render_seconds_per_pair);
+            return 0;
+        }
         if (calib->parsed()) {
             hal::CalibrationOptions opt;
             opt.translation_scale_to_m = calib_scale;

@@ -1,6 +1,7 @@
 #include "app/session.hpp"
 
 #include "hal/replay_source.hpp"
+#include "hal/sim/sim_source.hpp"
 
 #include <opencv2/core/utility.hpp>
 
@@ -8,11 +9,26 @@
 
 namespace roomsense::app {
 
+hal::sim::SimOptions sim_options(const Config& cfg) {
+    hal::sim::SimOptions o;
+    o.scene.seed = static_cast<std::uint32_t>(cfg.sim.seed);
+    o.scene.kind = cfg.sim.kind;
+    o.scene.lighting = cfg.sim.lighting;
+    o.scene.doors = cfg.sim.doors;
+    o.width = cfg.sim.width;
+    o.height = cfg.sim.height;
+    o.hfov_deg = cfg.sim.hfov_deg;
+    o.baseline_m = cfg.sim.baseline_m;
+    o.trajectory = cfg.sim.motion == "trajectory";
+    o.rectification_error_deg = cfg.sim.rectification_error_deg;
+    o.frame_period_ns = static_cast<std::int64_t>(cfg.sim.frame_period_ms * 1e6);
+    return o;
+}
+
 namespace {
 
 std::unique_ptr<hal::StereoSource> make_source(const Config& cfg, const std::string& capture_path) {
-    if (cfg.source != "replay" && capture_path.empty())
-        throw ConfigError("config key 'source': '" + cfg.source + "' is not available in this build");
+    if (cfg.source == "sim" && capture_path.empty()) return std::make_unique<hal::sim::SimSource>(sim_options(cfg));
     hal::ReplayOptions opt;
     opt.capture_path = capture_path.empty() ? cfg.replay.path : capture_path;
     if (opt.capture_path.empty())

@@ -6,6 +6,7 @@
 #include "app/frame_loop.hpp"
 #include "app/pipeline.hpp"
 #include "app/telemetry.hpp"
+#include "hal/sim/sim_camera.hpp"
 #include "hal/stereo_source.hpp"
 
 #include <memory>
@@ -38,6 +39,9 @@ private:
 // One thread: switches OpenCV's parallel_for_ to sequential. Call first thing in main(), before any
 // OpenCV call could start its thread pool (the tests call it too).
 void use_one_thread();
+
+// The simulated camera the config's sim.* keys describe.
+hal::sim::SimOptions sim_options(const Config& cfg);
 
 // The loop options the config implies.
 LoopOptions loop_options(const Config& cfg, std::uint64_t max_frames);

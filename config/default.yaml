@@ -5,9 +5,44 @@
 # unit: ms; a number in 1..10000; default: 100
 budget_ms: 100
 
-# Where 'roomsense run' takes stereo pairs from: replay = a recorded capture (replay.path).
-# one of replay; default: replay
-source: replay
+# Where 'roomsense run' takes stereo pairs from: sim = the simulated camera (sim.*), replay = a recorded capture (replay.path).
+# one of sim,replay; default: sim
+source: sim
+
+sim:
+  # Seed of the simulated room: the same seed gives the same room, pose and noise.
+  # an integer in 0..2147483647; default: 1
+  seed: 1
+  # Room function of the simulated room; auto = drawn from the seed.
+  # one of auto,hall,corridor,kitchen,dining,bedroom,bathroom; default: auto
+  kind: auto
+  # trajectory = a robot-like drive (3 cm and 1 degree per frame, turning at obstacles); static = one pose.
+  # one of trajectory,static; default: trajectory
+  motion: trajectory
+  # Width of the simulated images.
+  # unit: px; an integer in 64..4096; default: 640
+  width: 640
+  # Height of the simulated images.
+  # unit: px; an integer in 48..4096; default: 480
+  height: 480
+  # Horizontal field of view of the simulated cameras (sets fx = fy).
+  # unit: deg; a number in 30..120; default: 75
+  hfov_deg: 75
+  # Stereo baseline of the simulated head (a small robot head: 5-12 cm).
+  # unit: m; a number in 0.01..0.5; default: 0.06
+  baseline_m: 0.06
+  # Time between simulated frames (their timestamps; rendering runs as fast as it can).
+  # unit: ms; a number in 1..10000; default: 100
+  frame_period_ms: 100
+  # Lighting of the simulated room; auto = dim in about 1 of 5 rooms.
+  # one of auto,normal,dim; default: auto
+  lighting: auto
+  # Doors in the simulated room; -1 = as its kind usually has.
+  # an integer in -1..3; default: -1
+  doors: -1
+  # Turns the right simulated camera by this much, unknown to its calibration (a small rectification error).
+  # unit: deg; a number in 0..2; default: 0
+  rectification_error_deg: 0
 
 replay:
   # Capture directory replayed by 'run' with source replay ('roomsense replay CAPTURE' overrides it).

@@ -2,6 +2,9 @@
 # Tests read ../shared/data (ROOMSENSE_TEST_DATA_DIR); they skip what needs it when it is absent.
 include(GoogleTest)
 set(ROOMSENSE_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "shared data the tests read")
+# Debian's python3 first: .ci/setup gives it numpy and OpenCV, which the reference scorer needs.
+set(Python3_ROOT_DIR /usr)
+set(Python3_FIND_STRATEGY LOCATION)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 add_library(roomsense_test_support STATIC support/synthetic_capture.cpp)
@@ -16,7 +19,7 @@ set_target_properties(roomsense_make_capture PROPERTIES RUNTIME_OUTPUT_DIRECTORY
 function(roomsense_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE roomsense_app roomsense_heap_counter roomsense_test_support
-    opencv_features2d opencv_imgproc GTest::gtest_main roomsense_warnings)
+    opencv_features2d opencv_imgproc nlohmann_json::nlohmann_json GTest::gtest_main roomsense_warnings)
   target_compile_definitions(${name} PRIVATE ROOMSENSE_TEST_DATA_DIR="${ROOMSENSE_TEST_DATA_DIR}"
     ROOMSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -28,6 +31,7 @@ roomsense_test(roomsense_unit_tests
   test_png_reader.cpp
   test_rectifier.cpp
   test_replay.cpp
+  test_sim.cpp
   test_telemetry.cpp)
 # The guard runs in its own process, so the thread count and the heap figures are its own.
 roomsense_test(roomsense_alloc_guard test_alloc_guard.cpp)
@@ -37,3 +41,9 @@ add_test(NAME cli COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_
   --roomsense $<TARGET_FILE:roomsense> --make-capture $<TARGET_FILE:roomsense_make_capture>
   --data ${ROOMSENSE_TEST_DATA_DIR} --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# Simulated ground truth through the reference scorer, and its schema against the dev set's.
+add_test(NAME sim_truth COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sim_truth_test.py
+  --roomsense $<TARGET_FILE:roomsense> --data ${ROOMSENSE_TEST_DATA_DIR}
+  --score ${PROJECT_SOURCE_DIR}/../shared/score/score.py)
+set_tests_properties(sim_truth PROPERTIES TIMEOUT 300)

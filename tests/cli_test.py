@@ -170,14 +170,14 @@ class Replay(unittest.TestCase):
 
 
 class Run(unittest.TestCase):
-    def test_run_without_capture_says_which_key(self):
-        line = one_line_error(self, roomsense("run"))
+    def test_run_replay_without_capture_says_which_key(self):
+        line = one_line_error(self, roomsense("run", "--set", "source=replay"))
         self.assertIn("replay.path", line)
 
     def test_run_replays_the_configured_capture(self):
         with tempfile.TemporaryDirectory() as d:
             cap = make_capture(os.path.join(d, "cap"), "--frames", "3", "--size", "160x120")
-            r = roomsense("run", "--set", "replay.path=" + cap, "--json", "-")
+            r = roomsense("run", "--set", "source=replay", "--set", "replay.path=" + cap, "--json", "-")
             self.assertEqual(r.returncode, 0, r.stderr)
             self.assertEqual(len(r.stdout.splitlines()), 3)
 

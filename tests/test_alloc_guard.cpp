@@ -79,6 +79,22 @@ TEST(AllocationGuard, EuRoCCapture) {
     expect_guarded(run_guarded((roomsense::testing::data_dir() / "euroc_v1_01_easy").string()), 40);
 }
 
+TEST(AllocationGuard, SimulatedCamera) {
+    // The default source of 'roomsense run': the simulated camera renders each pair in the loop.
+    const auto r = [] {
+        ConfigStore store;
+        for (const char* s : {"source=sim", "sim.width=160", "sim.height=120", "sim.seed=4"}) store.apply_set(s);
+        const auto cfg = store.typed();
+        Session session(cfg, "");
+        LoopOutputs outputs;
+        session.run(roomsense::app::loop_options(cfg, 10), outputs);
+        const auto& t = session.telemetry();
+        return GuardResult{t.frames, t.invalid_frames, t.warmup_heap_allocations, t.steady_heap_allocations,
+                           roomsense::app::process_thread_count()};
+    }();
+    expect_guarded(r, 10);
+}
+
 TEST(AllocationGuard, RecomputedRectificationOnRectifiedInput) {
     // Forces the remap path on an already rectified capture, and the pass-through path by default.
     ScratchDir dir;

@@ -43,7 +43,7 @@ TEST(Config, DefaultsAreTheSchemaDefaults) {
     const auto cfg = ConfigStore().typed();
     EXPECT_EQ(cfg.stereo.num_disparities, 64);
     EXPECT_DOUBLE_EQ(cfg.budget_ms, 100.0);
-    EXPECT_EQ(cfg.source, "replay");
+    EXPECT_EQ(cfg.source, "sim");
     EXPECT_TRUE(cfg.rectify.use_calibration_rectification);
     EXPECT_EQ(cfg.memory.arena_mb, 64);
 }
@@ -101,7 +101,7 @@ TEST(Config, OutOfRangeAndMultipleOf16AreRejected) {
     msg = error_of([&] { ConfigStore().load_file(write_text(dir, "d.yaml", "memory:\n  arena_mb: 1.5\n")); });
     EXPECT_NE(msg.find("not an integer"), std::string::npos) << msg;
     msg = error_of([&] { ConfigStore().load_file(write_text(dir, "e.yaml", "source: usb\n")); });
-    EXPECT_NE(msg.find("one of replay"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("one of sim,replay"), std::string::npos) << msg;
     msg = error_of([&] { ConfigStore().load_file(write_text(dir, "f.yaml", "rectify:\n  use_calibration_rectification: maybe\n")); });
     EXPECT_NE(msg.find("true or false"), std::string::npos) << msg;
     msg = error_of([&] { ConfigStore().load_file(write_text(dir, "g.yaml", "budget_ms: [1, 2]\n")); });

@@ -1,5 +1,7 @@
 #include "tests/support/synthetic_capture.hpp"
 
+#include "hal/sim/noise.hpp"
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -12,33 +14,8 @@
 namespace roomsense::testing {
 namespace {
 
-// Value noise on an integer lattice, smoothly interpolated: deterministic texture in plane metres.
-double lattice(int x, int y, std::uint32_t seed) {
-    std::uint32_t h = static_cast<std::uint32_t>(x) * 374761393u + static_cast<std::uint32_t>(y) * 668265263u + seed;
-    h = (h ^ (h >> 13)) * 1274126177u;
-    return static_cast<double>((h ^ (h >> 16)) & 0xffffu) / 65535.0;
-}
-
-double value_noise(double x, double y, std::uint32_t seed) {
-    const double fx = std::floor(x), fy = std::floor(y);
-    const int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
-    double tx = x - fx, ty = y - fy;
-    tx = tx * tx * (3 - 2 * tx);
-    ty = ty * ty * (3 - 2 * ty);
-    const double a = lattice(ix, iy, seed), b = lattice(ix + 1, iy, seed);
-    const double c = lattice(ix, iy + 1, seed), d = lattice(ix + 1, iy + 1, seed);
-    return (a * (1 - tx) + b * tx) * (1 - ty) + (c * (1 - tx) + d * tx) * ty;
-}
-
-double texture(double s, double t, std::uint32_t seed) {
-    double v = 0, amplitude = 0.5, frequency = 6.0;  // cycles per metre
-    for (int octave = 0; octave < 5; ++octave) {
-        v += amplitude * value_noise(s * frequency, t * frequency, seed + 101u * static_cast<std::uint32_t>(octave));
-        amplitude *= 0.5;
-        frequency *= 2.1;
-    }
-    return v / 0.97;
-}
+// Rich texture in plane metres, 6 cycles per metre and finer.
+double texture(double s, double t, std::uint32_t seed) { return roomsense::hal::sim::fbm(6.0 * s, 6.0 * t, seed, 5); }
 
 }  // namespace
 
