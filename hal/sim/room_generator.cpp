@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -98,6 +99,13 @@ private:
     bool place_against_wall(double width, double depth, int& wall, double& u, Footprint& fp, double gap = 0.02,
                             int preferred_wall = -1);
     bool free_area(const Footprint& f) const;
+    // A free place of width x depth against some wall, and the object for the item standing there.
+    struct WallSlot {
+        int wall = 0;
+        double u = 0, yaw = 0;
+        int object = -1;
+    };
+    std::optional<WallSlot> wall_item(const std::string& type, double width, double depth, bool hard_negative = false);
     // Room position of a point `u` along wall `w`, `off` into the room, at height z.
     V3 on_wall(int w, double u, double off, double z) const;
     double wall_yaw(int w) const;  // yaw that turns an item's local +y (its front) into the room
@@ -517,28 +525,33 @@ bool Builder::place_against_wall(double width, double depth, int& wall, double& 
     return false;
 }
 
+std::optional<Builder::WallSlot> Builder::wall_item(const std::string& type, double width, double depth,
+                                                    bool hard_negative) {
+    WallSlot slot;
+    Footprint fp{};
+    if (!place_against_wall(width, depth, slot.wall, slot.u, fp)) return std::nullopt;
+    slot.yaw = wall_yaw(slot.wall);
+    slot.object = begin_object(type, kClutter, slot.wall, hard_negative);
+    return slot;
+}
+
 void Builder::add_simple(const std::string& type, double w, double d, double h, Material m, const V3& colour, double z0,
                          bool hard_negative) {
-    int wall = 0;
-    double u = 0;
-    Footprint fp{};
-    if (!place_against_wall(w, d, wall, u, fp)) return;
-    const int obj = begin_object(type, kClutter, wall, hard_negative);
-    const V3 c = on_wall(wall, u, 0.02 + d / 2, z0 + h / 2);
+    const auto slot = wall_item(type, w, d, hard_negative);
+    if (!slot) return;
+    const V3 c = on_wall(slot->wall, slot->u, 0.02 + d / 2, z0 + h / 2);
     Surface sf = make_surface(m, kClutter, 0, colour, rng_);
     if (m == Material::Metal) sf.gloss = 0.4;
-    add_box(obj, c, V3(w / 2, d / 2, h / 2), wall_yaw(wall), sf);
-    end_object(obj, c, V3(w, d, h), wall_yaw(wall) * 180 / kPi);
+    add_box(slot->object, c, V3(w / 2, d / 2, h / 2), slot->yaw, sf);
+    end_object(slot->object, c, V3(w, d, h), slot->yaw * 180 / kPi);
 }
 
 void Builder::add_bed() {
     const double w = rng_.uniform(1.4, 1.8), l = rng_.uniform(2.0, 2.1);
-    int wall = 0;
-    double u = 0;
-    Footprint fp{};
-    if (!place_against_wall(w, l, wall, u, fp)) return;
-    const int obj = begin_object("bed", kClutter, wall);
-    const double yaw = wall_yaw(wall);
+    const auto slot = wall_item("bed", w, l);
+    if (!slot) return;
+    const int wall = slot->wall, obj = slot->object;
+    const double u = slot->u, yaw = slot->yaw;
     const V3 wood = V3(0.4, 0.27, 0.16) * rng_.uniform(0.6, 1.5);
     add_box(obj, on_wall(wall, u, 0.02 + l / 2, 0.2), V3(w / 2, l / 2, 0.2), yaw, make_surface(Material::Wood, kClutter, 0, wood, rng_));
     Surface sheet = make_surface(Material::Fabric, kClutter, 0, V3(0.7, 0.7, 0.75) * rng_.uniform(0.5, 1.1), rng_);
@@ -566,12 +579,10 @@ void Builder::add_bed() {
 void Builder::add_wardrobe(bool tall) {
     // A hard negative: a tall box with full-height door-like panels and handles.
     const double w = rng_.uniform(1.0, 2.0), d = 0.6, h = tall ? s_.height_m - 0.01 : rng_.uniform(1.9, 2.25);
-    int wall = 0;
-    double u = 0;
-    Footprint fp{};
-    if (!place_against_wall(w, d, wall, u, fp)) return;
-    const int obj = begin_object("wardrobe", kClutter, wall, true);
-    const double yaw = wall_yaw(wall);
+    const auto slot = wall_item("wardrobe", w, d, true);
+    if (!slot) return;
+    const int wall = slot->wall, obj = slot->object;
+    const double u = slot->u, yaw = slot->yaw;
     Surface panel = make_surface(Material::Panel, kClutter, 0, rng_.chance(0.5) ? V3(0.8, 0.8, 0.78) : V3(0.45, 0.3, 0.18), rng_);
     const int doors = std::max(2, static_cast<int>(std::round(w / 0.5)));
     panel.variant = 1;
@@ -590,12 +601,10 @@ void Builder::add_wardrobe(bool tall) {
 void Builder::add_bookshelf() {
     const double w = rng_.uniform(0.8, 1.4), d = 0.35;
     const double h = rng_.chance(0.4) ? s_.height_m - 0.01 : rng_.uniform(1.8, 2.2);
-    int wall = 0;
-    double u = 0;
-    Footprint fp{};
-    if (!place_against_wall(w, d, wall, u, fp)) return;
-    const int obj = begin_object("bookshelf", kClutter, wall, true);
-    const double yaw = wall_yaw(wall);
+    const auto slot = wall_item("bookshelf", w, d, true);
+    if (!slot) return;
+    const int wall = slot->wall, obj = slot->object;
+    const double u = slot->u, yaw = slot->yaw;
     const V3 c = on_wall(wall, u, 0.02 + d / 2, h / 2);
     add_box(obj, c, V3(w / 2, d / 2, h / 2), yaw, make_surface(Material::Books, kClutter, 0, V3(0.4, 0.3, 0.2), rng_));
     end_object(obj, c, V3(w, d, h), yaw * 180 / kPi);
@@ -603,12 +612,10 @@ void Builder::add_bookshelf() {
 
 void Builder::add_sofa() {
     const double w = rng_.uniform(1.6, 2.4), d = 0.9;
-    int wall = 0;
-    double u = 0;
-    Footprint fp{};
-    if (!place_against_wall(w, d, wall, u, fp)) return;
-    const int obj = begin_object("sofa", kClutter, wall);
-    const double yaw = wall_yaw(wall);
+    const auto slot = wall_item("sofa", w, d);
+    if (!slot) return;
+    const int wall = slot->wall, obj = slot->object;
+    const double u = slot->u, yaw = slot->yaw;
     const Surface fabric = make_surface(Material::Fabric, kClutter, 0, V3(0.3, 0.32, 0.4) * rng_.uniform(0.4, 1.6), rng_);
     add_box(obj, on_wall(wall, u, 0.02 + d / 2 + 0.05, 0.22), V3(w / 2 - 0.12, d / 2 - 0.05, 0.22), yaw, fabric);
     add_box(obj, on_wall(wall, u, 0.02 + 0.1, 0.45), V3(w / 2, 0.1, 0.45), yaw, fabric);
