@@ -169,7 +169,44 @@ class Replay(unittest.TestCase):
         self.assertEqual(len(r.stdout.splitlines()), 5)
 
 
+class Simulate(unittest.TestCase):
+    def test_simulate_writes_a_frame_directory(self):
+        with tempfile.TemporaryDirectory() as d:
+            out = os.path.join(d, "room")
+            r = roomsense("simulate", "--seed", "7", "--kind", "corridor", "--out", out, "--set", "sim.width=160",
+                          "--set", "sim.height=120")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertRegex(r.stdout, r"1 frame of a corridor .* s per rendered pair")
+            for name in ("left.png", "right.png", "depth.png", "labels.png", "calib.yaml", "scene.json"):
+                self.assertTrue(os.path.exists(os.path.join(out, name)), name)
+            self.assertEqual(png_size(os.path.join(out, "left.png")), (160, 120))
+            scene = json.load(open(os.path.join(out, "scene.json")))
+            self.assertEqual(scene["room"]["type"], "corridor")
+            # The capture replays through the same loop.
+            r = roomsense("replay", out, "--json", "-")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertTrue(json.loads(r.stdout.splitlines()[0])["valid"])
+
+    def test_bad_kind_is_one_line(self):
+        line = one_line_error(self, roomsense("simulate", "--kind", "garage", "--out", "/tmp/x"))
+        self.assertIn("sim.kind", line)
+        self.assertIn("garage", line)
+
+
 class Run(unittest.TestCase):
+    def test_run_on_the_simulated_camera(self):
+        r = roomsense("run", "--frames", "5", "--json", "-", "--set", "sim.width=160", "--set", "sim.height=120")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        frames = [json.loads(l) for l in r.stdout.splitlines()]
+        self.assertEqual(len(frames), 5)
+        self.assertTrue(all(f["valid"] for f in frames))
+        self.assertEqual(frames[1]["t_ns"], 100000000)  # sim.frame_period_ms = 100
+        for f in frames[3:]:
+            if f["heap_allocs"] is not None:
+                self.assertEqual(f["heap_allocs"], 0, f)
+        self.assertIn("simulated camera, seed 1", r.stderr)
+        self.assertIn("roomsense: threads: 1", r.stderr)
+
     def test_run_replay_without_capture_says_which_key(self):
         line = one_line_error(self, roomsense("run", "--set", "source=replay"))
         self.assertIn("replay.path", line)
