@@ -2,6 +2,7 @@
 #include "hal/replay_source.hpp"
 #include "hal/sim/capture_writer.hpp"
 #include "hal/sim/sim_camera.hpp"
+#include "hal/sim/sim_source.hpp"
 #include "tests/support/test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -263,4 +264,22 @@ TEST(Sim, CaptureReplaysAndCalibrationIsConsistent) {
     const json s = json::parse(in);
     EXPECT_EQ(s["sequence"]["frames"], 3);
     EXPECT_EQ(s["sequence"]["frame"], 2);
+}
+
+TEST(Sim, SourceFramesEqualTheCaptureFrames) {
+    // The source advances its pose one step per frame; the capture writer recomputes it from frame 0.
+    SimOptions o;
+    o.scene.seed = 8;
+    o.width = 96;
+    o.height = 72;
+    roomsense::hal::sim::SimSource source(o);
+    const SimCamera& camera = source.camera();
+    roomsense::hal::StereoFrame frame;
+    cv::Mat left(72, 96, CV_8UC3), right(72, 96, CV_8UC3);
+    for (int k = 0; k < 6; ++k) {
+        ASSERT_EQ(source.next(frame), roomsense::hal::NextResult::Frame);
+        camera.render_frame(k, left, right, nullptr);
+        EXPECT_EQ(cv::norm(frame.left, left, cv::NORM_INF), 0.0) << "frame " << k;
+        EXPECT_EQ(cv::norm(frame.right, right, cv::NORM_INF), 0.0) << "frame " << k;
+    }
 }

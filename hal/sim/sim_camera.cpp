@@ -111,27 +111,34 @@ void SimCamera::choose_start_pose(std::uint32_t seed) {
     }
 }
 
-Pose SimCamera::pose(int k) const {
-    Pose p = start_;
+Pose SimCamera::advance(const Pose& current, int i) const {
+    Pose p = current;
     if (!options_.trajectory) return p;
     // A robot-like drive: 3 cm forward and a slow turn per frame; at an obstacle it turns on the spot.
-    for (int i = 0; i < k; ++i) {
-        const double yaw = deg(p.yaw_deg);
-        const V3 next = p.position + V3(std::cos(yaw), std::sin(yaw), 0) * 0.03;
-        const V3 next_right = next + p.rotation().column(0) * options_.baseline_m;
-        if (clear_of_obstacles(next, 0.3) && clear_of_obstacles(next_right, 0.28)) {
-            p.position = next;
-            p.yaw_deg += 1.0;
-        } else {
-            p.yaw_deg += 4.0;
-        }
-        p.pitch_deg = start_.pitch_deg + 0.6 * std::sin(0.3 * (i + 1));
+    const double yaw = deg(p.yaw_deg);
+    const V3 next = p.position + V3(std::cos(yaw), std::sin(yaw), 0) * 0.03;
+    const V3 next_right = next + p.rotation().column(0) * options_.baseline_m;
+    if (clear_of_obstacles(next, 0.3) && clear_of_obstacles(next_right, 0.28)) {
+        p.position = next;
+        p.yaw_deg += 1.0;
+    } else {
+        p.yaw_deg += 4.0;
     }
+    p.pitch_deg = start_.pitch_deg + 0.6 * std::sin(0.3 * (i + 1));
+    return p;
+}
+
+Pose SimCamera::pose(int k) const {
+    Pose p = start_;
+    for (int i = 0; i < k && options_.trajectory; ++i) p = advance(p, i);
     return p;
 }
 
 void SimCamera::render_view(int k, bool right_view, cv::Mat& image, GroundTruth* truth) const {
-    const Pose p = pose(k);
+    render_view_at(pose(k), k, right_view, image, truth);
+}
+
+void SimCamera::render_view_at(const Pose& p, int k, bool right_view, cv::Mat& image, GroundTruth* truth) const {
     const M3 R = p.rotation();
     const std::uint32_t seed = options_.scene.seed * 1000003u + static_cast<std::uint32_t>(k) * 2u;
     if (!right_view) {
@@ -149,8 +156,12 @@ void SimCamera::render_view(int k, bool right_view, cv::Mat& image, GroundTruth*
 }
 
 void SimCamera::render_frame(int k, cv::Mat& left, cv::Mat& right, GroundTruth* truth) const {
-    render_view(k, false, left, truth);
-    render_view(k, true, right, truth);
+    render_frame_at(pose(k), k, left, right, truth);
+}
+
+void SimCamera::render_frame_at(const Pose& p, int k, cv::Mat& left, cv::Mat& right, GroundTruth* truth) const {
+    render_view_at(p, k, false, left, truth);
+    render_view_at(p, k, true, right, truth);
 }
 
 StereoCalibration SimCamera::calibration() const {

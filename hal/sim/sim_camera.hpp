@@ -39,14 +39,19 @@ public:
     void render_frame(int k, cv::Mat& left, cv::Mat& right, GroundTruth* truth) const;
     // One view of frame k: the left camera with its ground truth, or the right one (its depth only).
     void render_view(int k, bool right_view, cv::Mat& image, GroundTruth* truth) const;
+    void render_view_at(const Pose& p, int k, bool right_view, cv::Mat& image, GroundTruth* truth) const;
     const Renderer& renderer() const { return *renderer_; }
 
     const Scene& scene() const { return *scene_; }
     const Intrinsics& intrinsics() const { return intrinsics_; }
     const SimOptions& options() const { return options_; }
     const Exposure& exposure() const { return exposure_; }
-    // Pose of the left camera at frame k (deterministic).
+    // Pose of the left camera at frame k (deterministic): the start pose advanced k steps.
     Pose pose(int k) const;
+    // One step of the drive: the pose of frame i + 1 from that of frame i.
+    Pose advance(const Pose& p, int i) const;
+    // Renders frame k seen from `p` (as render_frame, without recomputing the pose).
+    void render_frame_at(const Pose& p, int k, cv::Mat& left, cv::Mat& right, GroundTruth* truth) const;
     // The rig's calibration as a calib.yaml would state it (rectified pinhole pair).
     StereoCalibration calibration() const;
 

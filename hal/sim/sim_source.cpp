@@ -6,7 +6,7 @@ namespace roomsense::hal::sim {
 
 SimSource::SimSource(const SimOptions& options)
     : camera_(options), calibration_(camera_.calibration()), left_(options.height, options.width, CV_8UC3),
-      right_(options.height, options.width, CV_8UC3) {
+      right_(options.height, options.width, CV_8UC3), pose_(camera_.pose(0)) {
     const Scene& s = camera_.scene();
     char buf[256];
     std::snprintf(buf, sizeof buf, "simulated camera, seed %u: %s %.1fx%.1fx%.2f m, %zu openings, %s, %s, %dx%d, baseline %.3f m",
@@ -17,8 +17,10 @@ SimSource::SimSource(const SimOptions& options)
 }
 
 NextResult SimSource::next(StereoFrame& frame) {
-    // The pose of frame k follows from the start pose by k steps of the drive (deterministic).
-    camera_.render_frame(frame_, left_, right_, nullptr);
+    // The pose of frame k follows from the start pose by k steps of the drive (deterministic), kept
+    // incrementally so a long run costs one step per frame.
+    camera_.render_frame_at(pose_, frame_, left_, right_, nullptr);
+    pose_ = camera_.advance(pose_, frame_);
     frame.left = left_;
     frame.right = right_;
     frame.t_ns = frame_ * camera_.options().frame_period_ns;

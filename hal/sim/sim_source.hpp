@@ -27,6 +27,7 @@ private:
     StereoCalibration calibration_;
     cv::Mat left_, right_;
     int frame_ = 0;
+    Pose pose_;  // of frame_
     std::string description_;
 };
 
