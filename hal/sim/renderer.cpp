@@ -69,7 +69,7 @@ void Renderer::render(const V3& origin, const M3& R, const Exposure& exposure, s
             V3 colour{0, 0, 0};
             if (h.surface != nullptr) colour = radiance(h, normalized(dir));
             const double r2 = ((x - k_.cx) * (x - k_.cx) + (y - k_.cy) * (y - k_.cy)) / half_diag2;
-            const double vignette = 1.0 - exposure.vignetting * r2 * 0.5;
+            const double vignette = 1.0 - exposure.vignetting * r2;  // r2 = 1 at the corners
             for (int c = 0; c < 3; ++c) {
                 // OpenCV order: channel 0 is blue.
                 const double lin = c == 0 ? colour.z : c == 1 ? colour.y : colour.x;

@@ -28,7 +28,7 @@ struct Pose {
 struct Exposure {
     double gain = 1.0;            // linear radiance -> tone curve input
     double noise_sigma_dn = 1.0;  // Gaussian sensor noise, digital numbers
-    double vignetting = 0.25;     // brightness lost at the image corners
+    double vignetting = 0.2;      // share of brightness lost at the image corners
 };
 
 class Renderer {
