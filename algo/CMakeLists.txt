@@ -1,8 +1,11 @@
 # algo/: pure computation. No I/O, no allocation after construction, deterministic.
 add_library(roomsense_algo STATIC
   arena.cpp
+  block_matcher.cpp
+  hysteresis_filter.cpp
   rectifier.cpp
   remap.cpp
+  stereo_matcher.cpp
 )
 target_include_directories(roomsense_algo PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(roomsense_algo

@@ -50,8 +50,31 @@ struct Config {
         bool use_calibration_rectification = true;
     } rectify;
     struct Stereo {
+        std::string algorithm;
         int num_disparities = 0;
+        int block_size = 0;
+        int uniqueness_ratio = 0;
+        int texture_threshold = 0;
+        int speckle_window_px = 0;
+        int speckle_range_px = 0;
+        bool left_right_check = true;
+        double left_right_max_diff_px = 0;
+        int discontinuity_guard_px = 0;
+        double discontinuity_jump_px = 0;
+        int discontinuity_reach_px = 0;
+        double confident_texture = 0;
     } stereo;
+    struct Filter {
+        bool enabled = true;
+        int core_block_px = 0, macro_block_px = 0;
+        double macro_threshold = 0, core_threshold = 0;
+        double neighbour_limit_px = 0;
+        double min_region_fraction = 0;
+        int high_confidence = 0;
+        int max_iterations = 0;
+        double convergence_fraction = 0;
+        bool reconstruct = true;
+    } filter;
     struct Memory {
         int arena_mb = 0;
     } memory;

@@ -29,6 +29,15 @@ void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& f
     for (std::size_t i = 0; i < kStageCount; ++i)
         if (timing.ran[i]) line.field(stage_name(static_cast<Stage>(i)), static_cast<double>(timing.ns[i]) / 1e6, 3);
     line.end_object();
+    if (result.valid) {
+        // What the depth stages found: shares of the image with a disparity, before and after the filter.
+        const double pixels = static_cast<double>(result.disparity.total());
+        line.begin_object("depth");
+        line.field("matched_fraction", result.disparity_pixels / pixels, 4);
+        line.field("filtered_fraction", result.filtered_pixels / pixels, 4);
+        line.field("filter_iterations", static_cast<std::int64_t>(result.filter_stats.iterations));
+        line.end_object();
+    }
     line.field("budget_ms", options.budget_ms, 1);
     line.field("deadline_miss", deadline_miss);
     if (heap_counting_enabled()) line.field("heap_allocs", heap_allocations);
@@ -49,8 +58,14 @@ void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& f
 void dump_frame(hal::ImageWriter& dump, std::uint64_t index, const FrameResult& result) {
     if (!result.valid) return;
     std::string error;
+    // disparity PNGs: 16-bit, x16 (OpenCV's fixed point), 0 = invalid (CONTRACT.md). Valid values are > 0.
+    cv::Mat raw, filtered;
+    result.disparity.convertTo(raw, CV_16U);
+    result.disparity_filtered.convertTo(filtered, CV_16U);
     if (!dump.write_frame_image(index, "rectified_left.png", result.rectified_left, error) ||
-        !dump.write_frame_image(index, "rectified_right.png", result.rectified_right_gray, error))
+        !dump.write_frame_image(index, "rectified_right.png", result.rectified_right_gray, error) ||
+        !dump.write_frame_image(index, "disparity.png", raw, error) ||
+        !dump.write_frame_image(index, "disparity_filtered.png", filtered, error))
         std::fprintf(stderr, "roomsense: --dump: %s\n", error.c_str());
 }
 

@@ -1,5 +1,6 @@
 // roomsense: the firmware's entry point and command line (CONTRACT.md, "Commands").
 // Start-up errors print one line naming the file, key or value and exit with status 2.
+#include "app/bench.hpp"
 #include "app/config.hpp"
 #include "app/heap_counter.hpp"
 #include "app/session.hpp"
@@ -119,6 +120,18 @@ int main(int argc, char** argv) {
     simulate->add_option("--out", sim_out, "output directory")->required();
     add_config_options(*simulate, sim_config);
 
+    ConfigArgs bench_config;
+    std::vector<std::string> bench_stage_args;
+    std::string bench_size;
+    bool bench_json = false;
+    int bench_reps = 9;
+    CLI::App* bench = cli.add_subcommand("bench", "speed of the stages beside their peers (one thread)");
+    bench->add_option("STAGE", bench_stage_args, "rectify, stereo, filter, stereo+filter (default: all)");
+    bench->add_option("--size", bench_size, "WxH (default: 320x240 and 640x480)");
+    bench->add_flag("--json", bench_json, "one JSON object per row (CONTRACT.md)");
+    bench->add_option("--repetitions", bench_reps, "repetitions per row (median and p90 over them)")->check(CLI::Range(3, 1000));
+    add_config_options(*bench, bench_config);
+
     std::vector<std::string> calib_files;
     std::string calib_size;
     double calib_scale = 1.0;
@@ -143,6 +156,7 @@ int main(int argc, char** argv) {
         const ConfigArgs& cfg_args = replay->parsed()     ? replay_config
                                      : run->parsed()      ? run_config
                                      : simulate->parsed() ? sim_config
+                                     : bench->parsed()    ? bench_config
                                                           : top_config;
         app::ConfigStore store = app::load_config(cfg_args.file, cfg_args.sets);
         if (sim_seed) store.apply_set("sim.seed=" + std::to_string(*sim_seed));
@@ -164,6 +178,11 @@ int main(int argc, char** argv) {
                         scene.depth_m, scene.height_m, scene.openings.size(), scene.dim ? "dim" : "normal light",
                         cfg.sim.width, cfg.sim.height, report.render_seconds_per_pair);
             return 0;
+        }
+        if (bench->parsed()) {
+            std::vector<cv::Size> sizes{{320, 240}, {640, 480}};
+            if (!bench_size.empty()) sizes = {parse_size(bench_size)};
+            return app::run_bench(cfg, bench_stage_args, sizes, bench_json, bench_reps);
         }
         if (calib->parsed()) {
             hal::CalibrationOptions opt;

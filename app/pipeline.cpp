@@ -31,6 +31,48 @@ algo::RectifierConfig rectifier_config(const Config& cfg) {
     return r;
 }
 
+algo::StereoMatcherConfig matcher_config(const Config& cfg) {
+    algo::StereoMatcherConfig m;
+    m.algorithm = cfg.stereo.algorithm;
+    m.num_disparities = cfg.stereo.num_disparities;
+    m.block_size = cfg.stereo.block_size;
+    m.uniqueness_ratio = cfg.stereo.uniqueness_ratio;
+    m.texture_threshold = cfg.stereo.texture_threshold;
+    m.speckle_window = cfg.stereo.speckle_window_px;
+    m.speckle_range = cfg.stereo.speckle_range_px;
+    m.left_right_check = cfg.stereo.left_right_check;
+    m.left_right_max_diff_px = cfg.stereo.left_right_max_diff_px;
+    m.discontinuity_guard_px = cfg.stereo.discontinuity_guard_px;
+    m.discontinuity_jump_px = cfg.stereo.discontinuity_jump_px;
+    m.discontinuity_reach_px = cfg.stereo.discontinuity_reach_px;
+    m.confident_texture = cfg.stereo.confident_texture;
+    return m;
+}
+
+algo::HysteresisConfig filter_config(const Config& cfg) {
+    algo::HysteresisConfig h;
+    h.core_block_px = cfg.filter.core_block_px;
+    h.macro_block_px = cfg.filter.macro_block_px;
+    h.macro_threshold = cfg.filter.macro_threshold;
+    h.core_threshold = cfg.filter.core_threshold;
+    h.neighbour_limit_px = cfg.filter.neighbour_limit_px;
+    h.min_region_fraction = cfg.filter.min_region_fraction;
+    h.high_confidence = cfg.filter.high_confidence;
+    h.max_iterations = cfg.filter.max_iterations;
+    h.convergence_fraction = cfg.filter.convergence_fraction;
+    h.reconstruct = cfg.filter.reconstruct;
+    return h;
+}
+
+int count_valid(const cv::Mat& disparity) {
+    int n = 0;
+    for (int y = 0; y < disparity.rows; ++y) {
+        const auto* d = disparity.ptr<std::int16_t>(y);
+        for (int x = 0; x < disparity.cols; ++x) n += d[x] > 0;
+    }
+    return n;
+}
+
 void check_type(int type, const char* which) {
     if (type != CV_8UC1 && type != CV_8UC3)
         throw std::invalid_argument(std::string(which) + " images must be 8-bit grey or BGR");
@@ -59,6 +101,9 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
                    int right_type)
     : arena_(static_cast<std::size_t>(cfg.memory.arena_mb) << 20, "memory.arena_mb"),
       rectifier_(rectifier_config(cfg), to_rig(calib), arena_),
+      matcher_(matcher_config(cfg), frame_size, arena_),
+      filter_(filter_config(cfg), frame_size, arena_),
+      filter_enabled_(cfg.filter.enabled),
       left_type_(left_type),
       right_type_(right_type) {
     check_type(left_type, "left");
@@ -69,6 +114,10 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
     result_.rectified_left_gray =
         left_type_ == CV_8UC1 ? result_.rectified_left : arena_.mat(frame_size, CV_8UC1, "rectified left grey");
     result_.rectified_right_gray = arena_.mat(frame_size, CV_8UC1, "rectified right");
+    result_.disparity = arena_.mat(frame_size, CV_16SC1, "disparity");
+    result_.confidence = arena_.mat(frame_size, CV_8UC1, "confidence");
+    result_.disparity_filtered = arena_.mat(frame_size, CV_16SC1, "filtered disparity");
+    result_.depth_mm = arena_.mat(frame_size, CV_16UC1, "depth");
 }
 
 const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& telemetry) {
@@ -87,6 +136,22 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
             rectifier_.rectify_right(frame.right, result.rectified_right_gray);
         }
     }
+    {
+        StageTimer timer(telemetry, Stage::stereo);
+        matcher_.compute(result.rectified_left_gray, result.rectified_right_gray, result.disparity, result.confidence);
+    }
+    {
+        StageTimer timer(telemetry, Stage::filter);
+        if (filter_enabled_) {
+            result.filter_stats = filter_.run(result.disparity, result.confidence, result.disparity_filtered);
+        } else {
+            result.disparity.copyTo(result.disparity_filtered);
+        }
+        const auto& g = geometry();
+        algo::disparity_to_depth_mm(result.disparity_filtered, g.fx, g.baseline_m, result.depth_mm);
+    }
+    result.disparity_pixels = count_valid(result.disparity);
+    result.filtered_pixels = count_valid(result.disparity_filtered);
     return result;
 }
 

@@ -1,10 +1,12 @@
 // Pipeline: the algo/ stages of one frame, built once from the config and the camera geometry.
 // Each stage claims its memory from the arena at construction; process() only computes.
-// Stages in this build: rectify. Later stages are added here, in the order of DESIGN.md.
+// Stages in this build: rectify, stereo, filter. Later stages are added here, in the order of DESIGN.md.
 #pragma once
 
 #include "algo/arena.hpp"
+#include "algo/hysteresis_filter.hpp"
 #include "algo/rectifier.hpp"
+#include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
 #include "app/telemetry.hpp"
 #include "hal/calibration.hpp"
@@ -21,6 +23,12 @@ struct FrameResult {
     cv::Mat rectified_left;        // left view in the camera's own format (grey or BGR), rectified
     cv::Mat rectified_left_gray;   // the same in grey (an alias of rectified_left for grey cameras)
     cv::Mat rectified_right_gray;  // right view, grey, rectified
+    cv::Mat disparity;             // CV_16SC1, x16, 0 = no match (matcher output)
+    cv::Mat confidence;            // CV_8UC1, 0 = no match .. 255
+    cv::Mat disparity_filtered;    // CV_16SC1, x16, 0 = removed (hysteresis filter output)
+    cv::Mat depth_mm;              // CV_16UC1, Z of the filtered disparity, 0 = none
+    int disparity_pixels = 0, filtered_pixels = 0;
+    algo::HysteresisStats filter_stats;
 };
 
 algo::StereoRig to_rig(const hal::StereoCalibration& calib);
@@ -41,6 +49,9 @@ public:
 private:
     algo::Arena arena_;
     algo::Rectifier rectifier_;
+    algo::StereoMatcher matcher_;
+    algo::HysteresisFilter filter_;
+    bool filter_enabled_ = true;
     int left_type_, right_type_;
     cv::Mat right_gray_raw_;  // grey copy of a colour right image before rectification
     FrameResult result_;

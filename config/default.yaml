@@ -84,9 +84,80 @@ rectify:
   use_calibration_rectification: true
 
 stereo:
-  # Disparity search range of the stereo matcher, a multiple of 16 (the matcher stage is not in this build yet).
+  # Matcher: bm = OpenCV StereoBM with a left-right check (the default, faster), sgbm = StereoSGBM 3-way.
+  # one of bm,sgbm; default: bm
+  algorithm: bm
+  # Disparity search range of the stereo matcher, a multiple of 16.
   # unit: px; an integer in 16..256, a multiple of 16; default: 64
   num_disparities: 64
+  # Matching window side (odd).
+  # unit: px; an integer in 3..21; default: 9
+  block_size: 9
+  # Best match must beat the second best by this margin.
+  # unit: %; an integer in 0..100; default: 15
+  uniqueness_ratio: 15
+  # StereoBM: windows with less texture than this give no match.
+  # an integer in 0..1000; default: 10
+  texture_threshold: 10
+  # Disparity blobs smaller than this are removed as speckles (0 = off).
+  # unit: px; an integer in 0..10000; default: 100
+  speckle_window_px: 100
+  # Largest disparity step inside one speckle blob.
+  # unit: px; an integer in 0..16; default: 2
+  speckle_range_px: 2
+  # Keep a match only when the right view's disparity agrees (the right view is matched too).
+  # true or false; default: true
+  left_right_check: true
+  # Largest left-right disagreement a kept match may have.
+  # unit: px; a number in 0..16; default: 1
+  left_right_max_diff_px: 1
+  # Pixels dropped on the near side of a depth jump, where block matching fattens surfaces (0 = off).
+  # unit: px; an integer in 0..32; default: 5
+  discontinuity_guard_px: 5
+  # A disparity difference larger than this between nearby valid pixels is a depth jump.
+  # unit: px; a number in 0.25..16; default: 1
+  discontinuity_jump_px: 1
+  # How far apart (along a row or column) two valid pixels may be to see a jump between them.
+  # unit: px; an integer in 1..16; default: 4
+  discontinuity_reach_px: 4
+  # Mean horizontal gradient at which a match's confidence is full (255).
+  # unit: grey levels; a number in 0.1..255; default: 12
+  confident_texture: 12
+
+filter:
+  # Run the iterative hysteresis filter (seed 000) on the matcher's disparity.
+  # true or false; default: true
+  enabled: true
+  # Core block side; 0 = round(sqrt(image width / 10)) (seed 000, typical 7).
+  # unit: px; an integer in 0..256; default: 0
+  core_block_px: 0
+  # Macro block side; 0 = round(image width / 10) (seed 000, typical 50).
+  # unit: px; an integer in 0..1024; default: 0
+  macro_block_px: 0
+  # Macro-block threshold in sigmas is this over the pixel density P (seed 000: 0.25/P, 1.0 at 25 %).
+  # a number in 0.001..100; default: 0.25
+  macro_threshold: 0.25
+  # Core-block threshold in sigmas is this over the pixel density P (seed 000: 0.175/P, 0.7 at 25 %).
+  # a number in 0.001..100; default: 0.175
+  core_threshold: 0.175
+  # Neighbours belong to one region when their disparities differ by at most this (seed 000: a depth limit of 300 in 16-bit depth; here in disparity).
+  # unit: px; a number in 0.0625..64; default: 1
+  neighbour_limit_px: 1
+  # A hysteresis pixel's region is significant from this share of a macro block on.
+  # a number in 0..1; default: 0.02
+  min_region_fraction: 0.02
+  # Confidence from which a pixel counts in the block statistics (sigma).
+  # an integer in 0..255; default: 128
+  high_confidence: 128
+  # Most passes of the filter (passes after the third remove under 0.1 % of the pixels; each costs ~3 ms at 640x480).
+  # an integer in 1..100; default: 3
+  max_iterations: 3
+  # The passes stop when fewer than this share of the pixels become noise in one (seed 000, step 7).
+  # a number in 0..1; default: 0.001
+  convergence_fraction: 0.001
+  # Morphological reconstruction of the filtered map under the matcher's map (seed 000, step 8).
+  # true or false; default: true
+  reconstruct: true
 
 memory:
   # Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.

@@ -16,6 +16,10 @@ add_executable(roomsense_make_capture tools/make_capture.cpp)
 target_link_libraries(roomsense_make_capture PRIVATE roomsense_test_support roomsense_warnings)
 set_target_properties(roomsense_make_capture PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+add_executable(roomsense_stereo_eval tools/stereo_eval.cpp)
+target_link_libraries(roomsense_stereo_eval PRIVATE roomsense_algo opencv_imgcodecs roomsense_warnings)
+set_target_properties(roomsense_stereo_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
 function(roomsense_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE roomsense_app roomsense_heap_counter roomsense_test_support

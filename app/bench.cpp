@@ -1,0 +1,233 @@
+#include "app/bench.hpp"
+
+#include "algo/arena.hpp"
+#include "algo/hysteresis_filter.hpp"
+#include "algo/remap.hpp"
+#include "algo/stereo_matcher.hpp"
+#include "hal/sim/sim_camera.hpp"
+
+#include <benchmark/benchmark.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <stdexcept>
+
+namespace roomsense::app {
+namespace {
+
+// One benchmark row: stage, size, implementation, per-repetition times.
+struct Row {
+    std::string stage, impl;
+    cv::Size size;
+    std::vector<double> ms;
+};
+
+// Collects the time of every repetition (Google Benchmark's per-iteration mean of each one).
+class Collector : public benchmark::BenchmarkReporter {
+public:
+    explicit Collector(std::map<std::string, Row>& rows) : rows_(rows) {}
+    bool ReportContext(const Context&) override { return true; }
+    void ReportRuns(const std::vector<Run>& runs) override {
+        for (const auto& run : runs) {
+            if (run.run_type != Run::RT_Iteration || run.error_occurred) continue;
+            rows_[run.run_name.function_name].ms.push_back(run.GetAdjustedRealTime());
+        }
+    }
+
+private:
+    std::map<std::string, Row>& rows_;
+};
+
+double quantile(std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    const double pos = q * static_cast<double>(v.size() - 1);
+    const auto i = static_cast<std::size_t>(pos);
+    const double f = pos - static_cast<double>(i);
+    return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+// The input of every row: a rendered room from the simulated camera, a rectified grey pair.
+struct BenchInput {
+    cv::Mat left, right;
+    double fx = 0, baseline_m = 0;
+};
+
+BenchInput make_input(cv::Size size) {
+    hal::sim::SimOptions o;
+    o.scene.seed = 12;
+    o.scene.kind = "hall";
+    o.scene.lighting = "normal";
+    o.width = size.width;
+    o.height = size.height;
+    o.trajectory = false;
+    const hal::sim::SimCamera camera(o);
+    cv::Mat l(size, CV_8UC3), r(size, CV_8UC3);
+    camera.render_frame(0, l, r, nullptr);
+    BenchInput in;
+    cv::cvtColor(l, in.left, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(r, in.right, cv::COLOR_BGR2GRAY);
+    in.fx = camera.intrinsics().fx;
+    in.baseline_m = o.baseline_m;
+    return in;
+}
+
+algo::StereoMatcherConfig matcher_config(const Config& cfg) {
+    algo::StereoMatcherConfig m;
+    m.num_disparities = cfg.stereo.num_disparities;
+    m.block_size = cfg.stereo.block_size;
+    m.uniqueness_ratio = cfg.stereo.uniqueness_ratio;
+    m.texture_threshold = cfg.stereo.texture_threshold;
+    m.speckle_window = cfg.stereo.speckle_window_px;
+    m.speckle_range = cfg.stereo.speckle_range_px;
+    m.left_right_check = cfg.stereo.left_right_check;
+    m.left_right_max_diff_px = cfg.stereo.left_right_max_diff_px;
+    m.discontinuity_guard_px = cfg.stereo.discontinuity_guard_px;
+    m.discontinuity_jump_px = cfg.stereo.discontinuity_jump_px;
+    m.discontinuity_reach_px = cfg.stereo.discontinuity_reach_px;
+    m.confident_texture = cfg.stereo.confident_texture;
+    return m;
+}
+
+algo::HysteresisConfig filter_config(const Config& cfg) {
+    algo::HysteresisConfig h;
+    h.core_block_px = cfg.filter.core_block_px;
+    h.macro_block_px = cfg.filter.macro_block_px;
+    h.macro_threshold = cfg.filter.macro_threshold;
+    h.core_threshold = cfg.filter.core_threshold;
+    h.neighbour_limit_px = cfg.filter.neighbour_limit_px;
+    h.min_region_fraction = cfg.filter.min_region_fraction;
+    h.high_confidence = cfg.filter.high_confidence;
+    h.max_iterations = cfg.filter.max_iterations;
+    h.convergence_fraction = cfg.filter.convergence_fraction;
+    h.reconstruct = cfg.filter.reconstruct;
+    return h;
+}
+
+// State kept alive for the rows of one size.
+struct SizeBench {
+    BenchInput in;
+    algo::Arena arena{256u << 20, "bench"};
+    std::unique_ptr<algo::StereoMatcher> ours;
+    std::unique_ptr<algo::HysteresisFilter> filter;
+    cv::Ptr<cv::StereoSGBM> sgbm;
+    cv::Ptr<cv::StereoBM> bm;
+    cv::Mat disparity, confidence, filtered, peer, map_xy, map_frac, rectified;
+};
+
+}  // namespace
+
+const std::vector<std::string>& bench_stages() {
+    static const std::vector<std::string> stages{"rectify", "stereo", "filter", "stereo+filter"};
+    return stages;
+}
+
+int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, const std::vector<cv::Size>& sizes,
+              bool json, int repetitions) {
+    const std::vector<std::string> stages = stages_arg.empty() ? bench_stages() : stages_arg;
+    for (const auto& s : stages)
+        if (std::find(bench_stages().begin(), bench_stages().end(), s) == bench_stages().end())
+            throw std::invalid_argument("bench: unknown stage '" + s + "' (expected rectify, stereo, filter, stereo+filter)");
+    std::map<std::string, Row> rows;
+    std::vector<std::string> order;
+    std::vector<std::unique_ptr<SizeBench>> keep;
+    auto add = [&](const std::string& stage, const std::string& impl, cv::Size size, auto fn) {
+        const std::string name = stage + "/" + impl + "/" + std::to_string(size.width) + "x" + std::to_string(size.height);
+        rows[name] = Row{stage, impl, size, {}};
+        order.push_back(name);
+        benchmark::RegisterBenchmark(name.c_str(), fn)
+            ->Unit(benchmark::kMillisecond)
+            ->Repetitions(repetitions)
+            ->MinTime(0.05)
+            ->UseRealTime();
+    };
+    auto want = [&](const char* s) { return std::find(stages.begin(), stages.end(), s) != stages.end(); };
+    for (const cv::Size size : sizes) {
+        auto b = std::make_unique<SizeBench>();
+        SizeBench* sb = b.get();
+        keep.push_back(std::move(b));
+        sb->in = make_input(size);
+        sb->ours = std::make_unique<algo::StereoMatcher>(matcher_config(cfg), size, sb->arena);
+        sb->filter = std::make_unique<algo::HysteresisFilter>(filter_config(cfg), size, sb->arena);
+        // The peers, as OpenCV's stereo_match sample sets them up, same disparity range.
+        const int D = cfg.stereo.num_disparities;
+        sb->sgbm = cv::StereoSGBM::create(0, D, 3, 8 * 9, 32 * 9, 1, 63, 10, 100, 32, cv::StereoSGBM::MODE_SGBM_3WAY);
+        sb->bm = cv::StereoBM::create(D, cfg.stereo.block_size);
+        sb->disparity.create(size, CV_16SC1);
+        sb->confidence.create(size, CV_8UC1);
+        sb->filtered.create(size, CV_16SC1);
+        sb->rectified.create(size, CV_8UC1);
+        // A realistic remap: a wide-angle lens (k1 = -0.28) rectified.
+        const cv::Matx33d K(0.65 * size.width, 0, size.width / 2.0, 0, 0.65 * size.width, size.height / 2.0, 0, 0, 1);
+        const cv::Vec4d dist(-0.28, 0.07, 0.0002, 0.00002);
+        cv::initUndistortRectifyMap(K, dist, cv::Matx33d::eye(), K, size, CV_16SC2, sb->map_xy, sb->map_frac);
+        sb->ours->compute(sb->in.left, sb->in.right, sb->disparity, sb->confidence);  // warm the buffers
+        if (want("rectify")) {
+            add("rectify", "ours", size, [sb](benchmark::State& st) {
+                for (auto _ : st) algo::remap_bilinear_fixed(sb->in.left, sb->rectified, sb->map_xy, sb->map_frac);
+            });
+            add("rectify", "opencv-remap", size, [sb](benchmark::State& st) {
+                for (auto _ : st)
+                    cv::remap(sb->in.left, sb->rectified, sb->map_xy, sb->map_frac, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+            });
+        }
+        if (want("stereo") || want("stereo+filter")) {
+            add("stereo", "opencv-stereosgbm-3way", size, [sb](benchmark::State& st) {
+                for (auto _ : st) sb->sgbm->compute(sb->in.left, sb->in.right, sb->peer);
+            });
+            add("stereo", "opencv-stereobm", size, [sb](benchmark::State& st) {
+                for (auto _ : st) sb->bm->compute(sb->in.left, sb->in.right, sb->peer);
+            });
+        }
+        if (want("stereo"))
+            add("stereo", "ours", size, [sb](benchmark::State& st) {
+                for (auto _ : st) sb->ours->compute(sb->in.left, sb->in.right, sb->disparity, sb->confidence);
+            });
+        if (want("filter"))
+            add("filter", "ours", size, [sb](benchmark::State& st) {
+                for (auto _ : st) sb->filter->run(sb->disparity, sb->confidence, sb->filtered);
+            });
+        if (want("stereo+filter"))
+            add("stereo+filter", "ours", size, [sb](benchmark::State& st) {
+                for (auto _ : st) {
+                    sb->ours->compute(sb->in.left, sb->in.right, sb->disparity, sb->confidence);
+                    sb->filter->run(sb->disparity, sb->confidence, sb->filtered);
+                }
+            });
+    }
+    Collector collector(rows);
+    benchmark::RunSpecifiedBenchmarks(&collector);
+    benchmark::ClearRegisteredBenchmarks();
+
+    // Ratios against StereoSGBM of the same size, measured in this same run.
+    std::map<std::pair<int, int>, double> sgbm_median;
+    for (const auto& name : order) {
+        const Row& r = rows[name];
+        if (r.impl == "opencv-stereosgbm-3way" && !r.ms.empty()) sgbm_median[{r.size.width, r.size.height}] = quantile(r.ms, 0.5);
+    }
+    if (!json) std::printf("%-14s %-9s %-24s %9s %9s %5s %10s\n", "stage", "size", "impl", "median_ms", "p90_ms", "runs", "vs_sgbm");
+    for (const auto& name : order) {
+        const Row& r = rows[name];
+        if (r.ms.empty()) continue;
+        const double median = quantile(r.ms, 0.5), p90 = quantile(r.ms, 0.9);
+        const auto sg = sgbm_median.find({r.size.width, r.size.height});
+        const double ratio = sg != sgbm_median.end() ? median / sg->second : 0;
+        if (json) {
+            std::printf("{\"stage\": \"%s\", \"size\": [%d, %d], \"impl\": \"%s\", \"median_ms\": %.4f, \"p90_ms\": %.4f, "
+                        "\"runs\": %zu, \"threads\": 1%s}\n",
+                        r.stage.c_str(), r.size.width, r.size.height, r.impl.c_str(), median, p90, r.ms.size(),
+                        ratio > 0 && r.stage != "rectify" ? (", \"ratio_to_stereosgbm\": " + std::to_string(ratio)).c_str() : "");
+        } else {
+            char ratio_text[32] = "";
+            if (ratio > 0 && r.stage != "rectify") std::snprintf(ratio_text, sizeof ratio_text, "%.2f", ratio);
+            std::printf("%-14s %4dx%-4d %-24s %9.3f %9.3f %5zu %10s\n", r.stage.c_str(), r.size.width, r.size.height,
+                        r.impl.c_str(), median, p90, r.ms.size(), ratio_text);
+        }
+    }
+    return 0;
+}
+
+}  // namespace roomsense::app
