@@ -13,6 +13,7 @@ add_library(roomsense_app STATIC
   pipeline.cpp
   session.cpp
   signals.cpp
+  stage_configs.cpp
   telemetry.cpp
   version.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/git_revision.cpp

@@ -1,5 +1,7 @@
 #include "app/pipeline.hpp"
 
+#include "app/stage_configs.hpp"
+
 #include "hal/clock.hpp"
 
 #include <opencv2/imgproc.hpp>
@@ -31,38 +33,6 @@ algo::RectifierConfig rectifier_config(const Config& cfg) {
     return r;
 }
 
-algo::StereoMatcherConfig matcher_config(const Config& cfg) {
-    algo::StereoMatcherConfig m;
-    m.algorithm = cfg.stereo.algorithm;
-    m.num_disparities = cfg.stereo.num_disparities;
-    m.block_size = cfg.stereo.block_size;
-    m.uniqueness_ratio = cfg.stereo.uniqueness_ratio;
-    m.texture_threshold = cfg.stereo.texture_threshold;
-    m.speckle_window = cfg.stereo.speckle_window_px;
-    m.speckle_range = cfg.stereo.speckle_range_px;
-    m.left_right_check = cfg.stereo.left_right_check;
-    m.left_right_max_diff_px = cfg.stereo.left_right_max_diff_px;
-    m.discontinuity_guard_px = cfg.stereo.discontinuity_guard_px;
-    m.discontinuity_jump_px = cfg.stereo.discontinuity_jump_px;
-    m.discontinuity_reach_px = cfg.stereo.discontinuity_reach_px;
-    m.confident_texture = cfg.stereo.confident_texture;
-    return m;
-}
-
-algo::HysteresisConfig filter_config(const Config& cfg) {
-    algo::HysteresisConfig h;
-    h.core_block_px = cfg.filter.core_block_px;
-    h.macro_block_px = cfg.filter.macro_block_px;
-    h.macro_threshold = cfg.filter.macro_threshold;
-    h.core_threshold = cfg.filter.core_threshold;
-    h.neighbour_limit_px = cfg.filter.neighbour_limit_px;
-    h.min_region_fraction = cfg.filter.min_region_fraction;
-    h.high_confidence = cfg.filter.high_confidence;
-    h.max_iterations = cfg.filter.max_iterations;
-    h.convergence_fraction = cfg.filter.convergence_fraction;
-    h.reconstruct = cfg.filter.reconstruct;
-    return h;
-}
 
 int count_valid(const cv::Mat& disparity) {
     int n = 0;

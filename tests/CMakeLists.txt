@@ -17,13 +17,13 @@ target_link_libraries(roomsense_make_capture PRIVATE roomsense_test_support room
 set_target_properties(roomsense_make_capture PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_executable(roomsense_stereo_eval tools/stereo_eval.cpp)
-target_link_libraries(roomsense_stereo_eval PRIVATE roomsense_algo opencv_imgcodecs roomsense_warnings)
+target_link_libraries(roomsense_stereo_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs roomsense_warnings)
 set_target_properties(roomsense_stereo_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 function(roomsense_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE roomsense_app roomsense_heap_counter roomsense_test_support
-    opencv_features2d opencv_imgproc nlohmann_json::nlohmann_json GTest::gtest_main roomsense_warnings)
+    opencv_features2d opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json GTest::gtest_main roomsense_warnings)
   target_compile_definitions(${name} PRIVATE ROOMSENSE_TEST_DATA_DIR="${ROOMSENSE_TEST_DATA_DIR}"
     ROOMSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -36,6 +36,7 @@ roomsense_test(roomsense_unit_tests
   test_rectifier.cpp
   test_replay.cpp
   test_sim.cpp
+  test_stereo.cpp
   test_telemetry.cpp)
 # The guard runs in its own process, so the thread count and the heap figures are its own.
 roomsense_test(roomsense_alloc_guard test_alloc_guard.cpp)

@@ -34,6 +34,11 @@ def png_size(path):
     return struct.unpack(">II", head[16:24])
 
 
+def png_bit_depth(path):
+    with open(path, "rb") as f:
+        return f.read(25)[24]
+
+
 def euroc():
     return os.path.join(ARGS.data, "euroc_v1_01_easy")
 
@@ -101,6 +106,10 @@ class Replay(unittest.TestCase):
             self.assertEqual(f["frame"], i)
             self.assertTrue(f["valid"], f)
             self.assertIn("rectify", f["timing_ms"])
+            self.assertIn("stereo", f["timing_ms"])
+            self.assertIn("filter", f["timing_ms"])
+            self.assertGreater(f["depth"]["matched_fraction"], 0.05)
+            self.assertLessEqual(f["depth"]["filtered_fraction"], f["depth"]["matched_fraction"] + 1e-9)
             self.assertGreaterEqual(f["timing_ms"]["total"], f["timing_ms"]["rectify"])
             self.assertNotIn("room", f)  # no room stage yet: nothing invented
             if i >= 3 and f["heap_allocs"] is not None:  # telemetry.warmup_frames = 3
@@ -158,8 +167,10 @@ class Replay(unittest.TestCase):
             self.assertEqual(r.returncode, 0, r.stderr)
             self.assertIn("--labels", r.stderr)
             for i in range(2):
-                for name in ("rectified_left.png", "rectified_right.png"):
+                for name in ("rectified_left.png", "rectified_right.png", "disparity.png", "disparity_filtered.png"):
                     self.assertEqual(png_size(os.path.join(out, "%06d" % i, name)), (200, 150))
+                for name in ("disparity.png", "disparity_filtered.png"):
+                    self.assertEqual(png_bit_depth(os.path.join(out, "%06d" % i, name)), 16, name)
             self.assertFalse(os.path.exists(os.path.join(d, "labels")))
 
     def test_frames_limits_the_run(self):
@@ -191,6 +202,25 @@ class Simulate(unittest.TestCase):
         line = one_line_error(self, roomsense("simulate", "--kind", "garage", "--out", "/tmp/x"))
         self.assertIn("sim.kind", line)
         self.assertIn("garage", line)
+
+
+class Bench(unittest.TestCase):
+    def test_bench_json_rows_with_peers(self):
+        r = roomsense("bench", "stereo", "--size", "160x120", "--json", "--repetitions", "3", timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        rows = [json.loads(l) for l in r.stdout.splitlines() if l.startswith("{")]
+        impls = {row["impl"] for row in rows}
+        self.assertEqual(impls, {"ours", "opencv-stereosgbm-3way", "opencv-stereobm"})
+        for row in rows:
+            self.assertEqual(row["stage"], "stereo")
+            self.assertEqual(row["size"], [160, 120])
+            self.assertGreater(row["median_ms"], 0)
+            self.assertGreaterEqual(row["p90_ms"], row["median_ms"])
+            self.assertEqual(row["runs"], 3)
+
+    def test_bench_unknown_stage_is_one_line(self):
+        line = one_line_error(self, roomsense("bench", "warp"))
+        self.assertIn("warp", line)
 
 
 class Run(unittest.TestCase):

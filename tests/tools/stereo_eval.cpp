@@ -1,23 +1,38 @@
-// roomsense_stereo_eval: the depth stages on real pairs with ground truth (Middlebury), beside
-// StereoSGBM. usage: roomsense_stereo_eval MIDDLEBURY_DIR [--macro-threshold T] [--core-threshold T]
+// roomsense_stereo_eval: the depth stages on real pairs with ground truth, beside StereoSGBM and the
+// mode and median filters seed 000 compares with.
+// usage: roomsense_stereo_eval DATA_DIR [--set KEY=VALUE ...]
+//   DATA_DIR/middlebury/{tsukuba,venus,teddy,cones}: bad-pixel rates (1 and 2 px) and density on the
+//   official masks; DATA_DIR/dev/d*: depth error in mm against depth.png.
 #include "algo/arena.hpp"
+#include "algo/disparity_filters.hpp"
 #include "algo/hysteresis_filter.hpp"
 #include "algo/stereo_matcher.hpp"
+#include "app/config.hpp"
+#include "app/stage_configs.hpp"
+#include "hal/calibration.hpp"
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cstdio>
-#include <cstdlib>
+#include <filesystem>
 #include <string>
+#include <vector>
 
-using namespace roomsense::algo;
+using namespace roomsense;
+namespace fs = std::filesystem;
 
-struct Score {
-    double bad1_kept = 0, bad2_kept = 0, density = 0;
+namespace {
+
+struct Rates {
+    double bad1 = 0, bad2 = 0;  // among kept pixels, %
+    double bad2_all = 0;        // invalid counted as bad, %
+    double density = 0;         // kept share of the mask, %
 };
 
-Score score(const cv::Mat& disp, const cv::Mat& gt, const cv::Mat& mask) {
+Rates rates(const cv::Mat& disp, const cv::Mat& gt, const cv::Mat& mask) {
     int n = 0, kept = 0, bad1 = 0, bad2 = 0;
     for (int y = 0; y < gt.rows; ++y)
         for (int x = 0; x < gt.cols; ++x) {
@@ -30,52 +45,164 @@ Score score(const cv::Mat& disp, const cv::Mat& gt, const cv::Mat& mask) {
             bad1 += e > 1;
             bad2 += e > 2;
         }
-    return {100.0 * bad1 / std::max(kept, 1), 100.0 * bad2 / std::max(kept, 1), 100.0 * kept / std::max(n, 1)};
+    Rates r;
+    r.bad1 = 100.0 * bad1 / std::max(kept, 1);
+    r.bad2 = 100.0 * bad2 / std::max(kept, 1);
+    r.bad2_all = 100.0 * (bad2 + (n - kept)) / std::max(n, 1);
+    r.density = 100.0 * kept / std::max(n, 1);
+    return r;
 }
+
+struct Outputs {
+    cv::Mat raw, filtered, mode, median, sgbm;
+};
+
+// Runs our matcher + filter, the two classic filters on our raw output, and StereoSGBM as OpenCV's
+// stereo_match sample sets it up (block 3, P1 = 8*9, P2 = 32*9, uniqueness 10, speckles 100 / 2 px).
+Outputs run_all(const app::Config& cfg, const cv::Mat& left, const cv::Mat& right) {
+    algo::Arena arena(256u << 20, "eval");
+    algo::StereoMatcher ours(app::matcher_config(cfg), left.size(), arena);
+    algo::HysteresisFilter filter(app::filter_config(cfg), left.size(), arena);
+    algo::StereoMatcherConfig sc = app::matcher_config(cfg);
+    sc.algorithm = "sgbm";
+    sc.block_size = 3;
+    sc.uniqueness_ratio = 10;
+    sc.speckle_window = 100;
+    sc.speckle_range = 2;
+    sc.left_right_check = false;
+    sc.discontinuity_guard_px = 0;
+    algo::StereoMatcher sgbm(sc, left.size(), arena);
+    Outputs o;
+    cv::Mat conf(left.size(), CV_8UC1);
+    o.raw.create(left.size(), CV_16SC1);
+    o.filtered.create(left.size(), CV_16SC1);
+    o.mode.create(left.size(), CV_16SC1);
+    o.median.create(left.size(), CV_16SC1);
+    o.sgbm.create(left.size(), CV_16SC1);
+    ours.compute(left, right, o.raw, conf);
+    filter.run(o.raw, conf, o.filtered);
+    algo::mode_filter(o.raw, o.mode, 5, 6);
+    algo::median_filter(o.raw, o.median, 5);
+    cv::Mat sconf(left.size(), CV_8UC1);
+    sgbm.compute(left, right, o.sgbm, sconf);
+    return o;
+}
+
+void middlebury(const app::Config& cfg, const fs::path& root) {
+    std::printf("Middlebury (non-occluded mask; bad = |d - d_gt| > 1 or 2 px; 'kept' rates count only pixels with a\n"
+                "disparity, 'all' counts missing ones as bad; 'all-mask bad2' is among kept pixels of mask_all)\n");
+    std::printf("%-8s %-9s %8s %8s %9s %8s %13s\n", "pair", "method", "bad1 %", "bad2 %", "bad2all %", "dens %",
+                "all-mask bad2");
+    int ok = 0, pairs = 0;
+    for (const char* name : {"tsukuba", "venus", "teddy", "cones"}) {
+        const fs::path dir = root / name;
+        const cv::Mat left = cv::imread((dir / "left.png").string(), cv::IMREAD_GRAYSCALE);
+        const cv::Mat right = cv::imread((dir / "right.png").string(), cv::IMREAD_GRAYSCALE);
+        const cv::Mat gt = cv::imread((dir / "gt_disparity.png").string(), cv::IMREAD_UNCHANGED);
+        const cv::Mat nonocc = cv::imread((dir / "mask_nonocc.png").string(), cv::IMREAD_GRAYSCALE);
+        const cv::Mat all = cv::imread((dir / "mask_all.png").string(), cv::IMREAD_GRAYSCALE);
+        if (left.empty() || gt.empty() || nonocc.empty()) {
+            std::printf("%-8s missing files\n", name);
+            continue;
+        }
+        const Outputs o = run_all(cfg, left, right);
+        const std::pair<const char*, const cv::Mat*> rows[] = {
+            {"raw", &o.raw}, {"filtered", &o.filtered}, {"mode", &o.mode}, {"median", &o.median}, {"sgbm", &o.sgbm}};
+        Rates filtered, sgbm;
+        for (const auto& [method, m] : rows) {
+            const Rates r = rates(*m, gt, nonocc), a = rates(*m, gt, all);
+            std::printf("%-8s %-9s %8.2f %8.2f %9.2f %8.1f %13.2f\n", name, method, r.bad1, r.bad2, r.bad2_all, r.density,
+                        a.bad2);
+            if (std::string(method) == "filtered") filtered = r;
+            if (std::string(method) == "sgbm") sgbm = r;
+        }
+        const bool pass = filtered.bad2 <= sgbm.bad2 && filtered.density >= 0.5 * sgbm.density;
+        std::printf("%-8s => filtered bad2 %.2f %% vs SGBM %.2f %% (%.2fx), density %.1f %% vs %.1f %% (%.2fx of SGBM): %s\n",
+                    name, filtered.bad2, sgbm.bad2, filtered.bad2 / std::max(sgbm.bad2, 1e-9), filtered.density,
+                    sgbm.density, filtered.density / sgbm.density, pass ? "meets the target" : "SHORT");
+        ok += pass;
+        ++pairs;
+    }
+    std::printf("Middlebury: %d of %d pairs meet the target (bad2 among kept <= SGBM's, density >= half of SGBM's)\n\n",
+                ok, pairs);
+}
+
+void dev(const app::Config& cfg_in, const fs::path& root) {
+    app::Config cfg = cfg_in;
+    // The dev rigs see surfaces from 0.5 m with baselines up to 0.12 m: up to ~110 px of disparity.
+    cfg.stereo.num_disparities = std::max(cfg.stereo.num_disparities, 128);
+    std::printf("dev scenes (depth error |Z - Z_gt| over pixels with a depth, num_disparities %d)\n",
+                cfg.stereo.num_disparities);
+    std::printf("%-5s %-9s %10s %10s %10s %8s\n", "scene", "method", "median mm", "p90 mm", ">10% rel %", "dens %");
+    std::vector<fs::path> scenes;
+    for (const auto& e : fs::directory_iterator(root)) if (e.is_directory()) scenes.push_back(e.path());
+    std::sort(scenes.begin(), scenes.end());
+    std::vector<double> all_med[3], all_dens[3];
+    for (const auto& dir : scenes) {
+        const cv::Mat left = cv::imread((dir / "left.png").string(), cv::IMREAD_GRAYSCALE);
+        const cv::Mat right = cv::imread((dir / "right.png").string(), cv::IMREAD_GRAYSCALE);
+        const cv::Mat gt = cv::imread((dir / "depth.png").string(), cv::IMREAD_UNCHANGED);
+        if (left.empty() || gt.empty()) continue;
+        const auto calib = hal::read_calibration({(dir / "calib.yaml").string()}, {});
+        const Outputs o = run_all(cfg, left, right);
+        const std::pair<const char*, const cv::Mat*> rows[] = {{"raw", &o.raw}, {"filtered", &o.filtered}, {"sgbm", &o.sgbm}};
+        int k = 0;
+        for (const auto& [method, m] : rows) {
+            cv::Mat depth(left.size(), CV_16UC1);
+            algo::disparity_to_depth_mm(*m, calib.M1(0, 0), calib.baseline_m(), depth);
+            std::vector<double> err;
+            int n = 0, rel_bad = 0;
+            for (int y = 0; y < gt.rows; ++y)
+                for (int x = 0; x < gt.cols; ++x) {
+                    const int g = gt.at<std::uint16_t>(y, x);
+                    if (g == 0) continue;
+                    ++n;
+                    const int z = depth.at<std::uint16_t>(y, x);
+                    if (z == 0) continue;
+                    err.push_back(std::abs(z - g));
+                    rel_bad += std::abs(z - g) > 0.1 * g;
+                }
+            std::sort(err.begin(), err.end());
+            const double med = err.empty() ? 0 : err[err.size() / 2];
+            const double p90 = err.empty() ? 0 : err[err.size() * 9 / 10];
+            const double dens = 100.0 * static_cast<double>(err.size()) / std::max(n, 1);
+            std::printf("%-5s %-9s %10.0f %10.0f %10.2f %8.1f\n", dir.filename().string().c_str(), method, med, p90,
+                        100.0 * rel_bad / std::max<double>(1.0, static_cast<double>(err.size())), dens);
+            all_med[k].push_back(med);
+            all_dens[k].push_back(dens);
+            ++k;
+        }
+    }
+    const char* names[] = {"raw", "filtered", "sgbm"};
+    for (int k = 0; k < 3; ++k) {
+        if (all_med[k].empty()) continue;
+        std::sort(all_med[k].begin(), all_med[k].end());
+        double dens = 0;
+        for (double d : all_dens[k]) dens += d;
+        std::printf("dev overall %-9s median of scene medians %.0f mm, mean density %.1f %%\n", names[k],
+                    all_med[k][all_med[k].size() / 2], dens / static_cast<double>(all_dens[k].size()));
+    }
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
     cv::setNumThreads(0);
     if (argc < 2) {
-        std::fprintf(stderr, "usage: roomsense_stereo_eval MIDDLEBURY_DIR [options]\n");
+        std::fprintf(stderr, "usage: roomsense_stereo_eval DATA_DIR [--set KEY=VALUE ...]\n");
         return 2;
     }
-    HysteresisConfig hc;
-    StereoMatcherConfig mc;
-    for (int i = 2; i + 1 < argc; i += 2) {
-        const std::string k = argv[i];
-        const double v = std::atof(argv[i + 1]);
-        if (k == "--macro-threshold") hc.macro_threshold = v;
-        else if (k == "--core-threshold") hc.core_threshold = v;
-        else if (k == "--limit") hc.neighbour_limit_px = v;
-        else if (k == "--region") hc.min_region_fraction = v;
-        else if (k == "--reconstruct") hc.reconstruct = v != 0;
-        else if (k == "--block") mc.block_size = static_cast<int>(v);
-        else if (k == "--uniqueness") mc.uniqueness_ratio = static_cast<int>(v);
-        else if (k == "--lr") mc.left_right_max_diff_px = v;
-        else if (k == "--guard") mc.discontinuity_guard_px = static_cast<int>(v);
-        else if (k == "--reach") mc.discontinuity_reach_px = static_cast<int>(v);
+    try {
+        app::ConfigStore store;
+        for (int i = 2; i + 1 < argc; i += 2)
+            if (std::string(argv[i]) == "--set") store.apply_set(argv[i + 1]);
+        const app::Config cfg = store.typed();
+        const fs::path data(argv[1]);
+        if (fs::is_directory(data / "middlebury")) middlebury(cfg, data / "middlebury");
+        if (fs::is_directory(data / "dev")) dev(cfg, data / "dev");
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "roomsense_stereo_eval: %s\n", e.what());
+        return 2;
     }
-    for (const char* name : {"tsukuba", "venus", "teddy", "cones"}) {
-        const std::string dir = std::string(argv[1]) + "/" + name + "/";
-        const cv::Mat left = cv::imread(dir + "left.png", cv::IMREAD_GRAYSCALE), right = cv::imread(dir + "right.png", cv::IMREAD_GRAYSCALE);
-        const cv::Mat gt = cv::imread(dir + "gt_disparity.png", cv::IMREAD_UNCHANGED), mask = cv::imread(dir + "mask_nonocc.png", cv::IMREAD_GRAYSCALE);
-        Arena arena(64 << 20, "eval");
-        StereoMatcher ours(mc, left.size(), arena);
-        StereoMatcherConfig sc = mc;
-        sc.algorithm = "sgbm";
-        sc.block_size = 3;
-        sc.uniqueness_ratio = 10;
-        sc.left_right_check = false;
-        sc.discontinuity_guard_px = 0;
-        StereoMatcher sgbm(sc, left.size(), arena);
-        HysteresisFilter filter(hc, left.size(), arena);
-        cv::Mat disp(left.size(), CV_16SC1), conf(left.size(), CV_8UC1), filtered(left.size(), CV_16SC1), sg(left.size(), CV_16SC1), sconf(left.size(), CV_8UC1);
-        ours.compute(left, right, disp, conf);
-        const auto st = filter.run(disp, conf, filtered);
-        sgbm.compute(left, right, sg, sconf);
-        const Score r = score(disp, gt, mask), f = score(filtered, gt, mask), s = score(sg, gt, mask);
-        std::printf("%-8s raw bad2 %5.2f%% dens %5.1f%% | filtered bad1 %5.2f bad2 %5.2f%% dens %5.1f%% (it %d, noise %d..%d, restored %d) | SGBM bad1 %5.2f bad2 %5.2f%% dens %5.1f%% | dens ratio %.2f %s\n",
-                    name, r.bad2_kept, r.density, f.bad1_kept, f.bad2_kept, f.density, st.iterations, st.noise_first, st.noise_last, st.restored_pixels, s.bad1_kept, s.bad2_kept, s.density,
-                    f.density / s.density, f.bad2_kept <= s.bad2_kept && f.density >= 0.5 * s.density ? "OK" : "short");
-    }
+    return 0;
 }

@@ -1,0 +1,14 @@
+// The algo/ stages' configurations from the app config (one place, shared by the pipeline, the
+// bench and the evaluation tools).
+#pragma once
+
+#include "algo/hysteresis_filter.hpp"
+#include "algo/stereo_matcher.hpp"
+#include "app/config.hpp"
+
+namespace roomsense::app {
+
+algo::StereoMatcherConfig matcher_config(const Config& cfg);
+algo::HysteresisConfig filter_config(const Config& cfg);
+
+}  // namespace roomsense::app

@@ -1,0 +1,224 @@
+// The depth stages: our block matcher against OpenCV's and against known geometry, the hysteresis
+// filter on planted outliers, and the target of issue 4 on the Middlebury pairs.
+#include "algo/arena.hpp"
+#include "algo/block_matcher.hpp"
+#include "algo/disparity_filters.hpp"
+#include "algo/hysteresis_filter.hpp"
+#include "algo/stereo_matcher.hpp"
+#include "app/config.hpp"
+#include "app/stage_configs.hpp"
+#include "tests/support/synthetic_capture.hpp"
+#include "tests/support/test_support.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <random>
+
+using roomsense::algo::Arena;
+using roomsense::testing::data_dir;
+
+namespace {
+
+const roomsense::app::Config& defaults() {
+    static const roomsense::app::Config cfg = roomsense::app::ConfigStore().typed();
+    return cfg;
+}
+
+struct Score {
+    double bad2 = 0, density = 0;  // among kept pixels; share of the mask with a disparity
+};
+
+Score score(const cv::Mat& disp, const cv::Mat& gt, const cv::Mat& mask) {
+    int n = 0, kept = 0, bad = 0;
+    for (int y = 0; y < gt.rows; ++y)
+        for (int x = 0; x < gt.cols; ++x) {
+            if (mask.at<std::uint8_t>(y, x) != 255 || gt.at<std::uint16_t>(y, x) == 0) continue;
+            ++n;
+            const int d = disp.at<std::int16_t>(y, x);
+            if (d <= 0) continue;
+            ++kept;
+            bad += std::abs(d - gt.at<std::uint16_t>(y, x)) > 32;
+        }
+    return {100.0 * bad / std::max(kept, 1), 100.0 * kept / std::max(n, 1)};
+}
+
+}  // namespace
+
+TEST(StereoTarget, FilteredDepthBeatsSgbmWhereItKeepsAPixel) {
+    // Issue 4: where the filter keeps a pixel it is more accurate than StereoSGBM where SGBM keeps one
+    // (bad-2 among kept pixels), keeping at least half as many pixels as SGBM.
+    REQUIRE_SHARED_DATA();
+    for (const char* name : {"tsukuba", "venus", "teddy", "cones"}) {
+        const auto dir = data_dir() / "middlebury" / name;
+        const cv::Mat left = cv::imread((dir / "left.png").string(), cv::IMREAD_GRAYSCALE);
+        const cv::Mat right = cv::imread((dir / "right.png").string(), cv::IMREAD_GRAYSCALE);
+        const cv::Mat gt = cv::imread((dir / "gt_disparity.png").string(), cv::IMREAD_UNCHANGED);
+        const cv::Mat mask = cv::imread((dir / "mask_nonocc.png").string(), cv::IMREAD_GRAYSCALE);
+        ASSERT_FALSE(left.empty() || gt.empty() || mask.empty()) << name;
+        Arena arena(128u << 20, "test");
+        roomsense::algo::StereoMatcher ours(roomsense::app::matcher_config(defaults()), left.size(), arena);
+        roomsense::algo::HysteresisFilter filter(roomsense::app::filter_config(defaults()), left.size(), arena);
+        cv::Mat disp(left.size(), CV_16SC1), conf(left.size(), CV_8UC1), filtered(left.size(), CV_16SC1), sgbm;
+        ours.compute(left, right, disp, conf);
+        filter.run(disp, conf, filtered);
+        // The peer as OpenCV's stereo_match sample configures it.
+        cv::StereoSGBM::create(0, defaults().stereo.num_disparities, 3, 72, 288, 1, 63, 10, 100, 32,
+                               cv::StereoSGBM::MODE_SGBM_3WAY)
+            ->compute(left, right, sgbm);
+        const Score f = score(filtered, gt, mask), s = score(sgbm, gt, mask);
+        std::printf("[ measured ] %-8s filtered bad2 %.2f %% density %.1f %% | SGBM bad2 %.2f %% density %.1f %%\n", name,
+                    f.bad2, f.density, s.bad2, s.density);
+        EXPECT_LE(f.bad2, s.bad2) << name;
+        EXPECT_GE(f.density, 0.5 * s.density) << name;
+    }
+}
+
+TEST(BlockMatcher, RecoversTheDisparityOfAKnownWall) {
+    // A textured slanted wall seen by a rectified rig: disparity = fx * B / Z, known per pixel.
+    roomsense::testing::SyntheticRig rig;
+    rig.colour = false;
+    cv::Mat left, right, depth;
+    roomsense::testing::render_view(rig, false, 0, left, &depth);
+    roomsense::testing::render_view(rig, true, 0, right, nullptr);
+    Arena arena(64u << 20, "test");
+    roomsense::algo::StereoMatcher matcher(roomsense::app::matcher_config(defaults()), left.size(), arena);
+    cv::Mat disp(left.size(), CV_16SC1), conf(left.size(), CV_8UC1);
+    matcher.compute(left, right, disp, conf);
+    std::vector<double> err;
+    int valid = 0;
+    for (int y = 0; y < left.rows; ++y)
+        for (int x = 0; x < left.cols; ++x) {
+            const int d = disp.at<std::int16_t>(y, x);
+            if (d <= 0) continue;
+            ++valid;
+            const double truth = rig.fx * rig.baseline_m / (depth.at<std::uint16_t>(y, x) / 1000.0);
+            err.push_back(std::abs(d / 16.0 - truth));
+        }
+    ASSERT_GT(valid, static_cast<int>(left.total() / 2)) << "a fully textured wall should match almost everywhere";
+    std::nth_element(err.begin(), err.begin() + static_cast<std::ptrdiff_t>(err.size() / 2), err.end());
+    EXPECT_LT(err[err.size() / 2], 0.15) << "median disparity error (px)";
+    const double gross = static_cast<double>(std::count_if(err.begin(), err.end(), [](double e) { return e > 1.0; }));
+    EXPECT_LT(gross / static_cast<double>(err.size()), 0.01);
+    // Confidence is 0 exactly where there is no disparity.
+    for (int y = 0; y < left.rows; ++y)
+        for (int x = 0; x < left.cols; ++x)
+            ASSERT_EQ(disp.at<std::int16_t>(y, x) > 0, conf.at<std::uint8_t>(y, x) > 0);
+}
+
+TEST(BlockMatcher, AgreesWithOpenCvStereoBmOnRealPairs) {
+    // The same recipe as cv::StereoBM: where both find a disparity they agree to within a pixel.
+    REQUIRE_SHARED_DATA();
+    const auto dir = data_dir() / "middlebury" / "cones";
+    const cv::Mat left = cv::imread((dir / "left.png").string(), cv::IMREAD_GRAYSCALE);
+    const cv::Mat right = cv::imread((dir / "right.png").string(), cv::IMREAD_GRAYSCALE);
+    Arena arena(64u << 20, "test");
+    roomsense::algo::BlockMatcherConfig cfg;
+    roomsense::algo::BlockMatcher ours(cfg, left.size(), arena);
+    cv::Mat disp(left.size(), CV_16SC1), right_disp(left.size(), CV_16SC1), tex(left.size(), CV_16UC1), ref;
+    ours.compute(left, right, disp, right_disp, tex);
+    auto bm = cv::StereoBM::create(cfg.num_disparities, cfg.block_size);
+    bm->setUniquenessRatio(cfg.uniqueness_ratio);
+    bm->setTextureThreshold(cfg.texture_threshold);
+    bm->setPreFilterType(cv::StereoBM::PREFILTER_XSOBEL);
+    bm->setPreFilterCap(cfg.prefilter_cap);
+    bm->setSpeckleWindowSize(0);
+    bm->compute(left, right, ref);
+    int both = 0, agree = 0;
+    for (int y = 0; y < left.rows; ++y)
+        for (int x = 0; x < left.cols; ++x) {
+            const int a = disp.at<std::int16_t>(y, x), b = ref.at<std::int16_t>(y, x);
+            if (a <= 0 || b <= 0) continue;
+            ++both;
+            agree += std::abs(a - b) <= 16;
+        }
+    ASSERT_GT(both, static_cast<int>(left.total() / 2));
+    EXPECT_GT(static_cast<double>(agree) / both, 0.97);
+}
+
+TEST(HysteresisFilter, RemovesPlantedOutliersAndKeepsTheSurface) {
+    // A smooth slanted disparity surface, 70 % dense, with 2 % of its pixels replaced by outliers.
+    const cv::Size size(320, 240);
+    cv::Mat disp(size, CV_16SC1, cv::Scalar(0)), conf(size, CV_8UC1, cv::Scalar(0));
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(0, 1);
+    cv::Mat is_outlier(size, CV_8UC1, cv::Scalar(0));
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+            if (u(rng) > 0.7) continue;
+            double d = 8.0 + 0.03 * x + 0.01 * y;
+            if (u(rng) < 0.02) {
+                d += u(rng) < 0.5 ? -5 - 10 * u(rng) : 5 + 10 * u(rng);
+                d = std::max(d, 1.0);
+                is_outlier.at<std::uint8_t>(y, x) = 1;
+            }
+            disp.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(d * 16));
+            conf.at<std::uint8_t>(y, x) = 200;
+        }
+    Arena arena(64u << 20, "test");
+    roomsense::algo::HysteresisFilter filter(roomsense::app::filter_config(defaults()), size, arena);
+    cv::Mat out(size, CV_16SC1);
+    const auto stats = filter.run(disp, conf, out);
+    int outliers = 0, outliers_kept = 0, inliers = 0, inliers_kept = 0;
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+            if (disp.at<std::int16_t>(y, x) <= 0) continue;
+            const bool kept = out.at<std::int16_t>(y, x) > 0;
+            if (is_outlier.at<std::uint8_t>(y, x)) {
+                ++outliers;
+                outliers_kept += kept;
+            } else {
+                ++inliers;
+                inliers_kept += kept;
+            }
+        }
+    EXPECT_LT(outliers_kept, outliers / 10) << "outliers kept: " << outliers_kept << " of " << outliers;
+    EXPECT_GT(inliers_kept, inliers * 95 / 100) << "inliers kept: " << inliers_kept << " of " << inliers;
+    EXPECT_GE(stats.iterations, 1);
+    EXPECT_EQ(stats.kept_pixels, outliers_kept + inliers_kept);
+    // Kept pixels keep their values.
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x)
+            if (out.at<std::int16_t>(y, x) > 0) {
+                ASSERT_EQ(out.at<std::int16_t>(y, x), disp.at<std::int16_t>(y, x));
+            }
+}
+
+TEST(HysteresisFilter, BlockSizesFollowTheSeed) {
+    Arena arena(64u << 20, "test");
+    roomsense::algo::HysteresisFilter f640(roomsense::algo::HysteresisConfig{}, {640, 480}, arena);
+    EXPECT_EQ(f640.core_block_px(), 8);   // round(sqrt(640 / 10))
+    EXPECT_EQ(f640.macro_block_px(), 64);  // 640 / 10
+    roomsense::algo::HysteresisFilter f500(roomsense::algo::HysteresisConfig{}, {500, 400}, arena);
+    EXPECT_EQ(f500.core_block_px(), 7);   // the seed's typical 7 x 7 and 50 x 50
+    EXPECT_EQ(f500.macro_block_px(), 50);
+}
+
+TEST(DisparityFilters, ModeAndMedianRemoveAnIsolatedSpike) {
+    cv::Mat disp(20, 20, CV_16SC1, cv::Scalar(160)), out(20, 20, CV_16SC1);
+    disp.at<std::int16_t>(10, 10) = 640;
+    roomsense::algo::median_filter(disp, out, 5);
+    EXPECT_EQ(out.at<std::int16_t>(10, 10), 160);
+    roomsense::algo::mode_filter(disp, out, 5, 6);
+    EXPECT_EQ(out.at<std::int16_t>(10, 10), 160);
+    disp.at<std::int16_t>(5, 5) = 0;
+    roomsense::algo::median_filter(disp, out, 5);
+    EXPECT_EQ(out.at<std::int16_t>(5, 5), 0) << "invalid stays invalid";
+}
+
+TEST(Depth, DisparityToMillimetres) {
+    cv::Mat disp(1, 4, CV_16SC1), depth(1, 4, CV_16UC1);
+    disp.at<std::int16_t>(0, 0) = 16 * 20;  // 20 px
+    disp.at<std::int16_t>(0, 1) = 0;
+    disp.at<std::int16_t>(0, 2) = -16;
+    disp.at<std::int16_t>(0, 3) = 1;  // 1/16 px: beyond 65.535 m
+    roomsense::algo::disparity_to_depth_mm(disp, 400.0, 0.1, depth);
+    EXPECT_EQ(depth.at<std::uint16_t>(0, 0), 2000);  // 400 * 0.1 / 20 = 2 m
+    EXPECT_EQ(depth.at<std::uint16_t>(0, 1), 0);
+    EXPECT_EQ(depth.at<std::uint16_t>(0, 2), 0);
+    EXPECT_EQ(depth.at<std::uint16_t>(0, 3), 0);
+}
