@@ -18,6 +18,7 @@ set_target_properties(roomsense_make_capture PROPERTIES RUNTIME_OUTPUT_DIRECTORY
 
 add_executable(roomsense_stereo_eval tools/stereo_eval.cpp)
 target_link_libraries(roomsense_stereo_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs roomsense_warnings)
+target_include_directories(roomsense_stereo_eval PRIVATE ${PROJECT_SOURCE_DIR})
 set_target_properties(roomsense_stereo_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 function(roomsense_test name)

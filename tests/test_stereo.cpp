@@ -7,6 +7,7 @@
 #include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
 #include "app/stage_configs.hpp"
+#include "tests/support/disparity_scores.hpp"
 #include "tests/support/synthetic_capture.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -27,24 +28,6 @@ namespace {
 const roomsense::app::Config& defaults() {
     static const roomsense::app::Config cfg = roomsense::app::ConfigStore().typed();
     return cfg;
-}
-
-struct Score {
-    double bad2 = 0, density = 0;  // among kept pixels; share of the mask with a disparity
-};
-
-Score score(const cv::Mat& disp, const cv::Mat& gt, const cv::Mat& mask) {
-    int n = 0, kept = 0, bad = 0;
-    for (int y = 0; y < gt.rows; ++y)
-        for (int x = 0; x < gt.cols; ++x) {
-            if (mask.at<std::uint8_t>(y, x) != 255 || gt.at<std::uint16_t>(y, x) == 0) continue;
-            ++n;
-            const int d = disp.at<std::int16_t>(y, x);
-            if (d <= 0) continue;
-            ++kept;
-            bad += std::abs(d - gt.at<std::uint16_t>(y, x)) > 32;
-        }
-    return {100.0 * bad / std::max(kept, 1), 100.0 * kept / std::max(n, 1)};
 }
 
 }  // namespace
@@ -70,7 +53,8 @@ TEST(StereoTarget, FilteredDepthBeatsSgbmWhereItKeepsAPixel) {
         cv::StereoSGBM::create(0, defaults().stereo.num_disparities, 3, 72, 288, 1, 63, 10, 100, 32,
                                cv::StereoSGBM::MODE_SGBM_3WAY)
             ->compute(left, right, sgbm);
-        const Score f = score(filtered, gt, mask), s = score(sgbm, gt, mask);
+        const auto f = roomsense::testing::score_disparity(filtered, gt, mask);
+        const auto s = roomsense::testing::score_disparity(sgbm, gt, mask);
         std::printf("[ measured ] %-8s filtered bad2 %.2f %% density %.1f %% | SGBM bad2 %.2f %% density %.1f %%\n", name,
                     f.bad2, f.density, s.bad2, s.density);
         EXPECT_LE(f.bad2, s.bad2) << name;

@@ -10,6 +10,7 @@
 #include "app/config.hpp"
 #include "app/stage_configs.hpp"
 #include "hal/calibration.hpp"
+#include "tests/support/disparity_scores.hpp"
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -26,31 +27,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Rates {
-    double bad1 = 0, bad2 = 0;  // among kept pixels, %
-    double bad2_all = 0;        // invalid counted as bad, %
-    double density = 0;         // kept share of the mask, %
-};
+using Rates = roomsense::testing::DisparityScore;
 
 Rates rates(const cv::Mat& disp, const cv::Mat& gt, const cv::Mat& mask) {
-    int n = 0, kept = 0, bad1 = 0, bad2 = 0;
-    for (int y = 0; y < gt.rows; ++y)
-        for (int x = 0; x < gt.cols; ++x) {
-            if (mask.at<std::uint8_t>(y, x) != 255 || gt.at<std::uint16_t>(y, x) == 0) continue;
-            ++n;
-            const int d = disp.at<std::int16_t>(y, x);
-            if (d <= 0) continue;
-            ++kept;
-            const double e = std::abs(d / 16.0 - gt.at<std::uint16_t>(y, x) / 16.0);
-            bad1 += e > 1;
-            bad2 += e > 2;
-        }
-    Rates r;
-    r.bad1 = 100.0 * bad1 / std::max(kept, 1);
-    r.bad2 = 100.0 * bad2 / std::max(kept, 1);
-    r.bad2_all = 100.0 * (bad2 + (n - kept)) / std::max(n, 1);
-    r.density = 100.0 * kept / std::max(n, 1);
-    return r;
+    return roomsense::testing::score_disparity(disp, gt, mask);
 }
 
 struct Outputs {
