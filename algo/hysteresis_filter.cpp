@@ -140,10 +140,21 @@ int HysteresisFilter::reconstruct(const cv::Mat& original, cv::Mat& marker) {
     const int limit = static_cast<int>(std::lround(cfg_.neighbour_limit_px * kScale));
     const int W = size_.width, H = size_.height;
     int head = 0, tail = 0;
+    // Seeds: marker pixels next to a pixel the original has and the marker lacks (the only places
+    // the reconstruction can grow from).
     for (int y = 0; y < H; ++y) {
         const auto* m = marker.ptr<std::int16_t>(y);
-        for (int x = 0; x < W; ++x)
-            if (m[x] > 0) queue_[tail++] = y * W + x;
+        const auto* o = original.ptr<std::int16_t>(y);
+        const auto* mu = y > 0 ? marker.ptr<std::int16_t>(y - 1) : nullptr;
+        const auto* ou = y > 0 ? original.ptr<std::int16_t>(y - 1) : nullptr;
+        const auto* md = y + 1 < H ? marker.ptr<std::int16_t>(y + 1) : nullptr;
+        const auto* od = y + 1 < H ? original.ptr<std::int16_t>(y + 1) : nullptr;
+        for (int x = 0; x < W; ++x) {
+            if (m[x] <= 0) continue;
+            const bool grow = (x > 0 && o[x - 1] > 0 && m[x - 1] <= 0) || (x + 1 < W && o[x + 1] > 0 && m[x + 1] <= 0) ||
+                              (mu != nullptr && ou[x] > 0 && mu[x] <= 0) || (md != nullptr && od[x] > 0 && md[x] <= 0);
+            if (grow) queue_[tail++] = y * W + x;
+        }
     }
     int restored = 0;
     while (head < tail) {
