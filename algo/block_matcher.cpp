@@ -52,7 +52,7 @@ void BlockMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::Mat& d
     const int D = cfg_.num_disparities, r = cfg_.block_size / 2, W = size_.width, H = size_.height;
     const int cap = cfg_.prefilter_cap;
     const auto outside = static_cast<std::int16_t>(2 * cap);  // a right pixel left of the image: worst difference
-    const double window = static_cast<double>(cfg_.block_size) * cfg_.block_size;
+    const float texture_scale = 16.0f / static_cast<float>(cfg_.block_size * cfg_.block_size);  // mean, x16
     for (int y = 0; y < H; ++y) {  // (cv::Mat::setTo takes heap memory)
         std::fill(disparity.ptr<std::int16_t>(y), disparity.ptr<std::int16_t>(y) + W, std::int16_t{0});
         std::fill(right_disparity.ptr<std::int16_t>(y), right_disparity.ptr<std::int16_t>(y) + W, std::int16_t{0});
@@ -141,7 +141,7 @@ void BlockMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::Mat& d
         for (int x = 0; x < 2 * r + 1; ++x) tex += texture_column_[x];
         for (int x = r; x < W - r; ++x) {
             if (x > r) tex += texture_column_[x + r] - texture_column_[x - r - 1];
-            tex_out[x] = static_cast<std::uint16_t>(std::min(65535.0, 16.0 * tex / window));
+            tex_out[x] = static_cast<std::uint16_t>(std::min(65535.0f, static_cast<float>(tex) * texture_scale));
             // Only where the whole search range lies inside the right image (as StereoBM does).
             if (x < D - 1 + r || tex < cfg_.texture_threshold) continue;
             const std::int16_t* c = cost_ + static_cast<std::ptrdiff_t>(x) * D;
@@ -160,14 +160,14 @@ void BlockMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::Mat& d
             int near = 0;
             for (int d = std::max(best_d - 1, 0); d <= std::min(best_d + 1, D - 1); ++d) near += c[d] < bar;
             if (near != under || best_d == 0) continue;
-            double sub = best_d;
+            float sub = static_cast<float>(best_d);
             if (best_d < D - 1) {
                 // Parabola through the winner and its neighbours.
-                const double p = c[best_d - 1], n = c[best_d + 1];
-                const double denom = p + n - 2.0 * best;
-                if (denom > 0) sub += (p - n) / (2.0 * denom);
+                const float p = c[best_d - 1], n = c[best_d + 1];
+                const float denom = p + n - 2.0f * best;
+                if (denom > 0) sub += (p - n) / (2.0f * denom);
             }
-            out[x] = static_cast<std::int16_t>(std::lround(std::max(sub, 0.0) * 16.0));
+            out[x] = static_cast<std::int16_t>(std::max(sub, 0.0f) * 16.0f + 0.5f);
         }
     }
 }

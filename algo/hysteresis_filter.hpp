@@ -22,7 +22,7 @@ struct HysteresisConfig {
     double neighbour_limit_px = 1.0;  // neighbours differ by at most this (seed: 300 of the 16-bit depth range)
     double min_region_fraction = 0.02;  // significant neighbourhood: this share of a macro block
     int high_confidence = 128;    // confidence (0..255) of pixels that make the statistics
-    int max_iterations = 3;
+    int max_iterations = 2;
     double convergence_fraction = 0.001;  // stop when fewer pixels than this share become noise
     bool reconstruct = true;      // step 8
 };

@@ -157,8 +157,9 @@ const ConfigKey kSchema[] = {
     {"filter.high_confidence", KeyType::Integer, "128", 0, 255, 0, "", "",
      "Confidence from which a pixel counts in the block statistics (sigma).",
      [](Config& c, const ConfigValue& v) { c.filter.high_confidence = static_cast<int>(v.number); }},
-    {"filter.max_iterations", KeyType::Integer, "3", 1, 100, 0, "", "",
-     "Most passes of the filter (passes after the third remove under 0.1 % of the pixels; each costs ~3 ms at 640x480).",
+    {"filter.max_iterations", KeyType::Integer, "2", 1, 100, 0, "", "",
+     "Most passes of the filter (seed 000 iterates until few pixels change; on Middlebury a third pass changes "
+     "no figure and costs ~3 ms at 640x480).",
      [](Config& c, const ConfigValue& v) { c.filter.max_iterations = static_cast<int>(v.number); }},
     {"filter.convergence_fraction", KeyType::Real, "0.001", 0, 1, 0, "", "",
      "The passes stop when fewer than this share of the pixels become noise in one (seed 000, step 7).",

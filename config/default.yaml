@@ -149,9 +149,9 @@ filter:
   # Confidence from which a pixel counts in the block statistics (sigma).
   # an integer in 0..255; default: 128
   high_confidence: 128
-  # Most passes of the filter (passes after the third remove under 0.1 % of the pixels; each costs ~3 ms at 640x480).
-  # an integer in 1..100; default: 3
-  max_iterations: 3
+  # Most passes of the filter (seed 000 iterates until few pixels change; on Middlebury a third pass changes no figure and costs ~3 ms at 640x480).
+  # an integer in 1..100; default: 2
+  max_iterations: 2
   # The passes stop when fewer than this share of the pixels become noise in one (seed 000, step 7).
   # a number in 0..1; default: 0.001
   convergence_fraction: 0.001
