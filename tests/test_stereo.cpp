@@ -122,6 +122,8 @@ TEST(BlockMatcher, AgreesWithOpenCvStereoBmOnRealPairs) {
         }
     ASSERT_GT(both, static_cast<int>(left.total() / 2));
     EXPECT_GT(static_cast<double>(agree) / both, 0.97);
+    std::printf("[ measured ] cones: ours and cv::StereoBM within 1 px on %.2f %% of %d pixels both match\n",
+                100.0 * agree / both, both);
 }
 
 TEST(HysteresisFilter, RemovesPlantedOutliersAndKeepsTheSurface) {
