@@ -12,7 +12,6 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(ROOMSENSE_WERROR "Treat compiler warnings as errors" ON)
 option(ROOMSENSE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ROOMSENSE_BUILD_TESTS "Build the unit, replay and allocation tests" ON)
-option(ROOMSENSE_BUILD_BENCH "Build the Google Benchmark based 'roomsense bench'" ON)
 # Counting heap allocations replaces malloc & co. with counting wrappers around glibc's allocator.
 # Sanitizers bring their own allocator, so the counter is off in sanitizer builds.
 if(ROOMSENSE_SANITIZE)
@@ -38,9 +37,8 @@ pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
 if(ROOMSENSE_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()
-if(ROOMSENSE_BUILD_BENCH)
-  find_package(benchmark REQUIRED)
-endif()
+# Google Benchmark drives 'roomsense bench', part of the product's command line.
+find_package(benchmark REQUIRED)
 
 # ---- common compile settings, as an interface target every roomsense target links ----
 add_library(roomsense_warnings INTERFACE)
