@@ -31,7 +31,12 @@ std::optional<cv::Mat> node_matrix(const cv::FileNode& node) {
     cv::Mat m;
     if (node.isMap()) {
         if (!node["dt"].empty()) {
-            node >> m;
+            try {
+                node >> m;  // throws on a malformed !!opencv-matrix (missing data, wrong count, ...)
+            } catch (const cv::Exception&) {
+                return std::nullopt;
+            }
+            if (m.empty()) return std::nullopt;
             m.convertTo(m, CV_64F);
             return m;
         }
@@ -516,8 +521,28 @@ void validate_calibration(const StereoCalibration& c, const CalibrationOptions& 
     fail_on(c, problems);
 }
 
+namespace {
+StereoCalibration read_any(const std::vector<std::string>& paths);
+StereoCalibration finish(StereoCalibration c, const CalibrationOptions& options);
+}  // namespace
+
 StereoCalibration read_calibration(const std::vector<std::string>& paths, const CalibrationOptions& options) {
     if (paths.empty() || paths.size() > 2) throw CalibrationError("calibration: give one or two files");
+    StereoCalibration c;
+    try {
+        c = read_any(paths);
+    } catch (const cv::Exception& e) {
+        // Anything OpenCV's reader still objects to (a malformed node deep in the file).
+        std::string what = e.err.empty() ? std::string("unreadable") : e.err;
+        fail(paths.size() == 1 ? paths[0] : paths[0] + " + " + paths[1], "malformed file (" + what + ")");
+    } catch (const YAML::Exception& e) {
+        fail(paths.size() == 1 ? paths[0] : paths[0] + " + " + paths[1], std::string("malformed YAML (") + e.what() + ")");
+    }
+    return finish(std::move(c), options);
+}
+
+namespace {
+StereoCalibration read_any(const std::vector<std::string>& paths) {
     for (const auto& p : paths) {
         std::error_code ec;
         if (!std::filesystem::is_regular_file(p, ec)) fail(p, "no such file");
@@ -543,6 +568,10 @@ StereoCalibration read_calibration(const std::vector<std::string>& paths, const 
                               "T_BS + intrinsics (ASL sensor.yaml), LEFT.K/RIGHT.K (ORB-SLAM2) or ROS camera_info");
         }
     }
+    return c;
+}
+
+StereoCalibration finish(StereoCalibration c, const CalibrationOptions& options) {
     // Consistency is checked in the file's own units, so messages quote the file's numbers; then T
     // (and P2, Q with it) is scaled to metres and the baseline checked for plausibility.
     std::vector<std::string> problems = consistency_problems(c);
@@ -560,6 +589,7 @@ StereoCalibration read_calibration(const std::vector<std::string>& paths, const 
     fail_on(c, problems);
     return c;
 }
+}  // namespace
 
 void check_image_size(StereoCalibration& calib, cv::Size frame_size, const std::string& frame_description) {
     if (calib.image_size.width == 0 && calib.image_size.height == 0) {

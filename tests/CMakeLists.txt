@@ -36,6 +36,7 @@ roomsense_test(roomsense_unit_tests
   test_png_reader.cpp
   test_rectifier.cpp
   test_replay.cpp
+  test_robustness.cpp
   test_sim.cpp
   test_stereo.cpp
   test_telemetry.cpp)
