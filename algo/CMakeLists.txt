@@ -2,6 +2,7 @@
 add_library(roomsense_algo STATIC
   arena.cpp
   block_matcher.cpp
+  diffusion.cpp
   disparity_filters.cpp
   hysteresis_filter.cpp
   rectifier.cpp

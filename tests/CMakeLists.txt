@@ -33,6 +33,7 @@ endfunction()
 roomsense_test(roomsense_unit_tests
   test_calibration.cpp
   test_config.cpp
+  test_diffusion.cpp
   test_png_reader.cpp
   test_rectifier.cpp
   test_replay.cpp

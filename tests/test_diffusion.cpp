@@ -1,0 +1,180 @@
+// Piecewise isotropic diffusion (seed 000) against answers known in advance and a direct sparse solve.
+#include "algo/arena.hpp"
+#include "algo/diffusion.hpp"
+
+#include <Eigen/Sparse>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <vector>
+
+using roomsense::algo::Arena;
+using roomsense::algo::Diffusion;
+using roomsense::algo::DiffusionConfig;
+
+namespace {
+
+double plane(int x, int y) { return 10.0 + 0.05 * x + 0.02 * y; }
+
+// Sparse samples of `truth` at `density`, plus a block hole.
+cv::Mat sample(const cv::Mat& truth, double density, cv::Rect hole, std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0, 1);
+    cv::Mat s(truth.size(), CV_32FC1, cv::Scalar(0));
+    for (int y = 0; y < truth.rows; ++y)
+        for (int x = 0; x < truth.cols; ++x)
+            if (u(rng) < density && !hole.contains({x, y})) s.at<float>(y, x) = truth.at<float>(y, x);
+    return s;
+}
+
+cv::Mat plane_image(cv::Size size) {
+    cv::Mat t(size, CV_32FC1);
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) t.at<float>(y, x) = static_cast<float>(plane(x, y));
+    return t;
+}
+
+}  // namespace
+
+TEST(Diffusion, PlaneWithHolesBecomesThePlane) {
+    const cv::Size size(160, 120);
+    const cv::Mat truth = plane_image(size);
+    const cv::Mat sparse = sample(truth, 0.1, cv::Rect(60, 40, 40, 30), 1);
+    const cv::Mat regions(size, CV_16UC1, cv::Scalar(1));
+    Arena arena(32u << 20, "test");
+    Diffusion diffusion(DiffusionConfig{}, size, arena);
+    cv::Mat dense(size, CV_32FC1);
+    const auto stats = diffusion.run(sparse, regions, dense);
+    EXPECT_EQ(stats.solved_pixels, size.area());
+    std::vector<double> err;
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) err.push_back(std::abs(dense.at<float>(y, x) - truth.at<float>(y, x)));
+    std::sort(err.begin(), err.end());
+    EXPECT_LT(err[err.size() / 2], 0.05) << "median error (px)";
+    EXPECT_LT(err.back(), 0.6) << "max error (px)";
+    EXPECT_LE(stats.max_residual_px, 0.05);
+}
+
+TEST(Diffusion, RegionsSeparatedByTheMaskNeverMix) {
+    // A depth step along a region border: each side diffuses its own value only.
+    const cv::Size size(120, 80);
+    cv::Mat truth(size, CV_32FC1), regions(size, CV_16UC1);
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+            const bool left = x < 50;
+            truth.at<float>(y, x) = left ? 10.0f : 30.0f;
+            regions.at<std::uint16_t>(y, x) = left ? 1 : 2;
+        }
+    const cv::Mat sparse = sample(truth, 0.05, cv::Rect(), 2);
+    Arena arena(32u << 20, "test");
+    Diffusion diffusion(DiffusionConfig{}, size, arena);
+    cv::Mat dense(size, CV_32FC1);
+    diffusion.run(sparse, regions, dense);
+    double worst = 0;
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) worst = std::max(worst, static_cast<double>(std::abs(dense.at<float>(y, x) - truth.at<float>(y, x))));
+    EXPECT_LT(worst, 0.02) << "the step must survive exactly at the border";
+}
+
+TEST(Diffusion, RegionWithoutAKnownPixelGetsNoEstimate) {
+    const cv::Size size(40, 30);
+    cv::Mat regions(size, CV_16UC1, cv::Scalar(1)), sparse(size, CV_32FC1, cv::Scalar(0));
+    regions(cv::Rect(20, 0, 20, 30)).setTo(2);
+    sparse.at<float>(5, 5) = 12.0f;
+    Arena arena(8u << 20, "test");
+    DiffusionConfig cfg;
+    cfg.abs_err_tol_px = 1e-6;  // to convergence: a single source makes the whole region its value
+    cfg.eps_tol_px = 1e-7;
+    cfg.max_iterations = 5000;
+    Diffusion diffusion(cfg, size, arena);
+    cv::Mat dense(size, CV_32FC1);
+    const auto stats = diffusion.run(sparse, regions, dense);
+    EXPECT_EQ(stats.solved_pixels, 20 * 30);
+    EXPECT_FLOAT_EQ(dense.at<float>(10, 30), 0.0f);
+    EXPECT_NEAR(dense.at<float>(25, 15), 12.0f, 1e-3);
+}
+
+TEST(Diffusion, EqualsADirectSparseSolveOfTheSameSystem) {
+    // The same steady state solved by Eigen's sparse LDLT: the iterative answer is within the tolerance.
+    const cv::Size size(64, 48);
+    cv::Mat truth(size, CV_32FC1), regions(size, CV_16UC1);
+    std::mt19937 rng(4);
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+            regions.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(x + y < 60 ? 1 : 2);
+            truth.at<float>(y, x) = static_cast<float>(x + y < 60 ? 5 + 0.1 * x : 20 + 5 * std::sin(0.2 * y));
+        }
+    const cv::Mat sparse = sample(truth, 0.08, cv::Rect(10, 10, 15, 12), 5);
+    Arena arena(16u << 20, "test");
+    DiffusionConfig cfg;
+    cfg.eps_tol_px = 1e-5;
+    cfg.abs_err_tol_px = 1e-5;
+    cfg.max_iterations = 5000;
+    Diffusion diffusion(cfg, size, arena);
+    cv::Mat dense(size, CV_32FC1);
+    diffusion.run(sparse, regions, dense);
+
+    // Unknowns: every pixel without a known value (all are reachable here); known ones are Dirichlet.
+    std::vector<int> index(static_cast<std::size_t>(size.area()), -1);
+    int n = 0;
+    for (int i = 0; i < size.area(); ++i)
+        if (sparse.at<float>(i / size.width, i % size.width) <= 0) index[static_cast<std::size_t>(i)] = n++;
+    std::vector<Eigen::Triplet<double>> t;
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+            const int row = index[static_cast<std::size_t>(y * size.width + x)];
+            if (row < 0) continue;
+            double diag = 0;
+            const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+            for (int k = 0; k < 4; ++k) {
+                if (nx[k] < 0 || ny[k] < 0 || nx[k] >= size.width || ny[k] >= size.height) continue;
+                if (regions.at<std::uint16_t>(ny[k], nx[k]) != regions.at<std::uint16_t>(y, x)) continue;
+                diag += 1;
+                const int col = index[static_cast<std::size_t>(ny[k] * size.width + nx[k])];
+                if (col >= 0) t.emplace_back(row, col, -1.0);
+                else b[row] += sparse.at<float>(ny[k], nx[k]);
+            }
+            t.emplace_back(row, row, diag);
+        }
+    Eigen::SparseMatrix<double> A(n, n);
+    A.setFromTriplets(t.begin(), t.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+    ASSERT_EQ(solver.info(), Eigen::Success);
+    const Eigen::VectorXd u = solver.solve(b);
+    double worst = 0;
+    for (int i = 0; i < size.area(); ++i) {
+        const int row = index[static_cast<std::size_t>(i)];
+        if (row < 0) continue;
+        worst = std::max(worst, std::abs(u[row] - dense.at<float>(i / size.width, i % size.width)));
+    }
+    EXPECT_LT(worst, 1e-3) << "largest difference to the direct solve (px)";
+}
+
+TEST(Diffusion, FilteringModeSmoothsTheKnownValuesToo) {
+    const cv::Size size(100, 80);
+    const cv::Mat truth = plane_image(size);
+    cv::Mat noisy = sample(truth, 0.3, cv::Rect(), 6);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> noise(0, 0.5);
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x)
+            if (noisy.at<float>(y, x) > 0) noisy.at<float>(y, x) += static_cast<float>(noise(rng));
+    const cv::Mat regions(size, CV_16UC1, cv::Scalar(1));
+    Arena arena(16u << 20, "test");
+    DiffusionConfig est, filt;
+    filt.filtering = true;
+    filt.data_weight = 0.5;
+    Diffusion a(est, size, arena), b(filt, size, arena);
+    cv::Mat da(size, CV_32FC1), db(size, CV_32FC1);
+    a.run(noisy, regions, da);
+    b.run(noisy, regions, db);
+    double ea = 0, eb = 0;
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+            ea += std::pow(da.at<float>(y, x) - truth.at<float>(y, x), 2);
+            eb += std::pow(db.at<float>(y, x) - truth.at<float>(y, x), 2);
+        }
+    EXPECT_LT(eb, 0.5 * ea) << "filtering mode must remove much of the noise estimation mode keeps";
+}
