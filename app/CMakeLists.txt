@@ -22,7 +22,7 @@ add_dependencies(roomsense_app roomsense_git_revision)
 target_compile_definitions(roomsense_app PRIVATE ROOMSENSE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(roomsense_app
   PUBLIC roomsense_algo roomsense_hal yaml-cpp benchmark::benchmark
-  PRIVATE roomsense_warnings)
+  PRIVATE opencv_ximgproc roomsense_warnings)
 # Only the headers of libcamera (its version); see version.cpp for why the library is not linked.
 target_include_directories(roomsense_app SYSTEM PRIVATE ${LIBCAMERA_INCLUDE_DIRS})
 

@@ -3,14 +3,18 @@
 #include "app/stage_configs.hpp"
 
 #include "algo/arena.hpp"
+#include "algo/diffusion.hpp"
 #include "algo/hysteresis_filter.hpp"
 #include "algo/remap.hpp"
 #include "algo/stereo_matcher.hpp"
 #include "hal/sim/sim_camera.hpp"
 
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/Sparse>
 #include <benchmark/benchmark.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/edge_filter.hpp>
 
 #include <algorithm>
 #include <cstdio>
@@ -21,11 +25,12 @@
 namespace roomsense::app {
 namespace {
 
-// One benchmark row: stage, size, implementation, per-repetition times.
+// One benchmark row: stage, size, implementation, per-repetition times, and figures of its own.
 struct Row {
     std::string stage, impl;
     cv::Size size;
     std::vector<double> ms;
+    std::string extra;  // JSON members, e.g. "\"residual\": 0.008"
 };
 
 // Collects the time of every repetition (Google Benchmark's per-iteration mean of each one).
@@ -55,6 +60,7 @@ double quantile(std::vector<double> v, double q) {
 // The input of every row: a rendered room from the simulated camera, a rectified grey pair.
 struct BenchInput {
     cv::Mat left, right;
+    cv::Mat regions;  // CV_16UC1: the rendered instances, a perfect 2D segmentation
     double fx = 0, baseline_m = 0;
 };
 
@@ -68,10 +74,17 @@ BenchInput make_input(cv::Size size) {
     o.trajectory = false;
     const hal::sim::SimCamera camera(o);
     cv::Mat l(size, CV_8UC3), r(size, CV_8UC3);
-    camera.render_frame(0, l, r, nullptr);
+    hal::sim::GroundTruth truth;
+    truth.labels.create(size, CV_8UC1);
+    truth.depth_mm.create(size, CV_16UC1);
+    truth.instances.create(size, CV_16UC1);
+    truth.openings.create(size, CV_16SC1);
+    truth.depth_right_mm.create(size, CV_16UC1);
+    camera.render_frame(0, l, r, &truth);
     BenchInput in;
     cv::cvtColor(l, in.left, cv::COLOR_BGR2GRAY);
     cv::cvtColor(r, in.right, cv::COLOR_BGR2GRAY);
+    in.regions = truth.instances.clone();
     in.fx = camera.intrinsics().fx;
     in.baseline_m = o.baseline_m;
     return in;
@@ -87,12 +100,58 @@ struct SizeBench {
     cv::Ptr<cv::StereoSGBM> sgbm;
     cv::Ptr<cv::StereoBM> bm;
     cv::Mat disparity, confidence, filtered, peer, map_xy, map_frac, rectified;
+    std::unique_ptr<algo::Diffusion> diffusion;
+    cv::Mat sparse, dense, mask, fgs_values, fgs_weights;
+    Eigen::SparseMatrix<double> A;
+    Eigen::VectorXd b, x;
+    std::vector<int> unknown_index;
 };
+
+// The steady-state system of the diffusion (estimation mode) over the pixels without a known value,
+// for Eigen's solver: the same equations Diffusion solves.
+void build_system(const cv::Mat& sparse, const cv::Mat& regions, const cv::Mat& active, Eigen::SparseMatrix<double>& A,
+                  Eigen::VectorXd& b, std::vector<int>& index) {
+    const int W = sparse.cols, H = sparse.rows;
+    index.assign(static_cast<std::size_t>(W * H), -1);
+    int n = 0;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+            if (active.at<float>(y, x) > 0 && sparse.at<float>(y, x) <= 0) index[static_cast<std::size_t>(y * W + x)] = n++;
+    std::vector<Eigen::Triplet<double>> t;
+    b = Eigen::VectorXd::Zero(n);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const int row = index[static_cast<std::size_t>(y * W + x)];
+            if (row < 0) continue;
+            double diag = 0;
+            const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+            for (int k = 0; k < 4; ++k) {
+                if (nx[k] < 0 || ny[k] < 0 || nx[k] >= W || ny[k] >= H) continue;
+                const auto r = regions.at<std::uint16_t>(y, x);
+                if (r == 0 || regions.at<std::uint16_t>(ny[k], nx[k]) != r || active.at<float>(ny[k], nx[k]) <= 0) continue;
+                diag += 1;
+                const int col = index[static_cast<std::size_t>(ny[k] * W + nx[k])];
+                if (col >= 0) t.emplace_back(row, col, -1.0);
+                else b[row] += sparse.at<float>(ny[k], nx[k]);
+            }
+            t.emplace_back(row, row, diag);
+        }
+    A.resize(n, n);
+    A.setFromTriplets(t.begin(), t.end());
+}
+
+// The largest residual |A x - b| / diag, in pixels of disparity (the measure Diffusion stops on).
+double max_residual(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd& b, const Eigen::VectorXd& x) {
+    const Eigen::VectorXd r = A * x - b;
+    double worst = 0;
+    for (int i = 0; i < A.rows(); ++i) worst = std::max(worst, std::abs(r[i]) / A.coeff(i, i));
+    return worst;
+}
 
 }  // namespace
 
 const std::vector<std::string>& bench_stages() {
-    static const std::vector<std::string> stages{"rectify", "stereo", "filter", "stereo+filter"};
+    static const std::vector<std::string> stages{"rectify", "stereo", "filter", "stereo+filter", "diffusion"};
     return stages;
 }
 
@@ -101,13 +160,14 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
     const std::vector<std::string> stages = stages_arg.empty() ? bench_stages() : stages_arg;
     for (const auto& s : stages)
         if (std::find(bench_stages().begin(), bench_stages().end(), s) == bench_stages().end())
-            throw std::invalid_argument("bench: unknown stage '" + s + "' (expected rectify, stereo, filter, stereo+filter)");
+            throw std::invalid_argument("bench: unknown stage '" + s +
+                                        "' (expected rectify, stereo, filter, stereo+filter, diffusion)");
     std::map<std::string, Row> rows;
     std::vector<std::string> order;
     std::vector<std::unique_ptr<SizeBench>> keep;
     auto add = [&](const std::string& stage, const std::string& impl, cv::Size size, auto fn) {
         const std::string name = stage + "/" + impl + "/" + std::to_string(size.width) + "x" + std::to_string(size.height);
-        rows[name] = Row{stage, impl, size, {}};
+        rows[name] = Row{stage, impl, size, {}, {}};
         order.push_back(name);
         benchmark::RegisterBenchmark(name.c_str(), fn)
             ->Unit(benchmark::kMillisecond)
@@ -161,6 +221,57 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             add("filter", "ours", size, [sb](benchmark::State& st) {
                 for (auto _ : st) sb->filter->run(sb->disparity, sb->confidence, sb->filtered);
             });
+        if (want("diffusion")) {
+            // Input: our filtered disparity of the frame; the rendered instances stand in for the region
+            // map of the 2D segmentation (issue 6). Ours, Eigen's CG on the same system to the same
+            // residual, and OpenCV's fast global smoother (normalised: smoothed values / smoothed mask).
+            sb->filter->run(sb->disparity, sb->confidence, sb->filtered);
+            sb->sparse.create(size, CV_32FC1);
+            sb->filtered.convertTo(sb->sparse, CV_32F, 1.0 / 16.0);
+            sb->dense.create(size, CV_32FC1);
+            algo::DiffusionConfig dc;
+            sb->diffusion = std::make_unique<algo::Diffusion>(dc, size, sb->arena);
+            const auto st = sb->diffusion->run(sb->sparse, sb->in.regions, sb->dense);
+            build_system(sb->sparse, sb->in.regions, sb->dense, sb->A, sb->b, sb->unknown_index);
+            const double our_residual = st.max_residual_px;
+            add("diffusion", "ours", size, [sb](benchmark::State& state) {
+                for (auto _ : state) sb->diffusion->run(sb->sparse, sb->in.regions, sb->dense);
+            });
+            rows[order.back()].extra = "\"residual\": " + std::to_string(our_residual) +
+                                       ", \"iterations\": " + std::to_string(st.iterations) +
+                                       ", \"unknowns\": " + std::to_string(sb->A.rows());
+            // CG to the residual ours reached: tighten Eigen's relative tolerance until it gets there.
+            double tolerance = 1e-3, cg_residual = 1e9;
+            int cg_iterations = 0;
+            for (int tries = 0; tries < 8 && cg_residual > std::max(our_residual, 1e-6); ++tries, tolerance *= 0.3) {
+                Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg(sb->A);
+                cg.setTolerance(tolerance);
+                sb->x = cg.solve(sb->b);
+                cg_residual = max_residual(sb->A, sb->b, sb->x);
+                cg_iterations = static_cast<int>(cg.iterations());
+            }
+            const double cg_tolerance = tolerance / 0.3;
+            add("diffusion", "eigen-conjugate-gradient", size, [sb, cg_tolerance](benchmark::State& state) {
+                for (auto _ : state) {
+                    Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg(sb->A);
+                    cg.setTolerance(cg_tolerance);
+                    sb->x = cg.solve(sb->b);
+                    benchmark::DoNotOptimize(sb->x.data());
+                }
+            });
+            rows[order.back()].extra = "\"residual\": " + std::to_string(cg_residual) + ", \"iterations\": " +
+                                       std::to_string(cg_iterations) + ", \"unknowns\": " + std::to_string(sb->A.rows());
+            sb->mask.create(size, CV_32FC1);
+            cv::threshold(sb->sparse, sb->mask, 0, 1.0, cv::THRESH_BINARY);
+            add("diffusion", "opencv-fast-global-smoother", size, [sb](benchmark::State& state) {
+                for (auto _ : state) {
+                    cv::ximgproc::fastGlobalSmootherFilter(sb->in.left, sb->sparse, sb->fgs_values, 64.0, 8.0);
+                    cv::ximgproc::fastGlobalSmootherFilter(sb->in.left, sb->mask, sb->fgs_weights, 64.0, 8.0);
+                    cv::divide(sb->fgs_values, sb->fgs_weights, sb->dense);
+                }
+            });
+            rows[order.back()].extra = "\"residual\": null";
+        }
         if (want("stereo+filter"))
             add("stereo+filter", "ours", size, [sb](benchmark::State& st) {
                 for (auto _ : st) {
@@ -179,7 +290,8 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
         const Row& r = rows[name];
         if (r.impl == "opencv-stereosgbm-3way" && !r.ms.empty()) sgbm_median[{r.size.width, r.size.height}] = quantile(r.ms, 0.5);
     }
-    if (!json) std::printf("%-14s %-9s %-24s %9s %9s %5s %10s\n", "stage", "size", "impl", "median_ms", "p90_ms", "runs", "vs_sgbm");
+    if (!json)
+        std::printf("%-14s %-9s %-28s %9s %9s %5s %10s\n", "stage", "size", "impl", "median_ms", "p90_ms", "runs", "vs_sgbm");
     for (const auto& name : order) {
         const Row& r = rows[name];
         if (r.ms.empty()) continue;
@@ -187,15 +299,18 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
         const auto sg = sgbm_median.find({r.size.width, r.size.height});
         const double ratio = sg != sgbm_median.end() ? median / sg->second : 0;
         if (json) {
+            std::string extra = r.extra.empty() ? "" : ", " + r.extra;
+            if (ratio > 0 && r.stage != "rectify" && r.stage != "diffusion")
+                extra += ", \"ratio_to_stereosgbm\": " + std::to_string(ratio);
             std::printf("{\"stage\": \"%s\", \"size\": [%d, %d], \"impl\": \"%s\", \"median_ms\": %.4f, \"p90_ms\": %.4f, "
                         "\"runs\": %zu, \"threads\": 1%s}\n",
-                        r.stage.c_str(), r.size.width, r.size.height, r.impl.c_str(), median, p90, r.ms.size(),
-                        ratio > 0 && r.stage != "rectify" ? (", \"ratio_to_stereosgbm\": " + std::to_string(ratio)).c_str() : "");
+                        r.stage.c_str(), r.size.width, r.size.height, r.impl.c_str(), median, p90, r.ms.size(), extra.c_str());
         } else {
             char ratio_text[32] = "";
-            if (ratio > 0 && r.stage != "rectify") std::snprintf(ratio_text, sizeof ratio_text, "%.2f", ratio);
-            std::printf("%-14s %4dx%-4d %-24s %9.3f %9.3f %5zu %10s\n", r.stage.c_str(), r.size.width, r.size.height,
-                        r.impl.c_str(), median, p90, r.ms.size(), ratio_text);
+            if (ratio > 0 && r.stage != "rectify" && r.stage != "diffusion")
+                std::snprintf(ratio_text, sizeof ratio_text, "%.2f", ratio);
+            std::printf("%-14s %4dx%-4d %-28s %9.3f %9.3f %5zu %10s  %s\n", r.stage.c_str(), r.size.width, r.size.height,
+                        r.impl.c_str(), median, p90, r.ms.size(), ratio_text, r.extra.c_str());
         }
     }
     return 0;
