@@ -12,6 +12,8 @@ inline float coupling(std::uint16_t ra, std::uint8_t aa, std::uint16_t rb, std::
     return (ra != 0 && ra == rb && aa && ab) ? 1.0f : 0.0f;
 }
 
+constexpr std::uint8_t kLeft = 1, kRight = 2, kUp = 4, kDown = 8, kFixed = 16, kFree = 32;
+
 }  // namespace
 
 Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg) {
@@ -25,14 +27,18 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
         l.region = arena.mat(s, CV_16UC1, "diffusion regions");
         l.value = arena.mat(s, CV_32FC1, "diffusion values");
         l.active = arena.mat(s, CV_8UC1, "diffusion active");
+        l.links = arena.mat(s, CV_8UC1, "diffusion matrix");
+        l.data = arena.mat(s, CV_32FC1, "diffusion matrix");
+        l.g_row = arena.mat(s, CV_32FC1, "diffusion recurrences");
+        l.q_row = arena.mat(s, CV_32FC1, "diffusion recurrences");
+        l.g_col = arena.mat(s, CV_32FC1, "diffusion recurrences");
+        l.q_col = arena.mat(s, CV_32FC1, "diffusion recurrences");
         level_count_ = k + 1;
         if (s.width < 8 || s.height < 8) break;
         s = cv::Size((s.width + 1) / 2, (s.height + 1) / 2);
     }
     const auto longest = static_cast<std::size_t>(std::max(size.width, size.height));
-    line_a_ = arena.array<float>(longest, "diffusion line");
-    line_q_ = arena.array<float>(longest, "diffusion line");
-    line_g_ = arena.array<float>(longest, "diffusion line");
+    line_m_ = arena.array<float>(longest, "diffusion line");
     queue_ = arena.array<std::int32_t>(static_cast<std::size_t>(size.area()), "diffusion queue");
 }
 
@@ -64,73 +70,119 @@ void Diffusion::reachable(Level& l) {
     }
 }
 
-int Diffusion::sweep(Level& l, bool forward, double& max_change) {
-    // One IBS sweep: every line solved exactly as a tridiagonal system (the seed's G and Q recurrences,
-    // forward then backward substitution), the neighbouring lines entering as the fringes with their
-    // latest values. Sweeps alternate between rows and columns (and their direction), so values travel
-    // as fast across the image as along it.
+void Diffusion::prepare(Level& l) {
+    // The matrix of the steady state (seed 000: lambda u_i - sum c_ij u_j = 0, lambda = 1/phi = 4 inside
+    // a region; here the diagonal is the sum of the couplings, which equals 4 inside a region and keeps
+    // the solution a weighted mean at region borders). Estimation mode: known pixels are fixed rows.
     const int W = l.size.width, H = l.size.height;
-    const bool rows = forward;  // odd sweeps: rows top-down; even sweeps: columns right-to-left
-    const int lines = rows ? H : W, length = rows ? W : H;
-    const std::ptrdiff_t along = rows ? 1 : static_cast<std::ptrdiff_t>(l.value.step1());
-    const std::ptrdiff_t across = rows ? static_cast<std::ptrdiff_t>(l.value.step1()) : 1;
-    const std::ptrdiff_t along8 = rows ? 1 : static_cast<std::ptrdiff_t>(l.active.step1());
-    const std::ptrdiff_t across8 = rows ? static_cast<std::ptrdiff_t>(l.active.step1()) : 1;
-    const std::ptrdiff_t along16 = rows ? 1 : static_cast<std::ptrdiff_t>(l.region.step1());
-    const std::ptrdiff_t across16 = rows ? static_cast<std::ptrdiff_t>(l.region.step1()) : 1;
-    const bool filtering = cfg_.filtering;
     const float w = static_cast<float>(cfg_.data_weight);
-    float* value0 = l.value.ptr<float>(0);
-    const float* known0 = l.known.ptr<float>(0);
-    const std::uint8_t* active0 = l.active.ptr<std::uint8_t>(0);
-    const std::uint16_t* region0 = l.region.ptr<std::uint16_t>(0);
-    max_change = 0;
-    for (int i = 0; i < lines; ++i) {
-        const int line = rows ? i : lines - 1 - i;
-        float* u = value0 + line * across;
-        const float* known = known0 + line * across;  // known and value share a layout (CV_32F)
-        const std::uint8_t* act = active0 + line * across8;
-        const std::uint16_t* reg = region0 + line * across16;
-        const bool has_prev = line > 0, has_next = line + 1 < lines;
-        // Forward: G(x) = 1 / (b(x) - a(x) Q(x-1)), Q(x) = G(x) c(x), M(x) = G(x) (B(x) - a(x) M(x-1)),
-        // with a = -c_prev, c = -c_next along the line, b = the diagonal, B = the fringes and the data.
-        float q_prev = 0, m_prev = 0;
-        for (int x = 0; x < length; ++x) {
-            const std::ptrdiff_t o = x * along, o8 = x * along8, o16 = x * along16;
-            float b, rhs, a = 0, c = 0;
-            if (!act[o8]) {
-                b = 1, rhs = 0;  // no estimate: decoupled, stays 0
-            } else if (known[o] > 0 && !filtering) {
-                b = 1, rhs = known[o];  // estimation mode: the known depth is fixed
-            } else {
-                const float cl = x > 0 ? coupling(reg[o16], 1, reg[o16 - along16], act[o8 - along8]) : 0.0f;
-                const float cr = x + 1 < length ? coupling(reg[o16], 1, reg[o16 + along16], act[o8 + along8]) : 0.0f;
-                const float cu = has_prev ? coupling(reg[o16], 1, reg[o16 - across16], act[o8 - across8]) : 0.0f;
-                const float cd = has_next ? coupling(reg[o16], 1, reg[o16 + across16], act[o8 + across8]) : 0.0f;
-                // Diagonal: the sum of the couplings (the seed's lambda = 1/phi = 4 inside a region).
-                b = cl + cr + cu + cd;
-                rhs = (cu > 0 ? u[o - across] : 0.0f) + (cd > 0 ? u[o + across] : 0.0f);
-                if (filtering && known[o] > 0) b += w, rhs += w * known[o];
-                a = -cl;
-                c = -cr;
+    for (int y = 0; y < H; ++y) {
+        const auto* reg = l.region.ptr<std::uint16_t>(y);
+        const auto* act = l.active.ptr<std::uint8_t>(y);
+        const auto* known = l.known.ptr<float>(y);
+        const auto* up_r = y > 0 ? l.region.ptr<std::uint16_t>(y - 1) : nullptr;
+        const auto* up_a = y > 0 ? l.active.ptr<std::uint8_t>(y - 1) : nullptr;
+        const auto* dn_r = y + 1 < H ? l.region.ptr<std::uint16_t>(y + 1) : nullptr;
+        const auto* dn_a = y + 1 < H ? l.active.ptr<std::uint8_t>(y + 1) : nullptr;
+        auto* links = l.links.ptr<std::uint8_t>(y);
+        auto* data = l.data.ptr<float>(y);
+        for (int x = 0; x < W; ++x) {
+            std::uint8_t m = 0;
+            data[x] = 0;
+            if (act[x]) {
+                if (known[x] > 0 && !cfg_.filtering) {
+                    m = kFixed;
+                    data[x] = known[x];
+                } else {
+                    m = kFree;
+                    if (x > 0 && coupling(reg[x], 1, reg[x - 1], act[x - 1]) > 0) m |= kLeft;
+                    if (x + 1 < W && coupling(reg[x], 1, reg[x + 1], act[x + 1]) > 0) m |= kRight;
+                    if (up_r && coupling(reg[x], 1, up_r[x], up_a[x]) > 0) m |= kUp;
+                    if (dn_r && coupling(reg[x], 1, dn_r[x], dn_a[x]) > 0) m |= kDown;
+                    if (cfg_.filtering && known[x] > 0) data[x] = w * known[x];
+                }
             }
-            const float g = 1.0f / (b - a * q_prev);
-            line_g_[x] = g;
-            line_q_[x] = g * c;
-            line_a_[x] = g * (rhs - a * m_prev);
-            q_prev = line_q_[x];
-            m_prev = line_a_[x];
+            links[x] = m;
         }
-        // Backward: X(x) = M(x) - Q(x) X(x+1).
+    }
+    // Line recurrences (they depend on the matrix only): G = 1 / (b - a Q_prev), Q = G c, with
+    // a = -c_prev, c = -c_next along the line and b the diagonal.
+    auto recurrences = [&](bool rows) {
+        const int lines = rows ? H : W, length = rows ? W : H;
+        const std::uint8_t prev_bit = rows ? kLeft : kUp, next_bit = rows ? kRight : kDown;
+        cv::Mat& g_mat = rows ? l.g_row : l.g_col;
+        cv::Mat& q_mat = rows ? l.q_row : l.q_col;
+        for (int line = 0; line < lines; ++line) {
+            float q_prev = 0;
+            for (int i = 0; i < length; ++i) {
+                const int x = rows ? i : line, y = rows ? line : i;
+                const std::uint8_t m = l.links.at<std::uint8_t>(y, x);
+                float b = 1, a = 0, c = 0;
+                if (m & kFree) {
+                    b = static_cast<float>(((m & kLeft) != 0) + ((m & kRight) != 0) + ((m & kUp) != 0) + ((m & kDown) != 0));
+                    if (cfg_.filtering && l.known.at<float>(y, x) > 0) b += w;
+                    a = (m & prev_bit) ? -1.0f : 0.0f;
+                    c = (m & next_bit) ? -1.0f : 0.0f;
+                }
+                const float g = 1.0f / (b - a * q_prev);
+                g_mat.at<float>(y, x) = g;
+                q_mat.at<float>(y, x) = q_prev = g * c;
+            }
+        }
+    };
+    recurrences(true);
+    recurrences(false);
+}
+
+int Diffusion::sweep(Level& l, bool rows, double& max_change) {
+    // One IBS iteration over every line (the seed's ForwardSubstitution, BackwardSubstitution): with G
+    // and Q set up once, M(x) = G(x) (B(x) - a(x) M(x-1)) and X(x) = M(x) - Q(x) X(x+1), the fringes
+    // (the neighbouring lines, with their latest values) and the data in B. Sweeps alternate between
+    // rows and columns, so values travel as fast across the image as along it.
+    const int W = l.size.width, H = l.size.height;
+    const int lines = rows ? H : W, length = rows ? W : H;
+    const std::ptrdiff_t vstep = static_cast<std::ptrdiff_t>(l.value.step1());
+    const std::ptrdiff_t bstep = static_cast<std::ptrdiff_t>(l.links.step1());
+    const std::ptrdiff_t along = rows ? 1 : vstep, across = rows ? vstep : 1;
+    const std::ptrdiff_t along8 = rows ? 1 : bstep, across8 = rows ? bstep : 1;
+    const std::uint8_t prev_bit = rows ? kLeft : kUp;
+    const std::uint8_t fringe_a = rows ? kUp : kLeft, fringe_b = rows ? kDown : kRight;
+    float* value0 = l.value.ptr<float>(0);
+    const float* data0 = l.data.ptr<float>(0);
+    const float* g0 = (rows ? l.g_row : l.g_col).ptr<float>(0);
+    const float* q0 = (rows ? l.q_row : l.q_col).ptr<float>(0);
+    const std::uint8_t* links0 = l.links.ptr<std::uint8_t>(0);
+    float change = 0;
+    for (int i = 0; i < lines; ++i) {
+        const int line = rows ? i : lines - 1 - i;  // rows top-down, columns right-to-left
+        float* u = value0 + line * across;
+        const float* data = data0 + line * across;
+        const float* g = g0 + line * across;
+        const float* q = q0 + line * across;
+        const std::uint8_t* links = links0 + line * across8;
+        float m_prev = 0;
+        for (int x = 0; x < length; ++x) {
+            const std::ptrdiff_t o = x * along;
+            const std::uint8_t m = links[x * along8];
+            float rhs = data[o];
+            if (m & kFree) {
+                if (m & fringe_a) rhs += u[o - across];
+                if (m & fringe_b) rhs += u[o + across];
+            }
+            const float a = (m & kFree) && (m & prev_bit) ? -1.0f : 0.0f;
+            m_prev = g[o] * (rhs - a * m_prev);
+            line_m_[x] = m_prev;
+        }
         float next = 0;
         for (int x = length - 1; x >= 0; --x) {
-            float& ux = u[x * along];
-            const float v = line_a_[x] - line_q_[x] * next;
-            max_change = std::max(max_change, static_cast<double>(std::abs(v - ux)));
-            ux = v;
+            const std::ptrdiff_t o = x * along;
+            const float v = line_m_[x] - q[o] * next;
+            change = std::max(change, std::abs(v - u[o]));
+            u[o] = v;
             next = v;
         }
     }
+    max_change = change;
     return lines;
 }
 
@@ -215,12 +267,13 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
 }
 
 void Diffusion::solve_level(Level& l, DiffusionStats* stats) {
+    prepare(l);
     int it = 0;
     double change = 0, res = 0;
     for (it = 1; it <= cfg_.max_iterations; ++it) {
         sweep(l, it % 2 == 1, change);
         if (change <= cfg_.eps_tol_px) break;
-        if (it % 2 == 0) {  // after each row + column pair
+        if (it % 4 == 0) {  // after every second row + column pair
             res = residual(l);
             if (res <= cfg_.abs_err_tol_px) break;
         }

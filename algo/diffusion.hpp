@@ -46,8 +46,15 @@ private:
         cv::Mat region;   // CV_16UC1
         cv::Mat value;    // CV_32FC1 current solution
         cv::Mat active;   // CV_8UC1: 1 = has an estimate
+        // The matrix, set up once per run (the seed's InitializeMatrixComputation): per pixel the
+        // couplings to its 4 neighbours (bits), the right-hand side's data term, and the line
+        // recurrences G and Q of the row and of the column tridiagonal systems.
+        cv::Mat links;    // CV_8UC1: kLeft | kRight | kUp | kDown | kFixed | kFree
+        cv::Mat data;     // CV_32FC1: the fixed value, or w * known in filtering mode
+        cv::Mat g_row, q_row, g_col, q_col;  // CV_32FC1
     };
-    int sweep(Level& l, bool forward, double& max_change);
+    void prepare(Level& l);
+    int sweep(Level& l, bool rows, double& max_change);
     double residual(const Level& l) const;
     void reachable(Level& l);
     void restrict_level(const Level& fine, Level& coarse);
@@ -57,9 +64,7 @@ private:
     DiffusionConfig cfg_;
     Level levels_[8];
     int level_count_ = 1;
-    float* line_a_ = nullptr;  // tridiagonal recurrences, one row
-    float* line_q_ = nullptr;
-    float* line_g_ = nullptr;
+    float* line_m_ = nullptr;  // forward substitution (M) of one line
     std::int32_t* queue_ = nullptr;
 };
 
