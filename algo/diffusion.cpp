@@ -39,6 +39,7 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
     }
     const auto longest = static_cast<std::size_t>(std::max(size.width, size.height));
     line_m_ = arena.array<float>(longest, "diffusion line");
+    column_m_ = arena.mat(size, CV_32FC1, "diffusion columns");
     queue_ = arena.array<std::int32_t>(static_cast<std::size_t>(size.area()), "diffusion queue");
 }
 
@@ -112,6 +113,7 @@ void Diffusion::prepare(Level& l) {
         const std::uint8_t prev_bit = rows ? kLeft : kUp, next_bit = rows ? kRight : kDown;
         cv::Mat& g_mat = rows ? l.g_row : l.g_col;
         cv::Mat& q_mat = rows ? l.q_row : l.q_col;
+        if (!rows) return;  // columns: below, all at once
         for (int line = 0; line < lines; ++line) {
             float q_prev = 0;
             for (int i = 0; i < length; ++i) {
@@ -131,10 +133,67 @@ void Diffusion::prepare(Level& l) {
         }
     };
     recurrences(true);
-    recurrences(false);
+    // The column systems, all columns at once walking down the rows (contiguous memory).
+    for (int y = 0; y < H; ++y) {
+        const auto* links = l.links.ptr<std::uint8_t>(y);
+        const auto* known = l.known.ptr<float>(y);
+        const float* q_up = y > 0 ? l.q_col.ptr<float>(y - 1) : nullptr;
+        auto* g = l.g_col.ptr<float>(y);
+        auto* q = l.q_col.ptr<float>(y);
+        for (int x = 0; x < W; ++x) {
+            const std::uint8_t m = links[x];
+            float b = 1, a = 0, c = 0;
+            if (m & kFree) {
+                b = static_cast<float>(((m & kLeft) != 0) + ((m & kRight) != 0) + ((m & kUp) != 0) + ((m & kDown) != 0));
+                if (cfg_.filtering && known[x] > 0) b += w;
+                a = (m & kUp) ? -1.0f : 0.0f;
+                c = (m & kDown) ? -1.0f : 0.0f;
+            }
+            g[x] = 1.0f / (b - a * (q_up ? q_up[x] : 0.0f));
+            q[x] = g[x] * c;
+        }
+    }
 }
 
 int Diffusion::sweep(Level& l, bool rows, double& max_change) {
+    if (!rows) {
+        // All columns at once, walking down the rows for M and up for X: contiguous memory. The left
+        // and right fringes are the previous values of the neighbouring columns.
+        const int W = l.size.width, H = l.size.height;
+        float change = 0;
+        for (int y = 0; y < H; ++y) {
+            const auto* links = l.links.ptr<std::uint8_t>(y);
+            const auto* data = l.data.ptr<float>(y);
+            const auto* g = l.g_col.ptr<float>(y);
+            const float* u = l.value.ptr<float>(y);
+            const float* m_up = y > 0 ? column_m_.ptr<float>(y - 1) : nullptr;
+            float* m = column_m_.ptr<float>(y);
+            for (int x = 0; x < W; ++x) {
+                const std::uint8_t b = links[x];
+                float rhs = data[x];
+                float a = 0;
+                if (b & kFree) {
+                    if (b & kLeft) rhs += u[x - 1];
+                    if (b & kRight) rhs += u[x + 1];
+                    if (b & kUp) a = -1.0f;
+                }
+                m[x] = g[x] * (rhs - a * (m_up ? m_up[x] : 0.0f));
+            }
+        }
+        for (int y = H - 1; y >= 0; --y) {
+            const auto* q = l.q_col.ptr<float>(y);
+            const auto* m = column_m_.ptr<float>(y);
+            const float* u_down = y + 1 < H ? l.value.ptr<float>(y + 1) : nullptr;
+            float* u = l.value.ptr<float>(y);
+            for (int x = 0; x < W; ++x) {
+                const float v = m[x] - q[x] * (u_down ? u_down[x] : 0.0f);
+                change = std::max(change, std::abs(v - u[x]));
+                u[x] = v;
+            }
+        }
+        max_change = change;
+        return W;
+    }
     // One IBS iteration over every line (the seed's ForwardSubstitution, BackwardSubstitution): with G
     // and Q set up once, M(x) = G(x) (B(x) - a(x) M(x-1)) and X(x) = M(x) - Q(x) X(x+1), the fringes
     // (the neighbouring lines, with their latest values) and the data in B. Sweeps alternate between

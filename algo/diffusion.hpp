@@ -64,7 +64,8 @@ private:
     DiffusionConfig cfg_;
     Level levels_[8];
     int level_count_ = 1;
-    float* line_m_ = nullptr;  // forward substitution (M) of one line
+    float* line_m_ = nullptr;  // forward substitution (M) of one row
+    cv::Mat column_m_;         // CV_32FC1: forward substitution of all columns at once
     std::int32_t* queue_ = nullptr;
 };
 
