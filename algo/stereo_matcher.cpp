@@ -51,7 +51,7 @@ StereoMatcher::StereoMatcher(const StereoMatcherConfig& cfg, cv::Size size, Aren
     guard_ = arena.mat(size, CV_8UC1, "stereo discontinuity guard");
 }
 
-void StereoMatcher::discontinuity_guard(cv::Mat& disparity) {
+void StereoMatcher::discontinuity_guard(cv::Mat& disparity, cv::Mat& confidence) {
     const int guard = cfg_.discontinuity_guard_px, reach = cfg_.discontinuity_reach_px;
     if (guard <= 0 || reach <= 0) return;
     const int jump = static_cast<int>(std::lround(cfg_.discontinuity_jump_px * kDisparityScale));
@@ -86,9 +86,10 @@ void StereoMatcher::discontinuity_guard(cv::Mat& disparity) {
     }
     for (int y = 0; y < H; ++y) {
         auto* d = disparity.ptr<std::int16_t>(y);
+        auto* conf = confidence.ptr<std::uint8_t>(y);
         const auto* g = guard_.ptr<std::uint8_t>(y);
         for (int x = 0; x < W; ++x)
-            if (g[x]) d[x] = kInvalidDisparity;
+            if (g[x]) d[x] = kInvalidDisparity, conf[x] = 0;
     }
 }
 
@@ -125,13 +126,8 @@ void StereoMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::Mat& 
             conf[x] = ok ? static_cast<std::uint8_t>(std::clamp(255.0 * grey / cfg_.confident_texture, 1.0, 255.0)) : 0;
         }
     }
-    discontinuity_guard(disparity);
-    for (int y = 0; y < left.rows; ++y) {
-        const auto* d = disparity.ptr<std::int16_t>(y);
-        auto* conf = confidence.ptr<std::uint8_t>(y);
-        for (int x = 0; x < width; ++x)
-            if (d[x] == kInvalidDisparity) conf[x] = 0;
-    }
+    // Confidence is already 0 wherever there is no disparity; the guard keeps it so.
+    discontinuity_guard(disparity, confidence);
 }
 
 }  // namespace roomsense::algo

@@ -66,7 +66,7 @@ private:
     cv::Mat speckle_buffer_;         // cv::filterSpeckles' working memory, kept across frames
     cv::Mat guard_;                  // CV_8UC1: pixels dropped by the discontinuity guard
 
-    void discontinuity_guard(cv::Mat& disparity);
+    void discontinuity_guard(cv::Mat& disparity, cv::Mat& confidence);
 };
 
 }  // namespace roomsense::algo

@@ -120,8 +120,13 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
         const auto& g = geometry();
         algo::disparity_to_depth_mm(result.disparity_filtered, g.fx, g.baseline_m, result.depth_mm);
     }
-    result.disparity_pixels = count_valid(result.disparity);
-    result.filtered_pixels = count_valid(result.disparity_filtered);
+    // The filter counts its input and output already; without it both maps are the same.
+    if (filter_enabled_) {
+        result.disparity_pixels = result.filter_stats.input_pixels;
+        result.filtered_pixels = result.filter_stats.kept_pixels;
+    } else {
+        result.disparity_pixels = result.filtered_pixels = count_valid(result.disparity);
+    }
     return result;
 }
 
