@@ -1,4 +1,5 @@
 #include "app/session.hpp"
+#include "hal/format.hpp"
 
 #include "hal/replay_source.hpp"
 #include "hal/sim/sim_source.hpp"
@@ -62,8 +63,7 @@ void Session::run(const LoopOptions& options, LoopOutputs& outputs) {
 
 std::string Session::startup_report() const {
     const auto& g = pipeline_->geometry();
-    char buf[512];
-    std::snprintf(buf, sizeof buf,
+    return hal::format_text(
                   "roomsense: source: %s\n"
                   "roomsense: calibration: %s\n"
                   "roomsense: rectified: %dx%d, fx %.2f fy %.2f cx %.2f cy %.2f, baseline %.4f m%s\n"
@@ -73,7 +73,6 @@ std::string Session::startup_report() const {
                   g.identity ? " (input already rectified: remap skipped)" : "",
                   static_cast<double>(pipeline_->arena().used_bytes()) / (1 << 20),
                   static_cast<double>(pipeline_->arena().capacity_bytes()) / (1 << 20));
-    return buf;
 }
 
 void use_one_thread() { cv::setNumThreads(0); }

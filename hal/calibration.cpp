@@ -1,4 +1,5 @@
 #include "hal/calibration.hpp"
+#include "hal/format.hpp"
 
 #include <opencv2/core/persistence.hpp>
 #include <yaml-cpp/yaml.h>
@@ -609,12 +610,10 @@ void check_image_size(StereoCalibration& calib, cv::Size frame_size, const std::
 }
 
 std::string describe(const StereoCalibration& c) {
-    char buf[320];
-    std::snprintf(buf, sizeof buf,
+    return format_text(
                   "%s (%s): %dx%d, fx %.2f fy %.2f, baseline %.4f m, %zu+%zu distortion coefficients, %s", c.source.c_str(),
                   c.format.c_str(), c.image_size.width, c.image_size.height, c.M1(0, 0), c.M1(1, 1), c.baseline_m(),
                   c.D1.total(), c.D2.total(), c.has_rectification ? "rectification given" : "rectification computed");
-    return buf;
 }
 
 }  // namespace roomsense::hal

@@ -145,6 +145,21 @@ class Replay(unittest.TestCase):
                 "--set", "calibration.translation_scale_to_m=0.001"))
             self.assertIn("Q does not match P1/P2", line)
 
+    def test_startup_report_survives_a_long_capture_path(self):
+        need_data(self)
+        # The start-up report names the capture and both calibration files; a deep path must not cut it short.
+        with tempfile.TemporaryDirectory() as d:
+            deep = os.path.join(d, *(["a-rather-long-directory-name-%d" % i for i in range(8)]))
+            os.makedirs(deep)
+            link = os.path.join(deep, "euroc")
+            os.symlink(os.path.abspath(euroc()), link)
+            r = roomsense("replay", link, "--frames", "1")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            report = [l for l in r.stderr.splitlines() if l.startswith("roomsense: memory: arena")]
+            self.assertEqual(len(report), 1, r.stderr)
+            self.assertTrue(report[0].endswith("MiB used"), report[0])
+            self.assertIn(os.path.join(link, "cam1", "sensor.yaml"), r.stderr)
+
     def test_calib_check_prints_the_rig(self):
         need_data(self)
         r = roomsense("calib", os.path.join(euroc(), "cam0", "sensor.yaml"), os.path.join(euroc(), "cam1", "sensor.yaml"),
@@ -191,7 +206,8 @@ class Simulate(unittest.TestCase):
             for name in ("left.png", "right.png", "depth.png", "labels.png", "calib.yaml", "scene.json"):
                 self.assertTrue(os.path.exists(os.path.join(out, name)), name)
             self.assertEqual(png_size(os.path.join(out, "left.png")), (160, 120))
-            scene = json.load(open(os.path.join(out, "scene.json")))
+            with open(os.path.join(out, "scene.json")) as f:
+                scene = json.load(f)
             self.assertEqual(scene["room"]["type"], "corridor")
             # The capture replays through the same loop.
             r = roomsense("replay", out, "--json", "-")
