@@ -3,6 +3,7 @@ add_library(roomsense_algo STATIC
   arena.cpp
   block_matcher.cpp
   diffusion.cpp
+  edge_regions.cpp
   disparity_filters.cpp
   hysteresis_filter.cpp
   rectifier.cpp

@@ -42,4 +42,10 @@ cv::Mat Arena::mat(cv::Size size, int type, const char* what) {
     return cv::Mat(size, type, data, step);
 }
 
+cv::Mat Arena::packed_mat(cv::Size size, int type, const char* what) {
+    const std::size_t row_bytes = static_cast<std::size_t>(size.width) * CV_ELEM_SIZE(type);
+    void* data = allocate(row_bytes * static_cast<std::size_t>(size.height), 64, what);
+    return cv::Mat(size, type, data, row_bytes);
+}
+
 }  // namespace roomsense::algo

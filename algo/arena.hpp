@@ -31,6 +31,8 @@ public:
     // A cv::Mat header over arena memory: OpenCV's create() on it is a no-op for the same size and type,
     // so functions that write into it take no heap memory. Rows are 64-byte aligned.
     cv::Mat mat(cv::Size size, int type, const char* what);
+    // The same without row padding (isContinuous()): for code that walks an image by flat index.
+    cv::Mat packed_mat(cv::Size size, int type, const char* what);
 
     template <typename T>
     T* array(std::size_t count, const char* what) {

@@ -1,373 +1,487 @@
 #include "algo/diffusion.hpp"
 
+#include <opencv2/core/hal/intrin.hpp>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace roomsense::algo {
 namespace {
 
-// c_ij of the seed's piecewise isotropic form: 1 between active pixels of the same (non-zero) region.
-inline float coupling(std::uint16_t ra, std::uint8_t aa, std::uint16_t rb, std::uint8_t ab) {
-    return (ra != 0 && ra == rb && aa && ab) ? 1.0f : 0.0f;
+constexpr std::uint8_t kLeft = 1, kRight = 2, kUp = 4, kDown = 8, kFree = 16;
+
+inline float bit(std::uint8_t links, std::uint8_t b) { return (links & b) != 0 ? 1.0f : 0.0f; }
+
+// The couplings of a links byte as floats (a table lookup instead of four bit tests per pixel).
+struct Couplings {
+    float left, right, up, down;
+};
+struct CouplingTable {
+    Couplings entry[32];
+    constexpr CouplingTable() : entry{} {
+        for (int m = 0; m < 32; ++m)
+            entry[m] = Couplings{(m & kLeft) ? 1.0f : 0.0f, (m & kRight) ? 1.0f : 0.0f, (m & kUp) ? 1.0f : 0.0f,
+                                 (m & kDown) ? 1.0f : 0.0f};
+    }
+};
+constexpr CouplingTable kCouplings;
+
+inline int link_count(std::uint8_t links) {
+    return ((links & kLeft) != 0) + ((links & kRight) != 0) + ((links & kUp) != 0) + ((links & kDown) != 0);
 }
 
-constexpr std::uint8_t kLeft = 1, kRight = 2, kUp = 4, kDown = 8, kFixed = 16, kFree = 32;
+// Union-find with the smaller index as the root, so that parent[p] <= p always holds and one pass in
+// index order flattens every tree.
+inline std::int32_t find_root(std::int32_t* parent, std::int32_t p) {
+    while (parent[p] != p) {
+        parent[p] = parent[parent[p]];  // path halving
+        p = parent[p];
+    }
+    return p;
+}
+
+inline void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
+    a = find_root(parent, a);
+    b = find_root(parent, b);
+    if (a < b) parent[b] = a;
+    else if (b < a) parent[a] = b;
+}
 
 }  // namespace
 
 Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg) {
     if (cfg.levels < 1 || cfg.levels > 8) throw std::invalid_argument("diffusion.levels must be 1..8");
     if (cfg.max_iterations < 1) throw std::invalid_argument("diffusion.max_iterations must be >= 1");
-    cv::Size s = size;
+    if (cfg.block_px < 4 || cfg.block_px > kMaxBlock) throw std::invalid_argument("diffusion.block_px must be 4..256");
+    if (!(cfg.abs_err_tol_px > 0)) throw std::invalid_argument("diffusion.abs_err_tol_px must be > 0");
+    if (cfg.filtering && !(cfg.data_weight > 0)) throw std::invalid_argument("diffusion.data_weight must be > 0");
+    if (size.width < 1 || size.height < 1) throw std::invalid_argument("diffusion: empty image size");
+    const int T = cfg.block_px;
+    int w = size.width, h = size.height;
     for (int k = 0; k < cfg.levels; ++k) {
         Level& l = levels_[k];
-        l.size = s;
-        l.known = arena.mat(s, CV_32FC1, "diffusion known");
-        l.region = arena.mat(s, CV_16UC1, "diffusion regions");
-        l.value = arena.mat(s, CV_32FC1, "diffusion values");
-        l.active = arena.mat(s, CV_8UC1, "diffusion active");
-        l.links = arena.mat(s, CV_8UC1, "diffusion matrix");
-        l.data = arena.mat(s, CV_32FC1, "diffusion matrix");
-        l.g_row = arena.mat(s, CV_32FC1, "diffusion recurrences");
-        l.q_row = arena.mat(s, CV_32FC1, "diffusion recurrences");
-        l.g_col = arena.mat(s, CV_32FC1, "diffusion recurrences");
-        l.q_col = arena.mat(s, CV_32FC1, "diffusion recurrences");
+        l.width = w;
+        l.height = h;
+        l.stride = w + 2;
+        const auto n = static_cast<std::size_t>((w + 2) * (h + 2));
+        l.known = arena.array<float>(n, "diffusion known");
+        l.region = arena.array<std::uint16_t>(n, "diffusion regions");
+        l.value = arena.array<float>(n, "diffusion values");
+        l.links = arena.array<std::uint8_t>(n, "diffusion matrix");
+        l.data = arena.array<float>(n, "diffusion matrix");
+        l.g_row = arena.array<float>(n, "diffusion recurrences");
+        l.q_row = arena.array<float>(n, "diffusion recurrences");
+        l.ga_row = arena.array<float>(n, "diffusion recurrences");
+        l.ga_col = arena.array<float>(n, "diffusion recurrences");
+        l.g_col = arena.array<float>(n, "diffusion recurrences");
+        l.q_col = arena.array<float>(n, "diffusion recurrences");
+        // The frame stays empty for good: no region, no couplings, value 0.
+        std::fill(l.known, l.known + n, 0.0f);
+        std::fill(l.region, l.region + n, std::uint16_t{0});
+        std::fill(l.value, l.value + n, 0.0f);
+        std::fill(l.links, l.links + n, std::uint8_t{0});
+        std::fill(l.data, l.data + n, 0.0f);
+        l.blocks_x = (w + T - 1) / T;
+        l.blocks_y = (h + T - 1) / T;
+        l.dirty = arena.array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
         level_count_ = k + 1;
-        if (s.width < 8 || s.height < 8) break;
-        s = cv::Size((s.width + 1) / 2, (s.height + 1) / 2);
+        if (w < 2 * T || h < 2 * T) break;  // the coarsest level is at least one block
+        w = (w + 1) / 2;
+        h = (h + 1) / 2;
     }
-    const auto longest = static_cast<std::size_t>(std::max(size.width, size.height));
-    line_m_ = arena.array<float>(longest, "diffusion line");
-    column_m_ = arena.mat(size, CV_32FC1, "diffusion columns");
-    queue_ = arena.array<std::int32_t>(static_cast<std::size_t>(size.area()), "diffusion queue");
+    parent_ = arena.array<std::int32_t>(static_cast<std::size_t>((size.width + 2) * (size.height + 2)), "diffusion components");
+    block_m_ = arena.array<float>(static_cast<std::size_t>(T * T), "diffusion block");
+    zero_line_ = arena.array<float>(static_cast<std::size_t>(T), "diffusion block");
+    std::fill(zero_line_, zero_line_ + T, 0.0f);
+    border_ = arena.array<float>(static_cast<std::size_t>(4 * T), "diffusion block");
 }
 
-void Diffusion::reachable(Level& l) {
-    // Pixels that can get an estimate: joined to a known pixel through c_ij = 1 edges.
-    const int W = l.size.width, H = l.size.height;
-    int head = 0, tail = 0;
+Diffusion::Block Diffusion::block(const Level& l, int index) const {
+    const int T = cfg_.block_px, bx = index % l.blocks_x, by = index / l.blocks_x;
+    return Block{bx * T, by * T, std::min(l.width, (bx + 1) * T), std::min(l.height, (by + 1) * T)};
+}
+
+void Diffusion::setup(Level& l) {
+    // The matrix of the steady state (seed 000: lambda u_i - sum_j c_ij u_j = 0, lambda = 1/phi = 4
+    // inside a region). The diagonal here is the sum of the pixel's couplings: 4 inside a region as the
+    // seed has it, and at a region border the number of same-region neighbours, so that a border pixel
+    // is the mean of its own region's neighbours instead of being pulled towards 0 (the seed's constant
+    // lambda on every row would do that). Pixels joined to no known pixel of their region get no
+    // estimate (their block of A would be singular).
+    const int W = l.width, H = l.height, S = l.stride, T = cfg_.block_px;
+    const std::uint16_t* region = l.region;
+    const float* known = l.known;
+    std::uint8_t* links = l.links;
+    // Couplings and the components of the region map (4-connected, one label), by union-find.
     for (int y = 0; y < H; ++y) {
-        auto* a = l.active.ptr<std::uint8_t>(y);
-        const auto* k = l.known.ptr<float>(y);
-        const auto* r = l.region.ptr<std::uint16_t>(y);
-        for (int x = 0; x < W; ++x) {
-            a[x] = k[x] > 0 && r[x] != 0 ? 1 : 0;
-            if (a[x]) queue_[tail++] = y * W + x;
+        const int row = l.at(0, y);
+        for (int p = row; p < row + W; ++p) {
+            const std::uint16_t r = region[p];
+            parent_[p] = p;
+            if (r == 0) {
+                links[p] = 0;
+                continue;
+            }
+            const std::uint8_t m = static_cast<std::uint8_t>((region[p - 1] == r ? kLeft : 0) | (region[p + 1] == r ? kRight : 0) |
+                                                             (region[p - S] == r ? kUp : 0) | (region[p + S] == r ? kDown : 0));
+            links[p] = m;
+            // p is new: join it to the component above, then to the one on the left unless the
+            // pixel up-left (of the same region) already joins those two.
+            if (m & kUp) parent_[p] = find_root(parent_, p - S);
+            if ((m & kLeft) && !((m & kUp) && region[p - S - 1] == r)) unite(parent_, p, p - 1);
         }
     }
-    while (head < tail) {
-        const int p = queue_[head++];
-        const int y = p / W, x = p % W;
-        const std::uint16_t reg = l.region.at<std::uint16_t>(y, x);
-        const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
-        for (int n = 0; n < 4; ++n) {
-            if (nx[n] < 0 || ny[n] < 0 || nx[n] >= W || ny[n] >= H) continue;
-            std::uint8_t& a = l.active.at<std::uint8_t>(ny[n], nx[n]);
-            if (a || l.region.at<std::uint16_t>(ny[n], nx[n]) != reg) continue;
-            a = 1;
-            queue_[tail++] = ny[n] * W + nx[n];
+    // Per component: how many known pixels and their sum (the start of pixels no coarser level
+    // reaches, and of the whole coarsest level). The row
+    // recurrences' images hold these until the recurrences are computed below.
+    float* count = l.q_row;
+    float* sum = l.g_row;
+    const int first = l.at(0, 0), last = l.at(W - 1, H - 1);
+    std::fill(count + first, count + last + 1, 0.0f);
+    std::fill(sum + first, sum + last + 1, 0.0f);
+    for (int y = 0; y < H; ++y) {
+        const int row = l.at(0, y);
+        for (int p = row; p < row + W; ++p) {
+            parent_[p] = parent_[parent_[p]];  // flattened: parent_[p] is now the root
+            if (region[p] != 0 && known[p] > 0) {
+                count[parent_[p]] += 1;
+                sum[parent_[p]] += known[p];
+            }
         }
     }
-}
-
-void Diffusion::prepare(Level& l) {
-    // The matrix of the steady state (seed 000: lambda u_i - sum c_ij u_j = 0, lambda = 1/phi = 4 inside
-    // a region; here the diagonal is the sum of the couplings, which equals 4 inside a region and keeps
-    // the solution a weighted mean at region borders). Estimation mode: known pixels are fixed rows.
-    const int W = l.size.width, H = l.size.height;
     const float w = static_cast<float>(cfg_.data_weight);
     for (int y = 0; y < H; ++y) {
-        const auto* reg = l.region.ptr<std::uint16_t>(y);
-        const auto* act = l.active.ptr<std::uint8_t>(y);
-        const auto* known = l.known.ptr<float>(y);
-        const auto* up_r = y > 0 ? l.region.ptr<std::uint16_t>(y - 1) : nullptr;
-        const auto* up_a = y > 0 ? l.active.ptr<std::uint8_t>(y - 1) : nullptr;
-        const auto* dn_r = y + 1 < H ? l.region.ptr<std::uint16_t>(y + 1) : nullptr;
-        const auto* dn_a = y + 1 < H ? l.active.ptr<std::uint8_t>(y + 1) : nullptr;
-        auto* links = l.links.ptr<std::uint8_t>(y);
-        auto* data = l.data.ptr<float>(y);
-        for (int x = 0; x < W; ++x) {
-            std::uint8_t m = 0;
-            data[x] = 0;
-            if (act[x]) {
-                if (known[x] > 0 && !cfg_.filtering) {
-                    m = kFixed;
-                    data[x] = known[x];
-                } else {
-                    m = kFree;
-                    if (x > 0 && coupling(reg[x], 1, reg[x - 1], act[x - 1]) > 0) m |= kLeft;
-                    if (x + 1 < W && coupling(reg[x], 1, reg[x + 1], act[x + 1]) > 0) m |= kRight;
-                    if (up_r && coupling(reg[x], 1, up_r[x], up_a[x]) > 0) m |= kUp;
-                    if (dn_r && coupling(reg[x], 1, dn_r[x], dn_a[x]) > 0) m |= kDown;
-                    if (cfg_.filtering && known[x] > 0) data[x] = w * known[x];
-                }
+        const int row = l.at(0, y);
+        for (int p = row; p < row + W; ++p) {
+            l.data[p] = 0;
+            l.value[p] = 0;
+            if (region[p] == 0) continue;
+            const std::int32_t root = parent_[p];
+            if (count[root] <= 0) {
+                links[p] = 0;  // no estimate
+            } else if (known[p] > 0 && !cfg_.filtering) {
+                links[p] = 0;  // a fixed row: u = known
+                l.data[p] = l.value[p] = known[p];
+            } else {
+                links[p] |= kFree;
+                if (cfg_.filtering && known[p] > 0) l.data[p] = w * known[p];
+                l.value[p] = sum[root] / count[root];  // the start where no coarser value reaches
             }
-            links[x] = m;
         }
     }
-    // Line recurrences (they depend on the matrix only): G = 1 / (b - a Q_prev), Q = G c, with
-    // a = -c_prev, c = -c_next along the line and b the diagonal.
-    auto recurrences = [&](bool rows) {
-        const int lines = rows ? H : W, length = rows ? W : H;
-        const std::uint8_t prev_bit = rows ? kLeft : kUp, next_bit = rows ? kRight : kDown;
-        cv::Mat& g_mat = rows ? l.g_row : l.g_col;
-        cv::Mat& q_mat = rows ? l.q_row : l.q_col;
-        if (!rows) return;  // columns: below, all at once
-        for (int line = 0; line < lines; ++line) {
-            float q_prev = 0;
-            for (int i = 0; i < length; ++i) {
-                const int x = rows ? i : line, y = rows ? line : i;
-                const std::uint8_t m = l.links.at<std::uint8_t>(y, x);
-                float b = 1, a = 0, c = 0;
-                if (m & kFree) {
-                    b = static_cast<float>(((m & kLeft) != 0) + ((m & kRight) != 0) + ((m & kUp) != 0) + ((m & kDown) != 0));
-                    if (cfg_.filtering && l.known.at<float>(y, x) > 0) b += w;
-                    a = (m & prev_bit) ? -1.0f : 0.0f;
-                    c = (m & next_bit) ? -1.0f : 0.0f;
-                }
-                const float g = 1.0f / (b - a * q_prev);
-                g_mat.at<float>(y, x) = g;
-                q_mat.at<float>(y, x) = q_prev = g * c;
-            }
-        }
+    // Line recurrences (they depend on the matrix only): G = 1 / (b - a Q_prev), Q = G c, with a the
+    // coupling to the previous pixel of the line, c to the next, b the diagonal; a line restarts at
+    // every block border (the coupling across it is a fringe term of B). Rows: all rows at once,
+    // column by column (the divisions of different rows do not wait on each other).
+    auto diagonal = [&](int p) {
+        const std::uint8_t m = links[p];
+        if (!(m & kFree)) return 1.0f;
+        float b = static_cast<float>(link_count(m));
+        if (cfg_.filtering && known[p] > 0) b += w;
+        return b;
     };
-    recurrences(true);
-    // The column systems, all columns at once walking down the rows (contiguous memory).
-    for (int y = 0; y < H; ++y) {
-        const auto* links = l.links.ptr<std::uint8_t>(y);
-        const auto* known = l.known.ptr<float>(y);
-        const float* q_up = y > 0 ? l.q_col.ptr<float>(y - 1) : nullptr;
-        auto* g = l.g_col.ptr<float>(y);
-        auto* q = l.q_col.ptr<float>(y);
-        for (int x = 0; x < W; ++x) {
-            const std::uint8_t m = links[x];
-            float b = 1, a = 0, c = 0;
-            if (m & kFree) {
-                b = static_cast<float>(((m & kLeft) != 0) + ((m & kRight) != 0) + ((m & kUp) != 0) + ((m & kDown) != 0));
-                if (cfg_.filtering && known[x] > 0) b += w;
-                a = (m & kUp) ? -1.0f : 0.0f;
-                c = (m & kDown) ? -1.0f : 0.0f;
-            }
-            g[x] = 1.0f / (b - a * (q_up ? q_up[x] : 0.0f));
-            q[x] = g[x] * c;
-        }
-    }
-}
-
-int Diffusion::sweep(Level& l, bool rows, double& max_change) {
-    if (!rows) {
-        // All columns at once, walking down the rows for M and up for X: contiguous memory. The left
-        // and right fringes are the previous values of the neighbouring columns.
-        const int W = l.size.width, H = l.size.height;
-        float change = 0;
+    for (int x = 0; x < W; ++x) {
+        const bool line_start = x % T == 0, line_end = (x + 1) % T == 0 || x + 1 == W;
         for (int y = 0; y < H; ++y) {
-            const auto* links = l.links.ptr<std::uint8_t>(y);
-            const auto* data = l.data.ptr<float>(y);
-            const auto* g = l.g_col.ptr<float>(y);
-            const float* u = l.value.ptr<float>(y);
-            const float* m_up = y > 0 ? column_m_.ptr<float>(y - 1) : nullptr;
-            float* m = column_m_.ptr<float>(y);
-            for (int x = 0; x < W; ++x) {
-                const std::uint8_t b = links[x];
-                float rhs = data[x];
-                float a = 0;
-                if (b & kFree) {
-                    if (b & kLeft) rhs += u[x - 1];
-                    if (b & kRight) rhs += u[x + 1];
-                    if (b & kUp) a = -1.0f;
-                }
-                m[x] = g[x] * (rhs - a * (m_up ? m_up[x] : 0.0f));
-            }
-        }
-        for (int y = H - 1; y >= 0; --y) {
-            const auto* q = l.q_col.ptr<float>(y);
-            const auto* m = column_m_.ptr<float>(y);
-            const float* u_down = y + 1 < H ? l.value.ptr<float>(y + 1) : nullptr;
-            float* u = l.value.ptr<float>(y);
-            for (int x = 0; x < W; ++x) {
-                const float v = m[x] - q[x] * (u_down ? u_down[x] : 0.0f);
-                change = std::max(change, std::abs(v - u[x]));
-                u[x] = v;
-            }
-        }
-        max_change = change;
-        return W;
-    }
-    // One IBS iteration over every line (the seed's ForwardSubstitution, BackwardSubstitution): with G
-    // and Q set up once, M(x) = G(x) (B(x) - a(x) M(x-1)) and X(x) = M(x) - Q(x) X(x+1), the fringes
-    // (the neighbouring lines, with their latest values) and the data in B. Sweeps alternate between
-    // rows and columns, so values travel as fast across the image as along it.
-    const int W = l.size.width, H = l.size.height;
-    const int lines = rows ? H : W, length = rows ? W : H;
-    const std::ptrdiff_t vstep = static_cast<std::ptrdiff_t>(l.value.step1());
-    const std::ptrdiff_t bstep = static_cast<std::ptrdiff_t>(l.links.step1());
-    const std::ptrdiff_t along = rows ? 1 : vstep, across = rows ? vstep : 1;
-    const std::ptrdiff_t along8 = rows ? 1 : bstep, across8 = rows ? bstep : 1;
-    const std::uint8_t prev_bit = rows ? kLeft : kUp;
-    const std::uint8_t fringe_a = rows ? kUp : kLeft, fringe_b = rows ? kDown : kRight;
-    float* value0 = l.value.ptr<float>(0);
-    const float* data0 = l.data.ptr<float>(0);
-    const float* g0 = (rows ? l.g_row : l.g_col).ptr<float>(0);
-    const float* q0 = (rows ? l.q_row : l.q_col).ptr<float>(0);
-    const std::uint8_t* links0 = l.links.ptr<std::uint8_t>(0);
-    float change = 0;
-    for (int i = 0; i < lines; ++i) {
-        const int line = rows ? i : lines - 1 - i;  // rows top-down, columns right-to-left
-        float* u = value0 + line * across;
-        const float* data = data0 + line * across;
-        const float* g = g0 + line * across;
-        const float* q = q0 + line * across;
-        const std::uint8_t* links = links0 + line * across8;
-        float m_prev = 0;
-        for (int x = 0; x < length; ++x) {
-            const std::ptrdiff_t o = x * along;
-            const std::uint8_t m = links[x * along8];
-            float rhs = data[o];
-            if (m & kFree) {
-                if (m & fringe_a) rhs += u[o - across];
-                if (m & fringe_b) rhs += u[o + across];
-            }
-            const float a = (m & kFree) && (m & prev_bit) ? -1.0f : 0.0f;
-            m_prev = g[o] * (rhs - a * m_prev);
-            line_m_[x] = m_prev;
-        }
-        float next = 0;
-        for (int x = length - 1; x >= 0; --x) {
-            const std::ptrdiff_t o = x * along;
-            const float v = line_m_[x] - q[o] * next;
-            change = std::max(change, std::abs(v - u[o]));
-            u[o] = v;
-            next = v;
+            const int p = l.at(x, y);
+            const std::uint8_t m = links[p];
+            const float a = (m & kLeft) && !line_start ? -1.0f : 0.0f;  // links of a pixel that is not free are 0
+            const float c = (m & kRight) && !line_end ? -1.0f : 0.0f;
+            const float q_prev = line_start ? 0.0f : l.q_row[p - 1];
+            const float g = 1.0f / (diagonal(p) - a * q_prev);
+            l.g_row[p] = g;
+            l.ga_row[p] = -g * a;
+            l.q_row[p] = g * c;
         }
     }
-    max_change = change;
-    return lines;
+    for (int y = 0; y < H; ++y) {
+        const bool line_start = y % T == 0, line_end = (y + 1) % T == 0 || y + 1 == H;
+        const int row = l.at(0, y);
+        for (int p = row; p < row + W; ++p) {
+            const std::uint8_t m = links[p];
+            const float a = (m & kUp) && !line_start ? -1.0f : 0.0f;
+            const float c = (m & kDown) && !line_end ? -1.0f : 0.0f;
+            const float q_prev = line_start ? 0.0f : l.q_col[p - S];
+            const float g = 1.0f / (diagonal(p) - a * q_prev);
+            l.g_col[p] = g;
+            l.ga_col[p] = -g * a;
+            l.q_col[p] = g * c;
+        }
+    }
 }
 
-double Diffusion::residual(const Level& l) const {
-    const int W = l.size.width, H = l.size.height;
-    double worst = 0;
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            if (!l.active.at<std::uint8_t>(y, x)) continue;
-            const float k = l.known.at<float>(y, x);
-            if (k > 0 && !cfg_.filtering) continue;
-            const std::uint16_t r = l.region.at<std::uint16_t>(y, x);
-            double diag = 0, sum = 0;
-            const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
-            for (int n = 0; n < 4; ++n) {
-                if (nx[n] < 0 || ny[n] < 0 || nx[n] >= W || ny[n] >= H) continue;
-                const float c = coupling(r, 1, l.region.at<std::uint16_t>(ny[n], nx[n]), l.active.at<std::uint8_t>(ny[n], nx[n]));
-                diag += c;
-                sum += c * l.value.at<float>(ny[n], nx[n]);
+Diffusion::Change Diffusion::visit(Level& l, const Block& b) {
+    // One IBS iteration on a block (the seed's ForwardSubstitution, BackwardSubstitution), first along
+    // its rows, then along its columns: with G and Q set up once, M = G (B - a M_prev) and
+    // X = M - Q X_next; B holds the data term and the couplings to the fringes (the neighbouring lines,
+    // and across the block border the neighbouring blocks, with their latest values). Pixels that are
+    // not free have G = 1, Q = 0, no couplings and B = their value, so they come out unchanged.
+    const int S = l.stride, bw = b.x1 - b.x0, bh = b.y1 - b.y0;
+    float* value = l.value;
+    const float* data = l.data;
+    const std::uint8_t* links = l.links;
+    // The block's border lines before the visit: their change decides which neighbours need a visit.
+    const int top = l.at(b.x0, b.y0), bottom = l.at(b.x0, b.y1 - 1);
+    float* border_top = border_;
+    float* border_bottom = border_ + bw;
+    float* border_left = border_ + 2 * cfg_.block_px;
+    float* border_right = border_left + bh;
+    for (int i = 0; i < bw; ++i) border_top[i] = value[top + i], border_bottom[i] = value[bottom + i];
+    for (int i = 0; i < bh; ++i) border_left[i] = value[top + i * S], border_right[i] = value[top + i * S + bw - 1];
+    float change = 0;
+
+    // Rows in two colours (even rows of the block, then odd: zebra line Gauss-Seidel). The rows of one
+    // colour do not depend on each other, so their recurrences run interleaved, x outer and rows
+    // inner: the chains M(x-1) -> M(x) of different rows overlap instead of waiting on each other.
+    float carry[kMaxBlock / 2 + 1];
+    for (int parity = 0; parity < 2; ++parity) {
+        const int rows = (bh - parity + 1) / 2;
+        const int first_row = top + parity * S;
+        for (int r = 0; r < rows; ++r) carry[r] = 0;
+        for (int i = 0; i < bw; ++i) {
+            const float left_fringe = i == 0 ? 1.0f : 0.0f, right_fringe = i == bw - 1 ? 1.0f : 0.0f;
+            for (int r = 0; r < rows; ++r) {
+                const int p = first_row + 2 * r * S + i;
+                const Couplings& c = kCouplings.entry[links[p]];
+                const float rhs = data[p] + c.up * value[p - S] + c.down * value[p + S] + left_fringe * c.left * value[p - 1] +
+                                  right_fringe * c.right * value[p + 1];
+                carry[r] = l.g_row[p] * rhs + l.ga_row[p] * carry[r];
+                block_m_[(parity + 2 * r) * bw + i] = carry[r];
             }
-            if (cfg_.filtering && k > 0) diag += cfg_.data_weight, sum += cfg_.data_weight * k;
-            if (diag > 0) worst = std::max(worst, std::abs(diag * l.value.at<float>(y, x) - sum) / diag);
         }
+        for (int r = 0; r < rows; ++r) carry[r] = 0;
+        for (int i = bw - 1; i >= 0; --i)
+            for (int r = 0; r < rows; ++r) {
+                const int p = first_row + 2 * r * S + i;
+                const float v = block_m_[(parity + 2 * r) * bw + i] - l.q_row[p] * carry[r];
+                change = std::max(change, std::abs(v - value[p]));
+                value[p] = v;
+                carry[r] = v;
+            }
+    }
+    // Columns, all of the block's at once walking down for M and up for X (contiguous memory, 4 lanes
+    // at a time; the left and right fringes are the values the rows just left).
+    const float* g_col = l.g_col;
+    const float* q_col = l.q_col;
+#if CV_SIMD128
+    const cv::v_uint32x4 zero_u = cv::v_setzero_u32();
+    const cv::v_uint32x4 left_bit = cv::v_setall_u32(kLeft), right_bit = cv::v_setall_u32(kRight);
+    const cv::v_uint32x4 up_bit = cv::v_setall_u32(kUp), down_bit = cv::v_setall_u32(kDown);
+    cv::v_float32x4 change4 = cv::v_setzero_f32();
+#endif
+    for (int j = 0; j < bh; ++j) {
+        const int row = top + j * S;
+        const float* m_up = j > 0 ? block_m_ + (j - 1) * bw : zero_line_;
+        float* m_row = block_m_ + j * bw;
+        const float top_fringe = j == 0 ? 1.0f : 0.0f, bottom_fringe = j == bh - 1 ? 1.0f : 0.0f;
+        int i = 0;
+#if CV_SIMD128
+        const cv::v_float32x4 top4 = cv::v_setall_f32(top_fringe), bottom4 = cv::v_setall_f32(bottom_fringe);
+        for (; i + 4 <= bw; i += 4) {
+            const int p = row + i;
+            // Through an aligned copy: OpenCV's v_load_expand_q reads the 4 bytes as one int.
+            alignas(16) std::uint8_t four[16] = {};
+            std::memcpy(four, links + p, 4);
+            const cv::v_uint32x4 m = cv::v_load_expand_q(four);
+            const cv::v_float32x4 ml = cv::v_reinterpret_as_f32((m & left_bit) != zero_u);
+            const cv::v_float32x4 mr = cv::v_reinterpret_as_f32((m & right_bit) != zero_u);
+            const cv::v_float32x4 mu = cv::v_reinterpret_as_f32((m & up_bit) != zero_u);
+            const cv::v_float32x4 md = cv::v_reinterpret_as_f32((m & down_bit) != zero_u);
+            const cv::v_float32x4 g = cv::v_load(g_col + p);
+            const cv::v_float32x4 rhs = cv::v_load(data + p) + (cv::v_load(value + p - 1) & ml) + (cv::v_load(value + p + 1) & mr) +
+                                        top4 * (cv::v_load(value + p - S) & mu) + bottom4 * (cv::v_load(value + p + S) & md);
+            cv::v_store(m_row + i, g * rhs + cv::v_load(l.ga_col + p) * cv::v_load(m_up + i));
+        }
+#endif
+        for (; i < bw; ++i) {
+            const int p = row + i;
+            const std::uint8_t m = links[p];
+            const float up = bit(m, kUp), g = g_col[p];
+            const float rhs = data[p] + bit(m, kLeft) * value[p - 1] + bit(m, kRight) * value[p + 1] +
+                              top_fringe * up * value[p - S] + bottom_fringe * bit(m, kDown) * value[p + S];
+            m_row[i] = g * rhs + l.ga_col[p] * m_up[i];
+        }
+    }
+    for (int j = bh - 1; j >= 0; --j) {
+        const int row = top + j * S;
+        const float* m_row = block_m_ + j * bw;
+        const float* below = j + 1 < bh ? value + row + S : zero_line_;
+        int i = 0;
+#if CV_SIMD128
+        for (; i + 4 <= bw; i += 4) {
+            const cv::v_float32x4 u = cv::v_load(value + row + i);
+            const cv::v_float32x4 v = cv::v_load(m_row + i) - cv::v_load(q_col + row + i) * cv::v_load(below + i);
+            change4 = cv::v_max(change4, cv::v_abs(v - u));
+            cv::v_store(value + row + i, v);
+        }
+#endif
+        for (; i < bw; ++i) {
+            const float v = m_row[i] - q_col[row + i] * below[i];
+            change = std::max(change, std::abs(v - value[row + i]));
+            value[row + i] = v;
+        }
+    }
+#if CV_SIMD128
+    change = std::max(change, cv::v_reduce_max(change4));
+#endif
+    Change ch;
+    ch.all = change;
+    for (int i = 0; i < bw; ++i) {
+        ch.top = std::max(ch.top, std::abs(value[top + i] - border_top[i]));
+        ch.bottom = std::max(ch.bottom, std::abs(value[bottom + i] - border_bottom[i]));
+    }
+    for (int i = 0; i < bh; ++i) {
+        ch.left = std::max(ch.left, std::abs(value[top + i * S] - border_left[i]));
+        ch.right = std::max(ch.right, std::abs(value[top + i * S + bw - 1] - border_right[i]));
+    }
+    return ch;
+}
+
+float Diffusion::residual(const Level& l, const Block& b) const {
+    // |A u - B| / diag of each free pixel (the seed's ComputeMaximumResidual), exact.
+    const int S = l.stride;
+    const float* u = l.value;
+    const float w = cfg_.filtering ? static_cast<float>(cfg_.data_weight) : 0.0f;
+    float worst = 0;
+    for (int y = b.y0; y < b.y1; ++y) {
+        const int row = l.at(0, y);
+        for (int p = row + b.x0; p < row + b.x1; ++p) {
+            const std::uint8_t m = l.links[p];
+            if (!(m & kFree)) continue;
+            const float diag = static_cast<float>(link_count(m)) + (l.known[p] > 0 ? w : 0.0f);
+            const float sum = l.data[p] + bit(m, kLeft) * u[p - 1] + bit(m, kRight) * u[p + 1] + bit(m, kUp) * u[p - S] +
+                              bit(m, kDown) * u[p + S];
+            worst = std::max(worst, std::abs(diag * u[p] - sum) / diag);
+        }
+    }
     return worst;
 }
 
 void Diffusion::restrict_level(const Level& fine, Level& coarse) {
     // A coarse pixel takes the region most of its 2x2 fine pixels have, and the mean known value of
-    // those fine pixels in that region.
-    for (int Y = 0; Y < coarse.size.height; ++Y)
-        for (int X = 0; X < coarse.size.width; ++X) {
-            std::uint16_t labels[4] = {0, 0, 0, 0};
-            float values[4] = {0, 0, 0, 0};
-            int n = 0;
-            for (int dy = 0; dy < 2; ++dy)
-                for (int dx = 0; dx < 2; ++dx) {
-                    const int x = 2 * X + dx, y = 2 * Y + dy;
-                    if (x >= fine.size.width || y >= fine.size.height) continue;
-                    labels[n] = fine.region.at<std::uint16_t>(y, x);
-                    values[n] = fine.known.at<float>(y, x);
-                    ++n;
-                }
+    // those fine pixels in that region. (Fine pixels past an odd edge are the empty frame.)
+    for (int Y = 0; Y < coarse.height; ++Y)
+        for (int X = 0; X < coarse.width; ++X) {
+            const int f = fine.at(2 * X, 2 * Y), S = fine.stride;
+            const int kids[4] = {f, f + 1, f + S, f + S + 1};
             std::uint16_t best = 0;
             int best_count = 0;
-            for (int i = 0; i < n; ++i) {
-                if (labels[i] == 0) continue;
+            for (int i = 0; i < 4; ++i) {
+                const std::uint16_t label = fine.region[kids[i]];
+                if (label == 0) continue;
                 int count = 0;
-                for (int j = 0; j < n; ++j) count += labels[j] == labels[i];
-                if (count > best_count) best_count = count, best = labels[i];
+                for (int j = 0; j < 4; ++j) count += fine.region[kids[j]] == label;
+                if (count > best_count) best_count = count, best = label;
             }
             float sum = 0;
             int known = 0;
-            for (int i = 0; i < n; ++i)
-                if (labels[i] == best && values[i] > 0) sum += values[i], ++known;
-            coarse.region.at<std::uint16_t>(Y, X) = best;
-            coarse.known.at<float>(Y, X) = known > 0 ? sum / static_cast<float>(known) : 0.0f;
+            for (int i = 0; i < 4; ++i)
+                if (best != 0 && fine.region[kids[i]] == best && fine.known[kids[i]] > 0) sum += fine.known[kids[i]], ++known;
+            const int c = coarse.at(X, Y);
+            coarse.region[c] = best;
+            coarse.known[c] = known > 0 ? sum / static_cast<float>(known) : 0.0f;
         }
 }
 
 void Diffusion::prolong(const Level& coarse, Level& fine) {
-    // Each fine pixel starts from its coarse parent's value when the parent is of its region, else
-    // from a coarse neighbour of its region; the sweeps do the rest.
-    for (int y = 0; y < fine.size.height; ++y)
-        for (int x = 0; x < fine.size.width; ++x) {
-            float& v = fine.value.at<float>(y, x);
-            v = 0;
-            if (!fine.active.at<std::uint8_t>(y, x)) continue;
-            const std::uint16_t r = fine.region.at<std::uint16_t>(y, x);
-            const int X = std::min(x / 2, coarse.size.width - 1), Y = std::min(y / 2, coarse.size.height - 1);
-            static constexpr int kOffsets[9][2] = {{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
+    // Each free fine pixel starts from its coarse parent's value when the parent is of its region and
+    // has an estimate, else from a coarse neighbour that is; the block sweeps do the rest.
+    static constexpr int kOffsets[9][2] = {{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
+    for (int y = 0; y < fine.height; ++y)
+        for (int x = 0; x < fine.width; ++x) {
+            const int p = fine.at(x, y);
+            if (!(fine.links[p] & kFree)) continue;
+            const int X = std::min(x / 2, coarse.width - 1), Y = std::min(y / 2, coarse.height - 1);
             for (const auto& o : kOffsets) {
-                const int cx = X + o[0], cy = Y + o[1];
-                if (cx < 0 || cy < 0 || cx >= coarse.size.width || cy >= coarse.size.height) continue;
-                if (coarse.active.at<std::uint8_t>(cy, cx) && coarse.region.at<std::uint16_t>(cy, cx) == r) {
-                    v = coarse.value.at<float>(cy, cx);
+                const int c = coarse.at(X, Y) + o[0] + o[1] * coarse.stride;  // the frame is never estimated
+                const bool estimated = (coarse.links[c] & kFree) || coarse.data[c] > 0;
+                if (estimated && coarse.region[c] == fine.region[p]) {
+                    fine.value[p] = coarse.value[c];
                     break;
                 }
             }
-            const float k = fine.known.at<float>(y, x);
-            if (k > 0 && !cfg_.filtering) v = k;
         }
 }
 
-void Diffusion::solve_level(Level& l, DiffusionStats* stats) {
-    prepare(l);
-    int it = 0;
-    double change = 0, res = 0;
-    for (it = 1; it <= cfg_.max_iterations; ++it) {
-        sweep(l, it % 2 == 1, change);
-        if (change <= cfg_.eps_tol_px) break;
-        if (it % 4 == 0) {  // after every second row + column pair
-            res = residual(l);
-            if (res <= cfg_.abs_err_tol_px) break;
+void Diffusion::solve_level(Level& l, float tol, DiffusionStats* stats) {
+    const int n = l.blocks_x * l.blocks_y, BX = l.blocks_x;
+    std::fill(l.dirty, l.dirty + n, std::uint8_t{1});
+    long long updates = 0;
+    int pass = 0;
+    float worst = 0;
+    bool converged = false;
+    while (pass < cfg_.max_iterations) {
+        ++pass;
+        bool any = false;
+        // Raster order, reversed every other pass, so that values travel both ways equally fast.
+        for (int i = 0; i < n; ++i) {
+            const int k = pass % 2 == 1 ? i : n - 1 - i;
+            if (!l.dirty[k]) continue;
+            const Block b = block(l, k);
+            const Change c = visit(l, b);
+            updates += (b.x1 - b.x0) * (b.y1 - b.y0);
+            l.dirty[k] = c.all > tol;
+            if (c.top > tol && k >= BX) l.dirty[k - BX] = 1;
+            if (c.bottom > tol && k + BX < n) l.dirty[k + BX] = 1;
+            if (c.left > tol && k % BX > 0) l.dirty[k - 1] = 1;
+            if (c.right > tol && k % BX + 1 < BX) l.dirty[k + 1] = 1;
+            any = true;
+        }
+        if (any) continue;
+        // Nothing moves by more than the tolerance: check the exact residual of every block.
+        worst = 0;
+        for (int k = 0; k < n; ++k) {
+            const float r = residual(l, block(l, k));
+            worst = std::max(worst, r);
+            if (r > tol) l.dirty[k] = 1, any = true;
+        }
+        if (!any) {
+            converged = true;
+            break;
         }
     }
     if (stats != nullptr) {
-        stats->iterations = std::min(it, cfg_.max_iterations);
-        stats->max_change_px = change;
-        stats->max_residual_px = residual(l);
+        if (!converged) {
+            worst = 0;
+            for (int k = 0; k < n; ++k) worst = std::max(worst, residual(l, block(l, k)));
+        }
+        stats->iterations = pass;
+        stats->max_residual_px = worst;
+        stats->converged = worst <= tol;
+        stats->sweeps = static_cast<double>(updates) / (static_cast<double>(l.width) * l.height);
     }
 }
 
 DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense) {
-    DiffusionStats stats;
     Level& top = levels_[0];
-    sparse.copyTo(top.known);
-    regions.copyTo(top.region);
-    for (int k = 1; k < level_count_; ++k) restrict_level(levels_[k - 1], levels_[k]);
-    for (int k = 0; k < level_count_; ++k) reachable(levels_[k]);
-    // Coarsest level from the known values alone, then each finer one from the coarser solution.
-    Level& coarsest = levels_[level_count_ - 1];
-    for (int y = 0; y < coarsest.size.height; ++y)
-        for (int x = 0; x < coarsest.size.width; ++x)
-            coarsest.value.at<float>(y, x) = std::max(0.0f, coarsest.known.at<float>(y, x));
-    solve_level(coarsest, level_count_ == 1 ? &stats : nullptr);
-    for (int k = level_count_ - 2; k >= 0; --k) {
-        prolong(levels_[k + 1], levels_[k]);
-        solve_level(levels_[k], k == 0 ? &stats : nullptr);
+    const cv::Size size(top.width, top.height);
+    if (sparse.size() != size || sparse.type() != CV_32FC1 || regions.size() != size || regions.type() != CV_16UC1 ||
+        dense.size() != size || dense.type() != CV_32FC1)
+        throw std::invalid_argument("diffusion: expected CV_32FC1 sparse and dense, CV_16UC1 regions, of the configured size");
+    DiffusionStats stats;
+    for (int y = 0; y < top.height; ++y) {
+        std::copy_n(sparse.ptr<float>(y), top.width, top.known + top.at(0, y));
+        std::copy_n(regions.ptr<std::uint16_t>(y), top.width, top.region + top.at(0, y));
     }
-    for (int y = 0; y < top.size.height; ++y) {
-        const auto* a = top.active.ptr<std::uint8_t>(y);
-        const auto* v = top.value.ptr<float>(y);
+    for (int k = 1; k < level_count_; ++k) restrict_level(levels_[k - 1], levels_[k]);
+    // Coarsest level from the mean known value of each component, then each finer one from the
+    // coarser solution (cascadic multigrid).
+    for (int k = level_count_ - 1; k >= 0; --k) {
+        setup(levels_[k]);
+        if (k < level_count_ - 1) prolong(levels_[k + 1], levels_[k]);
+        // A coarse level only starts the next finer one, whose solution differs from it by far more
+        // than the tolerance: it is solved to a tolerance coarse_tolerance_factor times looser per level.
+        const float tol = static_cast<float>(cfg_.abs_err_tol_px * std::pow(cfg_.coarse_tolerance_factor, k));
+        solve_level(levels_[k], tol, k == 0 ? &stats : nullptr);
+    }
+    for (int y = 0; y < top.height; ++y) {
         auto* out = dense.ptr<float>(y);
-        for (int x = 0; x < top.size.width; ++x) {
-            out[x] = a[x] ? v[x] : 0.0f;
-            stats.solved_pixels += a[x];
+        for (int x = 0, p = top.at(0, y); x < top.width; ++x, ++p) {
+            const bool estimated = (top.links[p] & kFree) || top.data[p] > 0;
+            out[x] = estimated ? top.value[p] : 0.0f;
+            stats.solved_pixels += estimated;
         }
     }
     return stats;

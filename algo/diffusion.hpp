@@ -1,9 +1,17 @@
 // Diffusion: seed 000's piecewise isotropic depth diffusion. Sparse disparity -> dense disparity by
 // heat diffusion that never crosses a region border: c_ij = 1 between 4-neighbours of one region,
-// 0 across borders. The steady state is the sparse system A u = B (block-tridiagonal with fringes
-// in row order), solved row by row with the tridiagonal recurrences of the seed's IBS adaptation
-// (line Gauss-Seidel: each row exact, the rows above and below as the fringes), started from a
-// coarse-to-fine (cascadic multigrid) solution.
+// 0 across borders and at pixels without a region. The steady state is the sparse system A u = B
+// (block-tridiagonal with fringes in row order), solved with the line recurrences of the seed's
+// adaptation of Del'Osso's IBS method: each line of a block exact (G, Q once per run; M and X per
+// sweep), its neighbours as the fringes; started from a coarse-to-fine (cascadic multigrid) solution.
+//
+// Block-wise: the image is cut into square blocks of `block_px`. A block is solved with the current
+// values of the pixels around it as its fringes (Dirichlet coupling: the c_ij that cross the block's
+// border move to the right-hand side), so the line recurrences restart at every block border and the
+// working set of one visit is the block. Blocks are visited while they change: a block whose sweep
+// moved no value by more than the tolerance is clean, and becomes dirty again only when a neighbour's
+// border values move by more than the tolerance (multiplicative Schwarz with a dirty list). When no
+// block is dirty the exact residual of every block is checked; a block over the tolerance is dirty again.
 #pragma once
 
 #include "algo/arena.hpp"
@@ -15,58 +23,82 @@
 namespace roomsense::algo {
 
 struct DiffusionConfig {
-    bool filtering = false;      // false: estimation (known values fixed); true: known values smoothed too
-    double data_weight = 1.0;    // filtering mode: weight of a known value against its neighbours
-    double eps_tol_px = 1e-4;    // stop when no value moves more than this in a sweep (seed: CurrEps <= EpsTol)
-    double abs_err_tol_px = 0.01;  // ... or the largest residual is below this (seed: AbsErr <= AbsErrTol; the
-                                   // seed's comparison converges to 0.01)
-    int max_iterations = 200;    // sweeps per level (seed: MaxItr)
-    int levels = 4;              // multigrid levels (1 = none)
+    bool filtering = false;        // false: estimation (known values fixed); true: known values smoothed too
+    double data_weight = 1.0;      // filtering mode: weight of a known value against its 4 neighbours
+    double abs_err_tol_px = 0.01;  // stop when the largest residual |A u - B| / diag is below this (seed:
+                                   // AbsErr <= AbsErrTol; the seed's comparison converges to 0.01). A block's
+                                   // sweep change bounds its residual, so this is also the seed's EpsTol.
+    int max_iterations = 500;      // passes over the dirty blocks per level (seed: MaxItr)
+    int levels = 4;                // multigrid levels (1 = none)
+    int block_px = 16;             // side of a block (the working set of one visit)
+    double coarse_tolerance_factor = 4.0;  // level k (0 = finest) is solved to abs_err_tol_px * factor^k
 };
 
 struct DiffusionStats {
-    int iterations = 0;          // sweeps on the finest level
-    double max_change_px = 0;    // of the last sweep
-    double max_residual_px = 0;  // max |A u - B| / diag over the solved pixels
-    int solved_pixels = 0;       // pixels with an estimate (reachable from a known one within its region)
+    int iterations = 0;          // passes over the dirty blocks on the finest level
+    double sweeps = 0;           // work on the finest level: block-pixel updates / solved pixels
+    double max_residual_px = 0;  // max |A u - B| / diag over the solved pixels (exact, after the solve)
+    int solved_pixels = 0;       // pixels with an estimate (joined to a known one within its region)
+    bool converged = false;      // max_residual_px <= abs_err_tol_px
 };
 
 class Diffusion {
 public:
+    static constexpr int kMaxBlock = 256;
+
     Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena);
 
     // sparse: CV_32FC1 disparity in px, <= 0 = unknown. regions: CV_16UC1 region ids, 0 = no region
     // (such pixels neither receive nor pass on values). dense: CV_32FC1, 0 where no estimate.
     DiffusionStats run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense);
 
+    const DiffusionConfig& config() const { return cfg_; }
+
 private:
+    // One multigrid level. Its images are stored with a one-pixel frame of empty pixels (no region,
+    // no couplings, value 0) so that the 4 neighbours of every pixel exist: pixel (x, y) is at
+    // (y + 1) * stride + x + 1.
     struct Level {
-        cv::Size size;
-        cv::Mat known;    // CV_32FC1 known value, <= 0 none
-        cv::Mat region;   // CV_16UC1
-        cv::Mat value;    // CV_32FC1 current solution
-        cv::Mat active;   // CV_8UC1: 1 = has an estimate
-        // The matrix, set up once per run (the seed's InitializeMatrixComputation): per pixel the
-        // couplings to its 4 neighbours (bits), the right-hand side's data term, and the line
-        // recurrences G and Q of the row and of the column tridiagonal systems.
-        cv::Mat links;    // CV_8UC1: kLeft | kRight | kUp | kDown | kFixed | kFree
-        cv::Mat data;     // CV_32FC1: the fixed value, or w * known in filtering mode
-        cv::Mat g_row, q_row, g_col, q_col;  // CV_32FC1
+        int width = 0, height = 0, stride = 0;
+        float* known = nullptr;          // known value, <= 0 none
+        std::uint16_t* region = nullptr;
+        float* value = nullptr;          // current solution
+        // The matrix, set up once per run (the seed's InitializeMatrixComputation): per pixel its
+        // couplings (bits), the right-hand side's data term, and the line recurrences G and Q of the
+        // row and of the column systems, restarted at block borders.
+        std::uint8_t* links = nullptr;   // kLeft | kRight | kUp | kDown | kFree
+        float* data = nullptr;           // not free: the value; free: the data term of B (w * known, filtering)
+        float* g_row = nullptr;
+        float* q_row = nullptr;
+        float* g_col = nullptr;
+        float* q_col = nullptr;
+        float* ga_row = nullptr;         // G times the coupling to the previous pixel of the line
+        float* ga_col = nullptr;
+        int blocks_x = 0, blocks_y = 0;
+        std::uint8_t* dirty = nullptr;   // per block
+        int at(int x, int y) const { return (y + 1) * stride + x + 1; }
     };
-    void prepare(Level& l);
-    int sweep(Level& l, bool rows, double& max_change);
-    double residual(const Level& l) const;
-    void reachable(Level& l);
+    struct Block {
+        int x0, y0, x1, y1;
+    };
+    struct Change {
+        float all = 0, top = 0, bottom = 0, left = 0, right = 0;
+    };
+    Block block(const Level& l, int index) const;
+    void setup(Level& l);
+    Change visit(Level& l, const Block& b);
+    float residual(const Level& l, const Block& b) const;
     void restrict_level(const Level& fine, Level& coarse);
     void prolong(const Level& coarse, Level& fine);
-    void solve_level(Level& l, DiffusionStats* stats);
+    void solve_level(Level& l, float tol, DiffusionStats* stats);
 
     DiffusionConfig cfg_;
     Level levels_[8];
     int level_count_ = 1;
-    float* line_m_ = nullptr;  // forward substitution (M) of one row
-    cv::Mat column_m_;         // CV_32FC1: forward substitution of all columns at once
-    std::int32_t* queue_ = nullptr;
+    std::int32_t* parent_ = nullptr;  // union-find over a level's pixels (sized for the finest)
+    float* block_m_ = nullptr;        // forward substitution (M) of a block (block_px x block_px)
+    float* zero_line_ = nullptr;      // block_px zeros: M above a block's first row
+    float* border_ = nullptr;         // a block's border values before a visit (4 block_px)
 };
 
 }  // namespace roomsense::algo

@@ -21,6 +21,18 @@ void disparity_to_depth_mm(const cv::Mat& disparity, double fx, double baseline_
     }
 }
 
+void disparity_px_to_depth_mm(const cv::Mat& disparity_px, double fx, double baseline_m, cv::Mat& depth_mm) {
+    const double k = fx * baseline_m * 1000.0;  // mm * px
+    for (int y = 0; y < disparity_px.rows; ++y) {
+        const auto* d = disparity_px.ptr<float>(y);
+        auto* z = depth_mm.ptr<std::uint16_t>(y);
+        for (int x = 0; x < disparity_px.cols; ++x) {
+            const double mm = d[x] > 0 ? k / d[x] : 0.0;
+            z[x] = mm > 0 && mm <= 65535.0 ? static_cast<std::uint16_t>(mm + 0.5) : std::uint16_t{0};
+        }
+    }
+}
+
 StereoMatcher::StereoMatcher(const StereoMatcherConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg) {
     if (cfg.num_disparities <= 0 || cfg.num_disparities % 16 != 0)
         throw std::invalid_argument("stereo.num_disparities must be a positive multiple of 16");

@@ -45,6 +45,8 @@ inline constexpr short kInvalidDisparity = 0;
 // Z depth in millimetres (CV_16UC1, 0 = none) from a x16 disparity map: Z = fx * baseline / d.
 // Disparities <= 0 give 0; depths beyond 65.535 m (disparities under fx * B / 65.535 m) give 0 too.
 void disparity_to_depth_mm(const cv::Mat& disparity, double fx, double baseline_m, cv::Mat& depth_mm);
+// The same for a CV_32FC1 disparity in pixels (<= 0: none), e.g. the diffusion's dense map.
+void disparity_px_to_depth_mm(const cv::Mat& disparity_px, double fx, double baseline_m, cv::Mat& depth_mm);
 
 class StereoMatcher {
 public:

@@ -17,6 +17,7 @@
 #include <opencv2/ximgproc/edge_filter.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -229,7 +230,7 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             sb->sparse.create(size, CV_32FC1);
             sb->filtered.convertTo(sb->sparse, CV_32F, 1.0 / 16.0);
             sb->dense.create(size, CV_32FC1);
-            algo::DiffusionConfig dc;
+            const algo::DiffusionConfig dc = diffusion_config(cfg);
             sb->diffusion = std::make_unique<algo::Diffusion>(dc, size, sb->arena);
             const auto st = sb->diffusion->run(sb->sparse, sb->in.regions, sb->dense);
             build_system(sb->sparse, sb->in.regions, sb->dense, sb->A, sb->b, sb->unknown_index);
@@ -238,19 +239,28 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                 for (auto _ : state) sb->diffusion->run(sb->sparse, sb->in.regions, sb->dense);
             });
             rows[order.back()].extra = "\"residual\": " + std::to_string(our_residual) +
-                                       ", \"iterations\": " + std::to_string(st.iterations) +
+                                       ", \"converged\": " + (st.converged ? std::string("true") : std::string("false")) +
+                                       ", \"passes\": " + std::to_string(st.iterations) + ", \"sweeps\": " + std::to_string(st.sweeps) +
                                        ", \"unknowns\": " + std::to_string(sb->A.rows());
-            // CG to the residual ours reached: tighten Eigen's relative tolerance until it gets there.
-            double tolerance = 1e-3, cg_residual = 1e9;
-            int cg_iterations = 0;
-            for (int tries = 0; tries < 8 && cg_residual > std::max(our_residual, 1e-6); ++tries, tolerance *= 0.3) {
+            // CG to the residual ours reached: the loosest relative tolerance (Eigen's stopping rule)
+            // whose solution's largest residual is at most ours, found by bisection on its logarithm,
+            // so that CG does no more work than it needs to match ours.
+            auto cg_solve = [sb](double tolerance, int* iterations) {
                 Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg(sb->A);
                 cg.setTolerance(tolerance);
                 sb->x = cg.solve(sb->b);
-                cg_residual = max_residual(sb->A, sb->b, sb->x);
-                cg_iterations = static_cast<int>(cg.iterations());
+                if (iterations) *iterations = static_cast<int>(cg.iterations());
+                return max_residual(sb->A, sb->b, sb->x);
+            };
+            double log_loose = std::log(1e-1), log_tight = std::log(1e-9);
+            for (int step = 0; step < 14; ++step) {
+                const double mid = 0.5 * (log_loose + log_tight);
+                if (cg_solve(std::exp(mid), nullptr) <= our_residual) log_tight = mid;
+                else log_loose = mid;
             }
-            const double cg_tolerance = tolerance / 0.3;
+            const double cg_tolerance = std::exp(log_tight);
+            int cg_iterations = 0;
+            const double cg_residual = cg_solve(cg_tolerance, &cg_iterations);
             add("diffusion", "eigen-conjugate-gradient", size, [sb, cg_tolerance](benchmark::State& state) {
                 for (auto _ : state) {
                     Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg(sb->A);

@@ -168,6 +168,44 @@ const ConfigKey kSchema[] = {
      "Morphological reconstruction of the filtered map under the matcher's map (seed 000, step 8).",
      [](Config& c, const ConfigValue& v) { c.filter.reconstruct = v.flag; }},
 
+    {"regions.depth_jump_px", KeyType::Real, "1", 0.0625, 64, 0, "", "px",
+     "Region map for the diffusion (until the 2D segmentation): a disparity step larger than this between "
+     "valid neighbours is a region border.",
+     [](Config& c, const ConfigValue& v) { c.regions.depth_jump_px = v.number; }},
+    {"regions.gradient_threshold", KeyType::Integer, "100", 1, 2041, 0, "", "grey levels",
+     "Region map for the diffusion: pixels whose 3x3 Sobel |Gx| + |Gy| (0..2040) reaches this are region "
+     "borders (2041 = depth edges only).",
+     [](Config& c, const ConfigValue& v) { c.regions.gradient_threshold = static_cast<int>(v.number); }},
+
+    {"diffusion.enabled", KeyType::Boolean, "true", 0, 0, 0, "", "",
+     "Run the piecewise isotropic diffusion (seed 000): the filtered disparity made dense inside regions.",
+     [](Config& c, const ConfigValue& v) { c.diffusion.enabled = v.flag; }},
+    {"diffusion.mode", KeyType::Choice, "estimation", 0, 0, 0, "estimation|filtering", "",
+     "estimation: known disparities stay as they are, holes are filled; filtering: known ones are smoothed too "
+     "(seed 000's two modes).",
+     [](Config& c, const ConfigValue& v) { c.diffusion.mode = v.text; }},
+    {"diffusion.data_weight", KeyType::Real, "1", 0.001, 1000, 0, "", "",
+     "Filtering mode: weight of a known disparity against its 4 neighbours (each weight 1).",
+     [](Config& c, const ConfigValue& v) { c.diffusion.data_weight = v.number; }},
+    {"diffusion.abs_err_tol_px", KeyType::Real, "0.01", 1e-6, 10, 0, "", "px",
+     "Converged when the largest residual |A u - B| / diag is below this (seed 000: AbsErrTol; its solver "
+     "comparison converges to 0.01).",
+     [](Config& c, const ConfigValue& v) { c.diffusion.abs_err_tol_px = v.number; }},
+    {"diffusion.max_iterations", KeyType::Integer, "500", 1, 100000, 0, "", "",
+     "Most passes over the blocks per multigrid level (seed 000: MaxItr); a frame that hits it reports "
+     "converged: false.",
+     [](Config& c, const ConfigValue& v) { c.diffusion.max_iterations = static_cast<int>(v.number); }},
+    {"diffusion.levels", KeyType::Integer, "4", 1, 8, 0, "", "",
+     "Multigrid levels (1 = none); each halves the size, the coarsest is at least two blocks wide.",
+     [](Config& c, const ConfigValue& v) { c.diffusion.levels = static_cast<int>(v.number); }},
+    {"diffusion.block_px", KeyType::Integer, "16", 4, 256, 0, "", "px",
+     "Side of the blocks the image is solved in (the working set of one block visit).",
+     [](Config& c, const ConfigValue& v) { c.diffusion.block_px = static_cast<int>(v.number); }},
+    {"diffusion.coarse_tolerance_factor", KeyType::Real, "4", 1, 100, 0, "", "",
+     "Multigrid level k (0 = finest) is solved to abs_err_tol_px times this to the k (a coarse level only "
+     "starts the next).",
+     [](Config& c, const ConfigValue& v) { c.diffusion.coarse_tolerance_factor = v.number; }},
+
     {"memory.arena_mb", KeyType::Integer, "64", 1, 4096, 0, "", "MiB",
      "Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.",
      [](Config& c, const ConfigValue& v) { c.memory.arena_mb = static_cast<int>(v.number); }},

@@ -75,6 +75,20 @@ struct Config {
         double convergence_fraction = 0;
         bool reconstruct = true;
     } filter;
+    struct Regions {
+        double depth_jump_px = 0;
+        int gradient_threshold = 0;
+    } regions;
+    struct Diffusion {
+        bool enabled = true;
+        std::string mode;  // estimation | filtering
+        double data_weight = 0;
+        double abs_err_tol_px = 0;
+        int max_iterations = 0;
+        int levels = 0;
+        int block_px = 0;
+        double coarse_tolerance_factor = 0;
+    } diffusion;
     struct Memory {
         int arena_mb = 0;
     } memory;

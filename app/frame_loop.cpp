@@ -30,12 +30,20 @@ void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& f
         if (timing.ran[i]) line.field(stage_name(static_cast<Stage>(i)), static_cast<double>(timing.ns[i]) / 1e6, 3);
     line.end_object();
     if (result.valid) {
-        // What the depth stages found: shares of the image with a disparity, before and after the filter.
+        // What the depth stages found: shares of the image with a disparity, before and after the filter,
+        // and after the diffusion.
         const double pixels = static_cast<double>(result.disparity.total());
         line.begin_object("depth");
         line.field("matched_fraction", result.disparity_pixels / pixels, 4);
         line.field("filtered_fraction", result.filtered_pixels / pixels, 4);
         line.field("filter_iterations", static_cast<std::int64_t>(result.filter_stats.iterations));
+        if (result.diffused) {
+            // The diffusion: share of the image with a dense estimate, and how far its solve got.
+            line.field("dense_fraction", result.diffusion_stats.solved_pixels / pixels, 4);
+            line.field("diffusion_residual_px", result.diffusion_stats.max_residual_px, 4);
+            line.field("diffusion_converged", result.diffusion_stats.converged);
+            line.field("diffusion_regions", static_cast<std::int64_t>(result.region_stats.regions));
+        }
         line.end_object();
     }
     line.field("budget_ms", options.budget_ms, 1);
@@ -65,7 +73,8 @@ void dump_frame(hal::ImageWriter& dump, std::uint64_t index, const FrameResult& 
     if (!dump.write_frame_image(index, "rectified_left.png", result.rectified_left, error) ||
         !dump.write_frame_image(index, "rectified_right.png", result.rectified_right_gray, error) ||
         !dump.write_frame_image(index, "disparity.png", raw, error) ||
-        !dump.write_frame_image(index, "disparity_filtered.png", filtered, error))
+        !dump.write_frame_image(index, "disparity_filtered.png", filtered, error) ||
+        (result.diffused && !dump.write_frame_image(index, "depth_dense.png", result.depth_dense_mm, error)))
         std::fprintf(stderr, "roomsense: --dump: %s\n", error.c_str());
 }
 

@@ -74,6 +74,9 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
       matcher_(matcher_config(cfg), frame_size, arena_),
       filter_(filter_config(cfg), frame_size, arena_),
       filter_enabled_(cfg.filter.enabled),
+      regions_(edge_regions_config(cfg), frame_size, arena_),
+      diffusion_(diffusion_config(cfg), frame_size, arena_),
+      diffusion_enabled_(cfg.diffusion.enabled),
       left_type_(left_type),
       right_type_(right_type) {
     check_type(left_type, "left");
@@ -88,6 +91,10 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
     result_.confidence = arena_.mat(frame_size, CV_8UC1, "confidence");
     result_.disparity_filtered = arena_.mat(frame_size, CV_16SC1, "filtered disparity");
     result_.depth_mm = arena_.mat(frame_size, CV_16UC1, "depth");
+    result_.diffusion_regions = arena_.mat(frame_size, CV_16UC1, "diffusion regions");
+    result_.disparity_dense = arena_.mat(frame_size, CV_32FC1, "dense disparity");
+    result_.depth_dense_mm = arena_.mat(frame_size, CV_16UC1, "dense depth");
+    sparse_px_ = arena_.mat(frame_size, CV_32FC1, "diffusion input");
 }
 
 const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& telemetry) {
@@ -126,6 +133,21 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
         result.filtered_pixels = result.filter_stats.kept_pixels;
     } else {
         result.disparity_pixels = result.filtered_pixels = count_valid(result.disparity);
+    }
+    result.diffused = diffusion_enabled_;
+    if (diffusion_enabled_) {
+        // Until the 2D segmentation exists, the region map is the edge map of the filtered disparity
+        // and the rectified left image (algo/edge_regions.hpp); its time counts to this stage.
+        StageTimer timer(telemetry, Stage::diffuse);
+        result.region_stats = regions_.run(result.rectified_left_gray, result.disparity_filtered, result.diffusion_regions);
+        for (int y = 0; y < sparse_px_.rows; ++y) {
+            const auto* d = result.disparity_filtered.ptr<std::int16_t>(y);
+            auto* s = sparse_px_.ptr<float>(y);
+            for (int x = 0; x < sparse_px_.cols; ++x) s[x] = d[x] > 0 ? static_cast<float>(d[x]) / algo::kDisparityScale : 0.0f;
+        }
+        result.diffusion_stats = diffusion_.run(sparse_px_, result.diffusion_regions, result.disparity_dense);
+        const auto& g = geometry();
+        algo::disparity_px_to_depth_mm(result.disparity_dense, g.fx, g.baseline_m, result.depth_dense_mm);
     }
     return result;
 }

@@ -1,9 +1,11 @@
 // Pipeline: the algo/ stages of one frame, built once from the config and the camera geometry.
 // Each stage claims its memory from the arena at construction; process() only computes.
-// Stages in this build: rectify, stereo, filter. Later stages are added here, in the order of DESIGN.md.
+// Stages in this build: rectify, stereo, filter, diffuse. Later stages are added here, in the order of DESIGN.md.
 #pragma once
 
 #include "algo/arena.hpp"
+#include "algo/diffusion.hpp"
+#include "algo/edge_regions.hpp"
 #include "algo/hysteresis_filter.hpp"
 #include "algo/rectifier.hpp"
 #include "algo/stereo_matcher.hpp"
@@ -27,8 +29,14 @@ struct FrameResult {
     cv::Mat confidence;            // CV_8UC1, 0 = no match .. 255
     cv::Mat disparity_filtered;    // CV_16SC1, x16, 0 = removed (hysteresis filter output)
     cv::Mat depth_mm;              // CV_16UC1, Z of the filtered disparity, 0 = none
+    cv::Mat diffusion_regions;     // CV_16UC1, the region map the diffusion kept to (0 = none)
+    cv::Mat disparity_dense;       // CV_32FC1, px, after diffusion, 0 = no estimate
+    cv::Mat depth_dense_mm;        // CV_16UC1, Z of the dense disparity, 0 = no estimate
+    bool diffused = false;         // the diffuse stage ran (diffusion.enabled)
     int disparity_pixels = 0, filtered_pixels = 0;
     algo::HysteresisStats filter_stats;
+    algo::EdgeRegionsStats region_stats;
+    algo::DiffusionStats diffusion_stats;
 };
 
 algo::StereoRig to_rig(const hal::StereoCalibration& calib);
@@ -52,6 +60,10 @@ private:
     algo::StereoMatcher matcher_;
     algo::HysteresisFilter filter_;
     bool filter_enabled_ = true;
+    algo::EdgeRegions regions_;
+    algo::Diffusion diffusion_;
+    bool diffusion_enabled_ = true;
+    cv::Mat sparse_px_;  // CV_32FC1: the filtered disparity in px, the diffusion's input
     int left_type_, right_type_;
     cv::Mat right_gray_raw_;  // grey copy of a colour right image before rectification
     FrameResult result_;

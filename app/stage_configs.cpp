@@ -35,4 +35,23 @@ algo::HysteresisConfig filter_config(const Config& cfg) {
     return h;
 }
 
+algo::EdgeRegionsConfig edge_regions_config(const Config& cfg) {
+    algo::EdgeRegionsConfig r;
+    r.depth_jump_px = cfg.regions.depth_jump_px;
+    r.gradient_threshold = cfg.regions.gradient_threshold;
+    return r;
+}
+
+algo::DiffusionConfig diffusion_config(const Config& cfg) {
+    algo::DiffusionConfig d;
+    d.filtering = cfg.diffusion.mode == "filtering";
+    d.data_weight = cfg.diffusion.data_weight;
+    d.abs_err_tol_px = cfg.diffusion.abs_err_tol_px;
+    d.max_iterations = cfg.diffusion.max_iterations;
+    d.levels = cfg.diffusion.levels;
+    d.block_px = cfg.diffusion.block_px;
+    d.coarse_tolerance_factor = cfg.diffusion.coarse_tolerance_factor;
+    return d;
+}
+
 }  // namespace roomsense::app

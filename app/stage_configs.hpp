@@ -2,6 +2,8 @@
 // bench and the evaluation tools).
 #pragma once
 
+#include "algo/diffusion.hpp"
+#include "algo/edge_regions.hpp"
 #include "algo/hysteresis_filter.hpp"
 #include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
@@ -10,5 +12,7 @@ namespace roomsense::app {
 
 algo::StereoMatcherConfig matcher_config(const Config& cfg);
 algo::HysteresisConfig filter_config(const Config& cfg);
+algo::EdgeRegionsConfig edge_regions_config(const Config& cfg);
+algo::DiffusionConfig diffusion_config(const Config& cfg);
 
 }  // namespace roomsense::app

@@ -159,6 +159,40 @@ filter:
   # true or false; default: true
   reconstruct: true
 
+regions:
+  # Region map for the diffusion (until the 2D segmentation): a disparity step larger than this between valid neighbours is a region border.
+  # unit: px; a number in 0.0625..64; default: 1
+  depth_jump_px: 1
+  # Region map for the diffusion: pixels whose 3x3 Sobel |Gx| + |Gy| (0..2040) reaches this are region borders (2041 = depth edges only).
+  # unit: grey levels; an integer in 1..2041; default: 100
+  gradient_threshold: 100
+
+diffusion:
+  # Run the piecewise isotropic diffusion (seed 000): the filtered disparity made dense inside regions.
+  # true or false; default: true
+  enabled: true
+  # estimation: known disparities stay as they are, holes are filled; filtering: known ones are smoothed too (seed 000's two modes).
+  # one of estimation,filtering; default: estimation
+  mode: estimation
+  # Filtering mode: weight of a known disparity against its 4 neighbours (each weight 1).
+  # a number in 0.001..1000; default: 1
+  data_weight: 1
+  # Converged when the largest residual |A u - B| / diag is below this (seed 000: AbsErrTol; its solver comparison converges to 0.01).
+  # unit: px; a number in 1e-06..10; default: 0.01
+  abs_err_tol_px: 0.01
+  # Most passes over the blocks per multigrid level (seed 000: MaxItr); a frame that hits it reports converged: false.
+  # an integer in 1..100000; default: 500
+  max_iterations: 500
+  # Multigrid levels (1 = none); each halves the size, the coarsest is at least two blocks wide.
+  # an integer in 1..8; default: 4
+  levels: 4
+  # Side of the blocks the image is solved in (the working set of one block visit).
+  # unit: px; an integer in 4..256; default: 16
+  block_px: 16
+  # Multigrid level k (0 = finest) is solved to abs_err_tol_px times this to the k (a coarse level only starts the next).
+  # a number in 1..100; default: 4
+  coarse_tolerance_factor: 4
+
 memory:
   # Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.
   # unit: MiB; an integer in 1..4096; default: 64

@@ -20,6 +20,10 @@ add_executable(roomsense_stereo_eval tools/stereo_eval.cpp)
 target_link_libraries(roomsense_stereo_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs roomsense_warnings)
 target_include_directories(roomsense_stereo_eval PRIVATE ${PROJECT_SOURCE_DIR})
 set_target_properties(roomsense_stereo_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+add_executable(roomsense_diffusion_eval tools/diffusion_eval.cpp)
+target_link_libraries(roomsense_diffusion_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs opencv_calib3d roomsense_warnings)
+target_include_directories(roomsense_diffusion_eval PRIVATE ${PROJECT_SOURCE_DIR})
+set_target_properties(roomsense_diffusion_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 function(roomsense_test name)
   add_executable(${name} ${ARGN})
@@ -34,6 +38,8 @@ roomsense_test(roomsense_unit_tests
   test_calibration.cpp
   test_config.cpp
   test_diffusion.cpp
+  test_edge_regions.cpp
+  test_diffusion_target.cpp
   test_png_reader.cpp
   test_rectifier.cpp
   test_replay.cpp

@@ -110,6 +110,9 @@ class Replay(unittest.TestCase):
             self.assertIn("filter", f["timing_ms"])
             self.assertGreater(f["depth"]["matched_fraction"], 0.05)
             self.assertLessEqual(f["depth"]["filtered_fraction"], f["depth"]["matched_fraction"] + 1e-9)
+            self.assertIn("diffuse", f["timing_ms"])
+            self.assertGreater(f["depth"]["dense_fraction"], f["depth"]["filtered_fraction"])
+            self.assertIsInstance(f["depth"]["diffusion_converged"], bool)
             self.assertGreaterEqual(f["timing_ms"]["total"], f["timing_ms"]["rectify"])
             self.assertNotIn("room", f)  # no room stage yet: nothing invented
             if i >= 3 and f["heap_allocs"] is not None:  # telemetry.warmup_frames = 3
@@ -182,9 +185,10 @@ class Replay(unittest.TestCase):
             self.assertEqual(r.returncode, 0, r.stderr)
             self.assertIn("--labels", r.stderr)
             for i in range(2):
-                for name in ("rectified_left.png", "rectified_right.png", "disparity.png", "disparity_filtered.png"):
+                for name in ("rectified_left.png", "rectified_right.png", "disparity.png", "disparity_filtered.png",
+                             "depth_dense.png"):
                     self.assertEqual(png_size(os.path.join(out, "%06d" % i, name)), (200, 150))
-                for name in ("disparity.png", "disparity_filtered.png"):
+                for name in ("disparity.png", "disparity_filtered.png", "depth_dense.png"):
                     self.assertEqual(png_bit_depth(os.path.join(out, "%06d" % i, name)), 16, name)
             self.assertFalse(os.path.exists(os.path.join(d, "labels")))
 

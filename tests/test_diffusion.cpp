@@ -85,7 +85,6 @@ TEST(Diffusion, RegionWithoutAKnownPixelGetsNoEstimate) {
     Arena arena(8u << 20, "test");
     DiffusionConfig cfg;
     cfg.abs_err_tol_px = 1e-6;  // to convergence: a single source makes the whole region its value
-    cfg.eps_tol_px = 1e-7;
     cfg.max_iterations = 5000;
     Diffusion diffusion(cfg, size, arena);
     cv::Mat dense(size, CV_32FC1);
@@ -95,8 +94,11 @@ TEST(Diffusion, RegionWithoutAKnownPixelGetsNoEstimate) {
     EXPECT_NEAR(dense.at<float>(25, 15), 12.0f, 1e-3);
 }
 
-TEST(Diffusion, EqualsADirectSparseSolveOfTheSameSystem) {
-    // The same steady state solved by Eigen's sparse LDLT: the iterative answer is within the tolerance.
+class DiffusionBlocks : public ::testing::TestWithParam<int> {};
+
+TEST_P(DiffusionBlocks, EqualsADirectSparseSolveOfTheSameSystem) {
+    // The same steady state solved by Eigen's sparse LDLT: the iterative answer is within the tolerance,
+    // whatever the block size (blocks couple through their fringes, so the answer must not depend on it).
     const cv::Size size(64, 48);
     cv::Mat truth(size, CV_32FC1), regions(size, CV_16UC1);
     std::mt19937 rng(4);
@@ -108,12 +110,14 @@ TEST(Diffusion, EqualsADirectSparseSolveOfTheSameSystem) {
     const cv::Mat sparse = sample(truth, 0.08, cv::Rect(10, 10, 15, 12), 5);
     Arena arena(16u << 20, "test");
     DiffusionConfig cfg;
-    cfg.eps_tol_px = 1e-5;
     cfg.abs_err_tol_px = 1e-5;
     cfg.max_iterations = 5000;
+    cfg.block_px = GetParam();
     Diffusion diffusion(cfg, size, arena);
     cv::Mat dense(size, CV_32FC1);
-    diffusion.run(sparse, regions, dense);
+    const auto stats = diffusion.run(sparse, regions, dense);
+    EXPECT_TRUE(stats.converged);
+    EXPECT_LE(stats.max_residual_px, 1e-5);
 
     // Unknowns: every pixel without a known value (all are reachable here); known ones are Dirichlet.
     std::vector<int> index(static_cast<std::size_t>(size.area()), -1);
@@ -150,6 +154,38 @@ TEST(Diffusion, EqualsADirectSparseSolveOfTheSameSystem) {
         worst = std::max(worst, std::abs(u[row] - dense.at<float>(i / size.width, i % size.width)));
     }
     EXPECT_LT(worst, 1e-3) << "largest difference to the direct solve (px)";
+}
+
+INSTANTIATE_TEST_SUITE_P(BlockSizes, DiffusionBlocks, ::testing::Values(4, 8, 13, 32, 64));
+
+TEST(Diffusion, MemoryIsFixedPerPixelAndTheWorkingSetByTheBlock) {
+    // Everything image-sized is an image of the level (inputs, values, the matrix); the scratch of a
+    // block visit depends on block_px only. Four times the pixels -> at most four times the bytes.
+    DiffusionConfig cfg;
+    Arena small(64u << 20, "small"), large(64u << 20, "large");
+    Diffusion a(cfg, cv::Size(320, 240), small), b(cfg, cv::Size(640, 480), large);
+    const double per_pixel_small = static_cast<double>(small.used_bytes()) / (320 * 240);
+    const double per_pixel_large = static_cast<double>(large.used_bytes()) / (640 * 480);
+    EXPECT_LT(per_pixel_large, per_pixel_small * 1.01);
+    EXPECT_LT(per_pixel_small, 64.0) << "bytes per pixel, all levels";
+}
+
+TEST(Diffusion, ReportsWhenTheIterationCapStopsItShort) {
+    const cv::Size size(96, 64);
+    const cv::Mat truth = plane_image(size);
+    const cv::Mat sparse = sample(truth, 0.01, cv::Rect(), 9);
+    const cv::Mat regions(size, CV_16UC1, cv::Scalar(1));
+    Arena arena(16u << 20, "test");
+    DiffusionConfig cfg;
+    cfg.levels = 1;
+    cfg.max_iterations = 2;
+    cfg.abs_err_tol_px = 1e-6;
+    Diffusion diffusion(cfg, size, arena);
+    cv::Mat dense(size, CV_32FC1);
+    const auto stats = diffusion.run(sparse, regions, dense);
+    EXPECT_FALSE(stats.converged);
+    EXPECT_GT(stats.max_residual_px, 1e-6);
+    EXPECT_EQ(stats.iterations, 2);
 }
 
 TEST(Diffusion, FilteringModeSmoothsTheKnownValuesToo) {

@@ -1,0 +1,43 @@
+// EdgeRegions: a region map for the diffusion from depth edges and strong image edges, until the
+// 2D segmentation of reflectance gradients (seed 000, "Depth Segmentation") provides one. Seed 000
+// diffuses only inside regions so that depth edges survive where the colour image shows none; here
+// the borders are (a) disparity steps between valid neighbours and (b) strong intensity gradients,
+// and a region is a 4-connected component of the pixels on neither. Border pixels then join the
+// neighbouring region they resemble most in intensity, so the map has no gaps along its borders.
+#pragma once
+
+#include "algo/arena.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+
+namespace roomsense::algo {
+
+struct EdgeRegionsConfig {
+    double depth_jump_px = 1.0;   // a disparity step larger than this between valid neighbours is a border
+    int gradient_threshold = 100; // |Gx| + |Gy| of the 3x3 Sobel (0..2040) at or above which a pixel is a border
+};
+
+struct EdgeRegionsStats {
+    int regions = 0;        // labels used (1..regions)
+    int border_pixels = 0;  // pixels on a depth or image edge
+    int unlabelled = 0;     // pixels left with label 0 (label space exhausted, or border pixels with no region near)
+};
+
+class EdgeRegions {
+public:
+    EdgeRegions(const EdgeRegionsConfig& cfg, cv::Size size, Arena& arena);
+
+    // gray: CV_8UC1 rectified left image; disparity: CV_16SC1 x16, <= 0 = none.
+    // regions: CV_16UC1, 1.. = region id, 0 = none.
+    EdgeRegionsStats run(const cv::Mat& gray, const cv::Mat& disparity, cv::Mat& regions);
+
+private:
+    EdgeRegionsConfig cfg_;
+    cv::Size size_;
+    std::uint8_t* border_ = nullptr;  // 1 = on an edge
+    std::int32_t* parent_ = nullptr;
+};
+
+}  // namespace roomsense::algo
