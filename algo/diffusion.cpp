@@ -134,9 +134,9 @@ void Diffusion::setup(Level& l) {
         }
     }
     // Per component: how many known pixels and their sum (the start of pixels no coarser level
-    // reaches, and of the whole coarsest level). The row
-    // recurrences' images hold these until the recurrences are computed below.
-    float* count = l.q_row;
+    // reaches, and of the whole coarsest level). Two of the row recurrences' images hold these until
+    // the row recurrences are computed, last.
+    float* count = l.ga_row;
     float* sum = l.g_row;
     const int first = l.at(0, 0), last = l.at(W - 1, H - 1);
     std::fill(count + first, count + last + 1, 0.0f);
@@ -151,7 +151,14 @@ void Diffusion::setup(Level& l) {
             }
         }
     }
+    // Line recurrences (they depend on the matrix only): G = 1 / (b - a Q_prev), Q = G c, with a the
+    // coupling to the previous pixel of the line (-1 or 0), c to the next, b the diagonal; a line
+    // restarts at every block border (the coupling across it is a fringe term of B). Stored: G, G a
+    // negated (the weight of M_prev in M) and Q.
     const float w = static_cast<float>(cfg_.data_weight);
+    const float known_weight = cfg_.filtering ? w : 0.0f;
+    // Row by row: the pixel's row of A (couplings, data, start value), then the column recurrences of
+    // the row (they need this row and the one above only), 4 pixels at a time.
     for (int y = 0; y < H; ++y) {
         const int row = l.at(0, y);
         for (int p = row; p < row + W; ++p) {
@@ -170,44 +177,60 @@ void Diffusion::setup(Level& l) {
                 l.value[p] = sum[root] / count[root];  // the start where no coarser value reaches
             }
         }
-    }
-    // Line recurrences (they depend on the matrix only): G = 1 / (b - a Q_prev), Q = G c, with a the
-    // coupling to the previous pixel of the line, c to the next, b the diagonal; a line restarts at
-    // every block border (the coupling across it is a fringe term of B). Rows: all rows at once,
-    // column by column (the divisions of different rows do not wait on each other).
-    auto diagonal = [&](int p) {
-        const std::uint8_t m = links[p];
-        if (!(m & kFree)) return 1.0f;
-        float b = static_cast<float>(link_count(m));
-        if (cfg_.filtering && known[p] > 0) b += w;
-        return b;
-    };
-    for (int x = 0; x < W; ++x) {
-        const bool line_start = x % T == 0, line_end = (x + 1) % T == 0 || x + 1 == W;
-        for (int y = 0; y < H; ++y) {
-            const int p = l.at(x, y);
+        const bool line_start = y % T == 0, line_end = (y + 1) % T == 0 || y + 1 == H;
+        int i = 0;
+#if CV_SIMD128
+        const cv::v_uint32x4 zero_u = cv::v_setzero_u32();
+        const cv::v_float32x4 one = cv::v_setall_f32(1.0f), zero = cv::v_setzero_f32();
+        const cv::v_float32x4 start = cv::v_setall_f32(line_start ? 0.0f : 1.0f), end = cv::v_setall_f32(line_end ? 0.0f : 1.0f);
+        const cv::v_float32x4 kw = cv::v_setall_f32(known_weight);
+        auto mask = [&](const cv::v_uint32x4& m, unsigned b) { return cv::v_reinterpret_as_f32((m & cv::v_setall_u32(b)) != zero_u); };
+        for (; i + 4 <= W; i += 4) {
+            const int p = row + i;
+            alignas(16) std::uint8_t four[16] = {};
+            std::memcpy(four, links + p, 4);
+            const cv::v_uint32x4 m = cv::v_load_expand_q(four);
+            const cv::v_float32x4 free = mask(m, kFree);
+            const cv::v_float32x4 links_n = (one & mask(m, kLeft)) + (one & mask(m, kRight)) + (one & mask(m, kUp)) +
+                                            (one & mask(m, kDown));
+            const cv::v_float32x4 has_known = cv::v_reinterpret_as_f32(cv::v_load(known + p) > zero);
+            const cv::v_float32x4 b = cv::v_select(free, links_n + (kw & has_known), one);
+            const cv::v_float32x4 up = (one & mask(m, kUp)) * start, down = (one & mask(m, kDown)) * end;
+            const cv::v_float32x4 q_prev = y > 0 ? cv::v_load(l.q_col + p - S) : zero;
+            const cv::v_float32x4 g = one / (b + up * q_prev);
+            cv::v_store(l.g_col + p, g);
+            cv::v_store(l.ga_col + p, g * up);
+            cv::v_store(l.q_col + p, zero - g * down);
+        }
+#endif
+        for (; i < W; ++i) {
+            const int p = row + i;
             const std::uint8_t m = links[p];
-            const float a = (m & kLeft) && !line_start ? -1.0f : 0.0f;  // links of a pixel that is not free are 0
-            const float c = (m & kRight) && !line_end ? -1.0f : 0.0f;
-            const float q_prev = line_start ? 0.0f : l.q_row[p - 1];
-            const float g = 1.0f / (diagonal(p) - a * q_prev);
-            l.g_row[p] = g;
-            l.ga_row[p] = -g * a;
-            l.q_row[p] = g * c;
+            const float b = (m & kFree) ? static_cast<float>(link_count(m)) + (known[p] > 0 ? known_weight : 0.0f) : 1.0f;
+            const float up = (m & kUp) && !line_start ? 1.0f : 0.0f, down = (m & kDown) && !line_end ? 1.0f : 0.0f;
+            const float g = 1.0f / (b + up * (y > 0 ? l.q_col[p - S] : 0.0f));
+            l.g_col[p] = g;
+            l.ga_col[p] = g * up;
+            l.q_col[p] = -g * down;
         }
     }
-    for (int y = 0; y < H; ++y) {
-        const bool line_start = y % T == 0, line_end = (y + 1) % T == 0 || y + 1 == H;
-        const int row = l.at(0, y);
-        for (int p = row; p < row + W; ++p) {
-            const std::uint8_t m = links[p];
-            const float a = (m & kUp) && !line_start ? -1.0f : 0.0f;
-            const float c = (m & kDown) && !line_end ? -1.0f : 0.0f;
-            const float q_prev = line_start ? 0.0f : l.q_col[p - S];
-            const float g = 1.0f / (diagonal(p) - a * q_prev);
-            l.g_col[p] = g;
-            l.ga_col[p] = -g * a;
-            l.q_col[p] = g * c;
+    // The row recurrences, a band of block_px rows at a time, column by column inside the band: the
+    // divisions of different rows do not wait on each other as they would along one row, and the
+    // band stays in the cache.
+    for (int y0 = 0; y0 < H; y0 += T) {
+        const int y1 = std::min(H, y0 + T);
+        for (int x = 0; x < W; ++x) {
+            const bool line_start = x % T == 0, line_end = (x + 1) % T == 0 || x + 1 == W;
+            for (int y = y0; y < y1; ++y) {
+                const int p = l.at(x, y);
+                const std::uint8_t m = links[p];
+                const float b = (m & kFree) ? static_cast<float>(link_count(m)) + (known[p] > 0 ? known_weight : 0.0f) : 1.0f;
+                const float left = (m & kLeft) && !line_start ? 1.0f : 0.0f, right = (m & kRight) && !line_end ? 1.0f : 0.0f;
+                const float g = 1.0f / (b + left * (line_start ? 0.0f : l.q_row[p - 1]));
+                l.g_row[p] = g;
+                l.ga_row[p] = g * left;
+                l.q_row[p] = -g * right;
+            }
         }
     }
 }

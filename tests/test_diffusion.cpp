@@ -167,7 +167,7 @@ TEST(Diffusion, MemoryIsFixedPerPixelAndTheWorkingSetByTheBlock) {
     const double per_pixel_small = static_cast<double>(small.used_bytes()) / (320 * 240);
     const double per_pixel_large = static_cast<double>(large.used_bytes()) / (640 * 480);
     EXPECT_LT(per_pixel_large, per_pixel_small * 1.01);
-    EXPECT_LT(per_pixel_small, 64.0) << "bytes per pixel, all levels";
+    EXPECT_LT(per_pixel_small, 64.0) << "bytes per pixel, all levels (57 today)";
 }
 
 TEST(Diffusion, ReportsWhenTheIterationCapStopsItShort) {

@@ -9,6 +9,7 @@
 #include "algo/arena.hpp"
 #include "algo/diffusion.hpp"
 #include "algo/edge_regions.hpp"
+#include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
 #include "app/stage_configs.hpp"
 #include "tests/support/disparity_scores.hpp"
@@ -16,12 +17,15 @@
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 using namespace roomsense;
 namespace fs = std::filesystem;
@@ -151,6 +155,67 @@ void pipeline(const app::Config& cfg, const fs::path& dir, int& wins) {
     wins += d_no.bad2_all < s_no.bad2_all;
 }
 
+// The rendered rooms of DATA_DIR/dev: depth error |Z - Z_gt| in mm over the pixels with a depth, and
+// the share of the image with one, for the filtered and the dense depth of the pipeline and StereoSGBM.
+void dev(const app::Config& cfg_in, const fs::path& root) {
+    app::Config cfg = cfg_in;
+    cfg.stereo.num_disparities = std::max(cfg.stereo.num_disparities, 128);  // surfaces from 0.5 m
+    std::vector<fs::path> scenes;
+    for (const auto& e : fs::directory_iterator(root)) if (e.is_directory()) scenes.push_back(e.path());
+    std::sort(scenes.begin(), scenes.end());
+    std::printf("\n3. dev scenes (num_disparities %d): median |Z - Z_gt| mm / density %% of filtered, dense, StereoSGBM\n",
+                cfg.stereo.num_disparities);
+    std::vector<double> med[3], dens[3];
+    for (const auto& dir : scenes) {
+        roomsense::testing::MiddleburyPair p;  // same files: left, right, calib.yaml
+        p.dir = dir;
+        p.name = dir.filename().string();
+        p.left = cv::imread((dir / "left.png").string(), cv::IMREAD_COLOR);
+        p.right = cv::imread((dir / "right.png").string(), cv::IMREAD_COLOR);
+        const cv::Mat gt = cv::imread((dir / "depth.png").string(), cv::IMREAD_UNCHANGED);
+        if (p.left.empty() || p.right.empty() || gt.empty()) continue;
+        cv::cvtColor(p.left, p.left_gray, cv::COLOR_BGR2GRAY);
+        cv::cvtColor(p.right, p.right_gray, cv::COLOR_BGR2GRAY);
+        roomsense::testing::PipelineRun run;
+        roomsense::testing::run_pipeline(cfg, p, run);
+        const app::FrameResult& r = *run.result;
+        const cv::Mat peer = roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, cfg.stereo.num_disparities);
+        cv::Mat peer_mm(gt.size(), CV_16UC1);
+        const auto& g = run.pipeline->geometry();
+        algo::disparity_to_depth_mm(peer, g.fx, g.baseline_m, peer_mm);
+        const cv::Mat* maps[3] = {&r.depth_mm, &r.depth_dense_mm, &peer_mm};
+        std::printf("%-5s", p.name.c_str());
+        for (int k = 0; k < 3; ++k) {
+            std::vector<double> err;
+            int n = 0;
+            for (int y = 0; y < gt.rows; ++y)
+                for (int x = 0; x < gt.cols; ++x) {
+                    const int z_gt = gt.at<std::uint16_t>(y, x);
+                    if (z_gt == 0) continue;
+                    ++n;
+                    const int z = maps[k]->at<std::uint16_t>(y, x);
+                    if (z > 0) err.push_back(std::abs(z - z_gt));
+                }
+            std::sort(err.begin(), err.end());
+            const double m = err.empty() ? 0 : err[err.size() / 2];
+            const double d = 100.0 * static_cast<double>(err.size()) / std::max(n, 1);
+            med[k].push_back(m);
+            dens[k].push_back(d);
+            std::printf("   %6.0f mm / %5.1f %%", m, d);
+        }
+        std::printf("\n");
+    }
+    const char* names[3] = {"filtered", "dense", "sgbm"};
+    for (int k = 0; k < 3; ++k) {
+        if (med[k].empty()) continue;
+        std::sort(med[k].begin(), med[k].end());
+        double d = 0;
+        for (double v : dens[k]) d += v;
+        std::printf("dev overall %-9s median of scene medians %.0f mm, mean density %.1f %%\n", names[k],
+                    med[k][med[k].size() / 2], d / static_cast<double>(dens[k].size()));
+    }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -177,6 +242,7 @@ int main(int argc, char** argv) {
         int wins = 0;
         for (const auto& p : pairs) pipeline(cfg, root / p.name, wins);
         std::printf("dense beats StereoSGBM on %d of %zu pairs\n", wins, pairs.size());
+        if (fs::is_directory(fs::path(argv[1]) / "dev")) dev(cfg, fs::path(argv[1]) / "dev");
     } catch (const std::exception& e) {
         std::fprintf(stderr, "roomsense_diffusion_eval: %s\n", e.what());
         return 2;
