@@ -4,6 +4,10 @@ add_library(roomsense_algo STATIC
   block_matcher.cpp
   diffusion.cpp
   edge_regions.cpp
+  region_labels.cpp
+  reflectance.cpp
+  segmenter.cpp
+  texture.cpp
   disparity_filters.cpp
   hysteresis_filter.cpp
   rectifier.cpp

@@ -1,12 +1,13 @@
 // EdgeRegions: a region map for the diffusion from depth edges and strong image edges, until the
 // 2D segmentation of reflectance gradients (seed 000, "Depth Segmentation") provides one. Seed 000
 // diffuses only inside regions so that depth edges survive where the colour image shows none; here
-// the borders are (a) disparity steps between valid neighbours and (b) strong intensity gradients,
-// and a region is a 4-connected component of the pixels on neither. Border pixels then join the
-// neighbouring region they resemble most in intensity, so the map has no gaps along its borders.
+// the borders are (a) disparity steps between valid neighbours and (b) strong intensity gradients, or
+// the 2D segmentation's region borders once it runs, and a region is a 4-connected component of the pixels on neither
+// (algo/region_labels.hpp).
 #pragma once
 
 #include "algo/arena.hpp"
+#include "algo/region_labels.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -30,14 +31,16 @@ public:
     EdgeRegions(const EdgeRegionsConfig& cfg, cv::Size size, Arena& arena);
 
     // gray: CV_8UC1 rectified left image; disparity: CV_16SC1 x16, <= 0 = none.
-    // regions: CV_16UC1, 1.. = region id, 0 = none.
-    EdgeRegionsStats run(const cv::Mat& gray, const cv::Mat& disparity, cv::Mat& regions);
+    // regions: CV_16UC1, 1.. = region id, 0 = none. segment_regions (CV_16UC1), when given, replaces
+    // the Sobel test: the borders of the 2D segmentation's regions, joined with the depth edges.
+    EdgeRegionsStats run(const cv::Mat& gray, const cv::Mat& disparity, cv::Mat& regions,
+                         const cv::Mat* segment_regions = nullptr);
 
 private:
     EdgeRegionsConfig cfg_;
     cv::Size size_;
+    RegionLabeller labeller_;
     std::uint8_t* border_ = nullptr;  // 1 = on an edge
-    std::int32_t* parent_ = nullptr;
 };
 
 }  // namespace roomsense::algo

@@ -5,8 +5,11 @@
 #include "algo/arena.hpp"
 #include "algo/diffusion.hpp"
 #include "algo/hysteresis_filter.hpp"
+#include "algo/reflectance.hpp"
 #include "algo/remap.hpp"
+#include "algo/segmenter.hpp"
 #include "algo/stereo_matcher.hpp"
+#include "algo/texture.hpp"
 #include "hal/sim/sim_camera.hpp"
 
 #include <Eigen/IterativeLinearSolvers>
@@ -15,6 +18,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc/edge_filter.hpp>
+#include <opencv2/ximgproc/segmentation.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -61,6 +65,7 @@ double quantile(std::vector<double> v, double q) {
 // The input of every row: a rendered room from the simulated camera, a rectified grey pair.
 struct BenchInput {
     cv::Mat left, right;
+    cv::Mat left_bgr;  // the left view in colour, for the colour-image stages
     cv::Mat regions;  // CV_16UC1: the rendered instances, a perfect 2D segmentation
     double fx = 0, baseline_m = 0;
 };
@@ -86,6 +91,7 @@ BenchInput make_input(cv::Size size) {
     cv::cvtColor(l, in.left, cv::COLOR_BGR2GRAY);
     cv::cvtColor(r, in.right, cv::COLOR_BGR2GRAY);
     in.regions = truth.instances.clone();
+    in.left_bgr = l;
     in.fx = camera.intrinsics().fx;
     in.baseline_m = o.baseline_m;
     return in;
@@ -102,6 +108,11 @@ struct SizeBench {
     cv::Ptr<cv::StereoBM> bm;
     cv::Mat disparity, confidence, filtered, peer, map_xy, map_frac, rectified;
     std::unique_ptr<algo::Diffusion> diffusion;
+    std::unique_ptr<algo::ReflectanceGradients> reflectance;
+    std::unique_ptr<algo::Segmenter> segmenter;
+    std::unique_ptr<algo::WallTexture> texture;
+    cv::Mat seg_regions, wall_mask;
+    int seg_max_label = 0;
     cv::Mat sparse, dense, mask, fgs_values, fgs_weights;
     Eigen::SparseMatrix<double> A;
     Eigen::VectorXd b, x;
@@ -152,7 +163,8 @@ double max_residual(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd&
 }  // namespace
 
 const std::vector<std::string>& bench_stages() {
-    static const std::vector<std::string> stages{"rectify", "stereo", "filter", "stereo+filter", "diffusion"};
+    static const std::vector<std::string> stages{"rectify", "stereo", "filter", "stereo+filter", "diffusion",
+                                                 "reflectance", "segment", "texture", "colour"};
     return stages;
 }
 
@@ -162,7 +174,8 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
     for (const auto& s : stages)
         if (std::find(bench_stages().begin(), bench_stages().end(), s) == bench_stages().end())
             throw std::invalid_argument("bench: unknown stage '" + s +
-                                        "' (expected rectify, stereo, filter, stereo+filter, diffusion)");
+                                        "' (expected rectify, stereo, filter, stereo+filter, diffusion, reflectance, segment, texture, "
+                                        "colour)");
     std::map<std::string, Row> rows;
     std::vector<std::string> order;
     std::vector<std::unique_ptr<SizeBench>> keep;
@@ -204,6 +217,46 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             add("rectify", "opencv-remap", size, [sb](benchmark::State& st) {
                 for (auto _ : st)
                     cv::remap(sb->in.left, sb->rectified, sb->map_xy, sb->map_frac, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+            });
+        }
+        const bool colour_stages = want("reflectance") || want("segment") || want("texture") || want("colour");
+        if (colour_stages) {
+            // The colour-image stages on the left view in colour; StereoBM on the same pair is their peer
+            // (the budget: all three together within StereoBM's time).
+            sb->reflectance = std::make_unique<algo::ReflectanceGradients>(reflectance_config(cfg), size, sb->arena);
+            sb->segmenter = std::make_unique<algo::Segmenter>(segmenter_config(cfg), size, sb->arena);
+            sb->texture = std::make_unique<algo::WallTexture>(texture_config(cfg), size, sb->arena);
+            sb->seg_regions = sb->arena.mat(size, CV_16UC1, "bench");
+            sb->wall_mask = sb->arena.mat(size, CV_8UC1, "bench");
+            sb->reflectance->run(sb->in.left_bgr);
+            sb->seg_max_label = sb->segmenter->run(sb->reflectance->magnitude(), sb->reflectance->smoothed_gray(), sb->seg_regions).regions;
+            if (want("reflectance"))
+                add("reflectance", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) sb->reflectance->run(sb->in.left_bgr);
+                });
+            if (want("segment"))
+                add("segment", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) sb->segmenter->run(sb->reflectance->magnitude(), sb->reflectance->smoothed_gray(), sb->seg_regions);
+                });
+            if (want("texture"))
+                add("texture", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) sb->texture->run(sb->reflectance->smoothed_gray(), sb->seg_regions, sb->seg_max_label, sb->wall_mask);
+                });
+            if (want("colour"))
+                add("colour", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) {
+                        sb->reflectance->run(sb->in.left_bgr);
+                        const auto r = sb->segmenter->run(sb->reflectance->magnitude(), sb->reflectance->smoothed_gray(), sb->seg_regions);
+                        sb->texture->run(sb->reflectance->smoothed_gray(), sb->seg_regions, r.regions, sb->wall_mask);
+                    }
+                });
+            add("colour", "opencv-stereobm", size, [sb](benchmark::State& st) {
+                for (auto _ : st) sb->bm->compute(sb->in.left, sb->in.right, sb->peer);
+            });
+            add("colour", "opencv-fh-segmentation", size, [sb](benchmark::State& st) {
+                auto fh = cv::ximgproc::segmentation::createGraphSegmentation(0.5, 300, 50);
+                cv::Mat labels;
+                for (auto _ : st) fh->processImage(sb->in.left_bgr, labels);
             });
         }
         if (want("stereo") || want("stereo+filter")) {
@@ -300,18 +353,27 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
         const Row& r = rows[name];
         if (r.impl == "opencv-stereosgbm-3way" && !r.ms.empty()) sgbm_median[{r.size.width, r.size.height}] = quantile(r.ms, 0.5);
     }
+    // The colour-image stages are compared with StereoBM on the same pair instead.
+    std::map<std::pair<int, int>, double> bm_median;
+    for (const auto& name : order) {
+        const Row& r = rows[name];
+        if (r.stage == "colour" && r.impl == "opencv-stereobm" && !r.ms.empty()) bm_median[{r.size.width, r.size.height}] = quantile(r.ms, 0.5);
+    }
+    auto is_colour_stage = [](const std::string& s) { return s == "reflectance" || s == "segment" || s == "texture" || s == "colour"; };
     if (!json)
-        std::printf("%-14s %-9s %-28s %9s %9s %5s %10s\n", "stage", "size", "impl", "median_ms", "p90_ms", "runs", "vs_sgbm");
+        std::printf("%-14s %-9s %-28s %9s %9s %5s %10s\n", "stage", "size", "impl", "median_ms", "p90_ms", "runs", "vs_peer");
     for (const auto& name : order) {
         const Row& r = rows[name];
         if (r.ms.empty()) continue;
         const double median = quantile(r.ms, 0.5), p90 = quantile(r.ms, 0.9);
-        const auto sg = sgbm_median.find({r.size.width, r.size.height});
-        const double ratio = sg != sgbm_median.end() ? median / sg->second : 0;
+        const bool colour = is_colour_stage(r.stage);
+        const auto& peer = colour ? bm_median : sgbm_median;
+        const auto sg = peer.find({r.size.width, r.size.height});
+        const double ratio = sg != peer.end() ? median / sg->second : 0;
         if (json) {
             std::string extra = r.extra.empty() ? "" : ", " + r.extra;
             if (ratio > 0 && r.stage != "rectify" && r.stage != "diffusion")
-                extra += ", \"ratio_to_stereosgbm\": " + std::to_string(ratio);
+                extra += (colour ? ", \"ratio_to_stereobm\": " : ", \"ratio_to_stereosgbm\": ") + std::to_string(ratio);
             std::printf("{\"stage\": \"%s\", \"size\": [%d, %d], \"impl\": \"%s\", \"median_ms\": %.4f, \"p90_ms\": %.4f, "
                         "\"runs\": %zu, \"threads\": 1%s}\n",
                         r.stage.c_str(), r.size.width, r.size.height, r.impl.c_str(), median, p90, r.ms.size(), extra.c_str());

@@ -168,6 +168,110 @@ const ConfigKey kSchema[] = {
      "Morphological reconstruction of the filtered map under the matcher's map (seed 000, step 8).",
      [](Config& c, const ConfigValue& v) { c.filter.reconstruct = v.flag; }},
 
+    {"reflectance.bilateral", KeyType::Boolean, "true", 0, 0, 0, "", "",
+     "3x3 bilateral filter on the left image before the gradients (seed 000's colour pre-processing).",
+     [](Config& c, const ConfigValue& v) { c.reflectance.bilateral = v.flag; }},
+    {"reflectance.bilateral_sigma_grey", KeyType::Real, "12", 0.1, 255, 0, "", "grey levels",
+     "Range sigma of the bilateral filter (mean channel difference).",
+     [](Config& c, const ConfigValue& v) { c.reflectance.bilateral_sigma_grey = v.number; }},
+    {"reflectance.chroma_threshold", KeyType::Real, "0.02", 0.0001, 2, 0, "", "",
+     "A gradient across which the chromaticity (r, g) changes by at least this (|dr| + |dg|) is a reflectance "
+     "change; below it the intensity change is shading (extended Weiss-Tappen rule).",
+     [](Config& c, const ConfigValue& v) { c.reflectance.chroma_threshold = v.number; }},
+    {"reflectance.shading_max_step", KeyType::Real, "0.25", 0.001, 10, 0, "", "log intensity",
+     "A gradient of |d log I| at least this is a reflectance change even at constant chromaticity: lighting "
+     "varies smoothly, a grey table against a white wall does not.",
+     [](Config& c, const ConfigValue& v) { c.reflectance.shading_max_step = v.number; }},
+    {"reflectance.reflectance_only", KeyType::Boolean, "true", 0, 0, 0, "", "",
+     "Segment on reflectance-only gradients (seed 000's figure F); false keeps every gradient (figure E).",
+     [](Config& c, const ConfigValue& v) { c.reflectance.reflectance_only = v.flag; }},
+
+    {"segment.enabled", KeyType::Boolean, "true", 0, 0, 0, "", "",
+     "Run the colour-image stages (reflectance, segment, texture): the region map and the wall-like mask.",
+     [](Config& c, const ConfigValue& v) { c.segment.enabled = v.flag; }},
+    {"segment.edge_threshold", KeyType::Real, "0.12", 0.001, 10, 0, "", "log intensity",
+     "A border needs |d log I/dx| + |d log I/dy| at least this at full scale, half of it at half scale and a "
+     "quarter at quarter scale (multi-scale edge analysis).",
+     [](Config& c, const ConfigValue& v) { c.segment.edge_threshold = v.number; }},
+    {"segment.max_regions", KeyType::Integer, "256", 1, 65535, 0, "", "",
+     "Most regions in the region map (the largest are kept).",
+     [](Config& c, const ConfigValue& v) { c.segment.max_regions = static_cast<int>(v.number); }},
+    {"segment.min_region_fraction", KeyType::Real, "0.0005", 0, 1, 0, "", "",
+     "Smallest region, as a share of the image; smaller components join their neighbours.",
+     [](Config& c, const ConfigValue& v) { c.segment.min_region_fraction = v.number; }},
+    {"texture.soft.homogeneity_min", KeyType::Real, "0.99", 0, 1, 0, "", "",
+     "Soft threshold: a region's co-occurrence homogeneity (H) above this (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.soft[0] = v.number; }},
+    {"texture.soft_weight.homogeneity", KeyType::Real, "1.0", 0, 10, 0, "", "",
+     "Score when the soft homogeneity threshold is met (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.soft_weight[0] = v.number; }},
+    {"texture.hard.homogeneity_min", KeyType::Real, "0.96", 0, 1, 0, "", "",
+     "Hard threshold: homogeneity (H) above this scores the hard weight when the soft one is missed (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.hard[0] = v.number; }},
+    {"texture.hard_weight.homogeneity", KeyType::Real, "0.8", 0, 10, 0, "", "",
+     "Score when only the hard homogeneity threshold is met (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.hard_weight[0] = v.number; }},
+    {"texture.soft.contrast_max", KeyType::Real, "0.0275", 0, 100, 0, "", "",
+     "Soft threshold: a region's co-occurrence contrast (C) below this (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.soft[1] = v.number; }},
+    {"texture.soft_weight.contrast", KeyType::Real, "1.0", 0, 10, 0, "", "",
+     "Score when the soft contrast threshold is met (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.soft_weight[1] = v.number; }},
+    {"texture.hard.contrast_max", KeyType::Real, "0.0475", 0, 100, 0, "", "",
+     "Hard threshold: contrast (C) below this scores the hard weight when the soft one is missed (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.hard[1] = v.number; }},
+    {"texture.hard_weight.contrast", KeyType::Real, "0.7", 0, 10, 0, "", "",
+     "Score when only the hard contrast threshold is met (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.hard_weight[1] = v.number; }},
+    {"texture.soft.correlation_min", KeyType::Real, "0.9", -1, 1, 0, "", "",
+     "Soft threshold: a region's co-occurrence correlation (R) above this (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.soft[2] = v.number; }},
+    {"texture.soft_weight.correlation", KeyType::Real, "0.9", 0, 10, 0, "", "",
+     "Score when the soft correlation threshold is met (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.soft_weight[2] = v.number; }},
+    {"texture.hard.correlation_min", KeyType::Real, "0.85", -1, 1, 0, "", "",
+     "Hard threshold: correlation (R) above this scores the hard weight when the soft one is missed (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.hard[2] = v.number; }},
+    {"texture.hard_weight.correlation", KeyType::Real, "0.6", 0, 10, 0, "", "",
+     "Score when only the hard correlation threshold is met (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.hard_weight[2] = v.number; }},
+    {"texture.soft.energy_min", KeyType::Real, "0.6", 0, 1, 0, "", "",
+     "Soft threshold: a region's co-occurrence energy (U) above this (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.soft[3] = v.number; }},
+    {"texture.soft_weight.energy", KeyType::Real, "0.3", 0, 10, 0, "", "",
+     "Score when the soft energy threshold is met (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.soft_weight[3] = v.number; }},
+    {"texture.hard.energy_min", KeyType::Real, "0.3", 0, 1, 0, "", "",
+     "Hard threshold: energy (U) above this scores the hard weight when the soft one is missed (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.hard[3] = v.number; }},
+    {"texture.hard_weight.energy", KeyType::Real, "0.1", 0, 10, 0, "", "",
+     "Score when only the hard energy threshold is met (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.hard_weight[3] = v.number; }},
+    {"texture.soft.entropy_max", KeyType::Real, "5.5", 0, 20, 0, "", "",
+     "Soft threshold: a region's co-occurrence entropy (E) below this (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.soft[4] = v.number; }},
+    {"texture.soft_weight.entropy", KeyType::Real, "0.8", 0, 10, 0, "", "",
+     "Score when the soft entropy threshold is met (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.soft_weight[4] = v.number; }},
+    {"texture.hard.entropy_max", KeyType::Real, "7.0", 0, 20, 0, "", "",
+     "Hard threshold: entropy (E) below this scores the hard weight when the soft one is missed (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.hard[4] = v.number; }},
+    {"texture.hard_weight.entropy", KeyType::Real, "0.5", 0, 10, 0, "", "",
+     "Score when only the hard entropy threshold is met (seed 000).",
+     [](Config& c, const ConfigValue& v) { c.texture.hard_weight[4] = v.number; }},
+    {"texture.score_threshold", KeyType::Real, "3", 0, 10, 0, "", "",
+     "A region is wall-like when its texture score exceeds this (seed 000: 3.0 of 4.0).",
+     [](Config& c, const ConfigValue& v) { c.texture.score_threshold = v.number; }},
+    {"texture.min_span_fraction", KeyType::Real, "0.06666666667", 0, 1, 0, "", "",
+     "A wall-like region spans more than this share of the image (seed 000: Iw * Ih / 15).",
+     [](Config& c, const ConfigValue& v) { c.texture.min_span_fraction = v.number; }},
+    {"texture.min_mean_grey", KeyType::Real, "100", 0, 255, 0, "", "grey levels",
+     "A wall-like region's mean grey level is above this (seed 000: 100 / 255).",
+     [](Config& c, const ConfigValue& v) { c.texture.min_mean_grey = v.number; }},
+    {"texture.levels", KeyType::Integer, "8", 2, 64, 0, "", "",
+     "Grey levels of the co-occurrence matrix (8, as MATLAB's graycomatrix, which the seed's thresholds fit).",
+     [](Config& c, const ConfigValue& v) { c.texture.levels = static_cast<int>(v.number); }},
+
     {"regions.depth_jump_px", KeyType::Real, "1", 0.0625, 64, 0, "", "px",
      "Region map for the diffusion (until the 2D segmentation): a disparity step larger than this between "
      "valid neighbours is a region border.",
@@ -206,7 +310,7 @@ const ConfigKey kSchema[] = {
      "starts the next).",
      [](Config& c, const ConfigValue& v) { c.diffusion.coarse_tolerance_factor = v.number; }},
 
-    {"memory.arena_mb", KeyType::Integer, "64", 1, 4096, 0, "", "MiB",
+    {"memory.arena_mb", KeyType::Integer, "128", 1, 4096, 0, "", "MiB",
      "Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.",
      [](Config& c, const ConfigValue& v) { c.memory.arena_mb = static_cast<int>(v.number); }},
 
@@ -214,6 +318,22 @@ const ConfigKey kSchema[] = {
      "Frames at the start excluded from the steady-state heap-allocation figure.",
      [](Config& c, const ConfigValue& v) { c.telemetry.warmup_frames = static_cast<int>(v.number); }},
 };
+
+// yaml-cpp quotes the offending character in some messages (a raw newline, a control byte): shown
+// escaped, so that an error stays one printable line.
+std::string printable(const std::string& text) {
+    std::string out;
+    for (const unsigned char c : text) {
+        if (c >= 0x20 && c != 0x7f) {
+            out.push_back(static_cast<char>(c));
+        } else {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\x%02x", c);
+            out.append(buf);
+        }
+    }
+    return out;
+}
 
 std::string format_number(double v) {
     char buf[32];
@@ -375,9 +495,9 @@ void ConfigStore::load_file(const std::string& path) {
     try {
         root = YAML::LoadFile(path);
     } catch (const YAML::ParserException& e) {
-        throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+        throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + printable(e.msg));
     } catch (const YAML::Exception& e) {
-        throw ConfigError(path + ": " + e.what());
+        throw ConfigError(path + ": " + printable(e.what()));
     }
     if (root.IsNull()) return;  // an empty file changes nothing
     if (!root.IsMap()) throw ConfigError(path + ": expected a map of keys at the top level");

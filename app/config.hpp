@@ -75,6 +75,29 @@ struct Config {
         double convergence_fraction = 0;
         bool reconstruct = true;
     } filter;
+    struct Reflectance {
+        bool bilateral = true;
+        double bilateral_sigma_grey = 0;
+        double chroma_threshold = 0;
+        double shading_max_step = 0;
+        bool reflectance_only = true;
+    } reflectance;
+    struct Segment {
+        bool enabled = true;
+        double edge_threshold = 0;
+        int max_regions = 0;
+        double min_region_fraction = 0;
+    } segment;
+    struct Texture {
+        double soft[5] = {};         // homogeneity_min, contrast_max, correlation_min, energy_min, entropy_max
+        double soft_weight[5] = {};
+        double hard[5] = {};
+        double hard_weight[5] = {};
+        double score_threshold = 0;
+        double min_span_fraction = 0;
+        double min_mean_grey = 0;
+        int levels = 0;
+    } texture;
     struct Regions {
         double depth_jump_px = 0;
         int gradient_threshold = 0;

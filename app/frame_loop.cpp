@@ -45,6 +45,16 @@ void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& f
             line.field("diffusion_regions", static_cast<std::int64_t>(result.region_stats.regions));
         }
         line.end_object();
+        if (result.segmented) {
+            // The colour-image stages: regions of the 2D segmentation and the wall-like share.
+            line.begin_object("walls");
+            line.field("regions", static_cast<std::int64_t>(result.segment_stats.regions));
+            line.field("wall_regions", static_cast<std::int64_t>(result.wall_regions));
+            line.field("wall_fraction", result.wall_fraction, 4);
+            line.field("reflectance_fraction", result.reflectance_stats.reflectance_fraction, 3);
+            line.field("colour", result.reflectance_stats.colour);
+            line.end_object();
+        }
     }
     line.field("budget_ms", options.budget_ms, 1);
     line.field("deadline_miss", deadline_miss);
@@ -74,7 +84,9 @@ void dump_frame(hal::ImageWriter& dump, std::uint64_t index, const FrameResult& 
         !dump.write_frame_image(index, "rectified_right.png", result.rectified_right_gray, error) ||
         !dump.write_frame_image(index, "disparity.png", raw, error) ||
         !dump.write_frame_image(index, "disparity_filtered.png", filtered, error) ||
-        (result.diffused && !dump.write_frame_image(index, "depth_dense.png", result.depth_dense_mm, error)))
+        (result.diffused && !dump.write_frame_image(index, "depth_dense.png", result.depth_dense_mm, error)) ||
+        (result.segmented && !dump.write_frame_image(index, "regions.png", result.regions, error)) ||
+        (result.segmented && !dump.write_frame_image(index, "wall_mask.png", result.wall_mask, error)))
         std::fprintf(stderr, "roomsense: --dump: %s\n", error.c_str());
 }
 

@@ -74,6 +74,10 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
       matcher_(matcher_config(cfg), frame_size, arena_),
       filter_(filter_config(cfg), frame_size, arena_),
       filter_enabled_(cfg.filter.enabled),
+      reflectance_(reflectance_config(cfg), frame_size, arena_),
+      segmenter_(segmenter_config(cfg), frame_size, arena_),
+      texture_(texture_config(cfg), frame_size, arena_),
+      segment_enabled_(cfg.segment.enabled),
       regions_(edge_regions_config(cfg), frame_size, arena_),
       diffusion_(diffusion_config(cfg), frame_size, arena_),
       diffusion_enabled_(cfg.diffusion.enabled),
@@ -91,6 +95,8 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
     result_.confidence = arena_.mat(frame_size, CV_8UC1, "confidence");
     result_.disparity_filtered = arena_.mat(frame_size, CV_16SC1, "filtered disparity");
     result_.depth_mm = arena_.mat(frame_size, CV_16UC1, "depth");
+    result_.regions = arena_.mat(frame_size, CV_16UC1, "segmentation regions");
+    result_.wall_mask = arena_.mat(frame_size, CV_8UC1, "wall mask");
     result_.diffusion_regions = arena_.mat(frame_size, CV_16UC1, "diffusion regions");
     result_.disparity_dense = arena_.mat(frame_size, CV_32FC1, "dense disparity");
     result_.depth_dense_mm = arena_.mat(frame_size, CV_16UC1, "dense depth");
@@ -134,12 +140,40 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
     } else {
         result.disparity_pixels = result.filtered_pixels = count_valid(result.disparity);
     }
+    result.segmented = segment_enabled_;
+    if (segment_enabled_) {
+        // Seed 000's colour-image processing on the rectified left image: it is on the same pixel grid
+        // as the disparity (the left view), so no further registration is needed.
+        {
+            StageTimer timer(telemetry, Stage::reflectance);
+            result.reflectance_stats = reflectance_.run(result.rectified_left);
+        }
+        {
+            StageTimer timer(telemetry, Stage::segment);
+            result.segment_stats = segmenter_.run(reflectance_.magnitude(), reflectance_.smoothed_gray(), result.regions);
+        }
+        {
+            StageTimer timer(telemetry, Stage::texture);
+            result.texture_candidates =
+                texture_.run(reflectance_.smoothed_gray(), result.regions, result.segment_stats.regions, result.wall_mask);
+            result.wall_regions = 0;
+            for (int i = 0; i < result.texture_candidates; ++i) result.wall_regions += texture_.candidates()[i].wall_like;
+            int wall = 0;
+            for (int y = 0; y < result.wall_mask.rows; ++y) {
+                const auto* m = result.wall_mask.ptr<std::uint8_t>(y);
+                for (int x = 0; x < result.wall_mask.cols; ++x) wall += m[x] != 0;
+            }
+            result.wall_fraction = static_cast<double>(wall) / static_cast<double>(result.wall_mask.total());
+        }
+    }
     result.diffused = diffusion_enabled_;
     if (diffusion_enabled_) {
-        // Until the 2D segmentation exists, the region map is the edge map of the filtered disparity
-        // and the rectified left image (algo/edge_regions.hpp); its time counts to this stage.
+        // The diffusion's region map: the depth edges of the filtered disparity joined with the borders
+        // of the 2D segmentation (or, with segment.enabled false, with strong image edges);
+        // algo/edge_regions.hpp. Its time counts to this stage.
         StageTimer timer(telemetry, Stage::diffuse);
-        result.region_stats = regions_.run(result.rectified_left_gray, result.disparity_filtered, result.diffusion_regions);
+        result.region_stats = regions_.run(result.rectified_left_gray, result.disparity_filtered, result.diffusion_regions,
+                                           segment_enabled_ ? &result.regions : nullptr);
         for (int y = 0; y < sparse_px_.rows; ++y) {
             const auto* d = result.disparity_filtered.ptr<std::int16_t>(y);
             auto* s = sparse_px_.ptr<float>(y);

@@ -1,12 +1,15 @@
 // Pipeline: the algo/ stages of one frame, built once from the config and the camera geometry.
 // Each stage claims its memory from the arena at construction; process() only computes.
-// Stages in this build: rectify, stereo, filter, diffuse. Later stages are added here, in the order of DESIGN.md.
+// Stages in this build: rectify, stereo, filter, reflectance, segment, texture, diffuse. Later stages are added here, in the order of DESIGN.md.
 #pragma once
 
 #include "algo/arena.hpp"
 #include "algo/diffusion.hpp"
 #include "algo/edge_regions.hpp"
 #include "algo/hysteresis_filter.hpp"
+#include "algo/reflectance.hpp"
+#include "algo/segmenter.hpp"
+#include "algo/texture.hpp"
 #include "algo/rectifier.hpp"
 #include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
@@ -29,6 +32,13 @@ struct FrameResult {
     cv::Mat confidence;            // CV_8UC1, 0 = no match .. 255
     cv::Mat disparity_filtered;    // CV_16SC1, x16, 0 = removed (hysteresis filter output)
     cv::Mat depth_mm;              // CV_16UC1, Z of the filtered disparity, 0 = none
+    bool segmented = false;        // the colour-image stages ran (segment.enabled)
+    cv::Mat regions;               // CV_16UC1, the 2D segmentation's region ids (1.., 0 = none)
+    cv::Mat wall_mask;             // CV_8UC1, 255 = wall-like (wall, floor or ceiling)
+    algo::ReflectanceStats reflectance_stats;
+    algo::RegionLabelStats segment_stats;
+    int texture_candidates = 0, wall_regions = 0;
+    double wall_fraction = 0;
     cv::Mat diffusion_regions;     // CV_16UC1, the region map the diffusion kept to (0 = none)
     cv::Mat disparity_dense;       // CV_32FC1, px, after diffusion, 0 = no estimate
     cv::Mat depth_dense_mm;        // CV_16UC1, Z of the dense disparity, 0 = no estimate
@@ -60,6 +70,10 @@ private:
     algo::StereoMatcher matcher_;
     algo::HysteresisFilter filter_;
     bool filter_enabled_ = true;
+    algo::ReflectanceGradients reflectance_;
+    algo::Segmenter segmenter_;
+    algo::WallTexture texture_;
+    bool segment_enabled_ = true;
     algo::EdgeRegions regions_;
     algo::Diffusion diffusion_;
     bool diffusion_enabled_ = true;

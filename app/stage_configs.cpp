@@ -54,4 +54,36 @@ algo::DiffusionConfig diffusion_config(const Config& cfg) {
     return d;
 }
 
+algo::ReflectanceConfig reflectance_config(const Config& cfg) {
+    algo::ReflectanceConfig r;
+    r.bilateral = cfg.reflectance.bilateral;
+    r.bilateral_sigma_grey = cfg.reflectance.bilateral_sigma_grey;
+    r.chroma_threshold = cfg.reflectance.chroma_threshold;
+    r.shading_max_step = cfg.reflectance.shading_max_step;
+    r.reflectance_only = cfg.reflectance.reflectance_only;
+    return r;
+}
+
+algo::SegmenterConfig segmenter_config(const Config& cfg) {
+    algo::SegmenterConfig s;
+    s.edge_threshold = cfg.segment.edge_threshold;
+    s.max_regions = cfg.segment.max_regions;
+    s.min_region_fraction = cfg.segment.min_region_fraction;
+    return s;
+}
+
+algo::TextureConfig texture_config(const Config& cfg) {
+    const auto& t = cfg.texture;
+    algo::TextureConfig c;
+    c.soft = {t.soft[0], t.soft[1], t.soft[2], t.soft[3], t.soft[4]};
+    c.soft_weight = {t.soft_weight[0], t.soft_weight[1], t.soft_weight[2], t.soft_weight[3], t.soft_weight[4]};
+    c.hard = {t.hard[0], t.hard[1], t.hard[2], t.hard[3], t.hard[4]};
+    c.hard_weight = {t.hard_weight[0], t.hard_weight[1], t.hard_weight[2], t.hard_weight[3], t.hard_weight[4]};
+    c.score_threshold = t.score_threshold;
+    c.min_span_fraction = t.min_span_fraction;
+    c.min_mean_grey = t.min_mean_grey;
+    c.levels = t.levels;
+    return c;
+}
+
 }  // namespace roomsense::app

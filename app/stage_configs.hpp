@@ -5,6 +5,9 @@
 #include "algo/diffusion.hpp"
 #include "algo/edge_regions.hpp"
 #include "algo/hysteresis_filter.hpp"
+#include "algo/reflectance.hpp"
+#include "algo/segmenter.hpp"
+#include "algo/texture.hpp"
 #include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
 
@@ -14,5 +17,8 @@ algo::StereoMatcherConfig matcher_config(const Config& cfg);
 algo::HysteresisConfig filter_config(const Config& cfg);
 algo::EdgeRegionsConfig edge_regions_config(const Config& cfg);
 algo::DiffusionConfig diffusion_config(const Config& cfg);
+algo::ReflectanceConfig reflectance_config(const Config& cfg);
+algo::SegmenterConfig segmenter_config(const Config& cfg);
+algo::TextureConfig texture_config(const Config& cfg);
 
 }  // namespace roomsense::app

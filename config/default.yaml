@@ -159,6 +159,111 @@ filter:
   # true or false; default: true
   reconstruct: true
 
+reflectance:
+  # 3x3 bilateral filter on the left image before the gradients (seed 000's colour pre-processing).
+  # true or false; default: true
+  bilateral: true
+  # Range sigma of the bilateral filter (mean channel difference).
+  # unit: grey levels; a number in 0.1..255; default: 12
+  bilateral_sigma_grey: 12
+  # A gradient across which the chromaticity (r, g) changes by at least this (|dr| + |dg|) is a reflectance change; below it the intensity change is shading (extended Weiss-Tappen rule).
+  # a number in 0.0001..2; default: 0.02
+  chroma_threshold: 0.02
+  # A gradient of |d log I| at least this is a reflectance change even at constant chromaticity: lighting varies smoothly, a grey table against a white wall does not.
+  # unit: log intensity; a number in 0.001..10; default: 0.25
+  shading_max_step: 0.25
+  # Segment on reflectance-only gradients (seed 000's figure F); false keeps every gradient (figure E).
+  # true or false; default: true
+  reflectance_only: true
+
+segment:
+  # Run the colour-image stages (reflectance, segment, texture): the region map and the wall-like mask.
+  # true or false; default: true
+  enabled: true
+  # A border needs |d log I/dx| + |d log I/dy| at least this at full scale, half of it at half scale and a quarter at quarter scale (multi-scale edge analysis).
+  # unit: log intensity; a number in 0.001..10; default: 0.12
+  edge_threshold: 0.12
+  # Most regions in the region map (the largest are kept).
+  # an integer in 1..65535; default: 256
+  max_regions: 256
+  # Smallest region, as a share of the image; smaller components join their neighbours.
+  # a number in 0..1; default: 0.0005
+  min_region_fraction: 0.0005
+
+texture:
+  # Soft threshold: a region's co-occurrence homogeneity (H) above this (seed 000).
+  # a number in 0..1; default: 0.99
+  soft.homogeneity_min: 0.99
+  # Score when the soft homogeneity threshold is met (seed 000).
+  # a number in 0..10; default: 1.0
+  soft_weight.homogeneity: 1.0
+  # Hard threshold: homogeneity (H) above this scores the hard weight when the soft one is missed (seed 000).
+  # a number in 0..1; default: 0.96
+  hard.homogeneity_min: 0.96
+  # Score when only the hard homogeneity threshold is met (seed 000).
+  # a number in 0..10; default: 0.8
+  hard_weight.homogeneity: 0.8
+  # Soft threshold: a region's co-occurrence contrast (C) below this (seed 000).
+  # a number in 0..100; default: 0.0275
+  soft.contrast_max: 0.0275
+  # Score when the soft contrast threshold is met (seed 000).
+  # a number in 0..10; default: 1.0
+  soft_weight.contrast: 1.0
+  # Hard threshold: contrast (C) below this scores the hard weight when the soft one is missed (seed 000).
+  # a number in 0..100; default: 0.0475
+  hard.contrast_max: 0.0475
+  # Score when only the hard contrast threshold is met (seed 000).
+  # a number in 0..10; default: 0.7
+  hard_weight.contrast: 0.7
+  # Soft threshold: a region's co-occurrence correlation (R) above this (seed 000).
+  # a number in -1..1; default: 0.9
+  soft.correlation_min: 0.9
+  # Score when the soft correlation threshold is met (seed 000).
+  # a number in 0..10; default: 0.9
+  soft_weight.correlation: 0.9
+  # Hard threshold: correlation (R) above this scores the hard weight when the soft one is missed (seed 000).
+  # a number in -1..1; default: 0.85
+  hard.correlation_min: 0.85
+  # Score when only the hard correlation threshold is met (seed 000).
+  # a number in 0..10; default: 0.6
+  hard_weight.correlation: 0.6
+  # Soft threshold: a region's co-occurrence energy (U) above this (seed 000).
+  # a number in 0..1; default: 0.6
+  soft.energy_min: 0.6
+  # Score when the soft energy threshold is met (seed 000).
+  # a number in 0..10; default: 0.3
+  soft_weight.energy: 0.3
+  # Hard threshold: energy (U) above this scores the hard weight when the soft one is missed (seed 000).
+  # a number in 0..1; default: 0.3
+  hard.energy_min: 0.3
+  # Score when only the hard energy threshold is met (seed 000).
+  # a number in 0..10; default: 0.1
+  hard_weight.energy: 0.1
+  # Soft threshold: a region's co-occurrence entropy (E) below this (seed 000).
+  # a number in 0..20; default: 5.5
+  soft.entropy_max: 5.5
+  # Score when the soft entropy threshold is met (seed 000).
+  # a number in 0..10; default: 0.8
+  soft_weight.entropy: 0.8
+  # Hard threshold: entropy (E) below this scores the hard weight when the soft one is missed (seed 000).
+  # a number in 0..20; default: 7.0
+  hard.entropy_max: 7.0
+  # Score when only the hard entropy threshold is met (seed 000).
+  # a number in 0..10; default: 0.5
+  hard_weight.entropy: 0.5
+  # A region is wall-like when its texture score exceeds this (seed 000: 3.0 of 4.0).
+  # a number in 0..10; default: 3
+  score_threshold: 3
+  # A wall-like region spans more than this share of the image (seed 000: Iw * Ih / 15).
+  # a number in 0..1; default: 0.06666666667
+  min_span_fraction: 0.06666666667
+  # A wall-like region's mean grey level is above this (seed 000: 100 / 255).
+  # unit: grey levels; a number in 0..255; default: 100
+  min_mean_grey: 100
+  # Grey levels of the co-occurrence matrix (8, as MATLAB's graycomatrix, which the seed's thresholds fit).
+  # an integer in 2..64; default: 8
+  levels: 8
+
 regions:
   # Region map for the diffusion (until the 2D segmentation): a disparity step larger than this between valid neighbours is a region border.
   # unit: px; a number in 0.0625..64; default: 1
@@ -195,8 +300,8 @@ diffusion:
 
 memory:
   # Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.
-  # unit: MiB; an integer in 1..4096; default: 64
-  arena_mb: 64
+  # unit: MiB; an integer in 1..4096; default: 128
+  arena_mb: 128
 
 telemetry:
   # Frames at the start excluded from the steady-state heap-allocation figure.

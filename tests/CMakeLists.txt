@@ -20,6 +20,10 @@ add_executable(roomsense_stereo_eval tools/stereo_eval.cpp)
 target_link_libraries(roomsense_stereo_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs roomsense_warnings)
 target_include_directories(roomsense_stereo_eval PRIVATE ${PROJECT_SOURCE_DIR})
 set_target_properties(roomsense_stereo_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+add_executable(roomsense_segment_eval tools/segment_eval.cpp)
+target_link_libraries(roomsense_segment_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs opencv_ximgproc roomsense_warnings)
+target_include_directories(roomsense_segment_eval PRIVATE ${PROJECT_SOURCE_DIR})
+set_target_properties(roomsense_segment_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 add_executable(roomsense_diffusion_eval tools/diffusion_eval.cpp)
 target_link_libraries(roomsense_diffusion_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs opencv_calib3d roomsense_warnings)
 target_include_directories(roomsense_diffusion_eval PRIVATE ${PROJECT_SOURCE_DIR})
@@ -28,7 +32,7 @@ set_target_properties(roomsense_diffusion_eval PROPERTIES RUNTIME_OUTPUT_DIRECTO
 function(roomsense_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE roomsense_app roomsense_heap_counter roomsense_test_support
-    opencv_features2d opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json GTest::gtest_main roomsense_warnings)
+    opencv_features2d opencv_imgproc opencv_calib3d opencv_ximgproc nlohmann_json::nlohmann_json GTest::gtest_main roomsense_warnings)
   target_compile_definitions(${name} PRIVATE ROOMSENSE_TEST_DATA_DIR="${ROOMSENSE_TEST_DATA_DIR}"
     ROOMSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -39,6 +43,7 @@ roomsense_test(roomsense_unit_tests
   test_config.cpp
   test_diffusion.cpp
   test_edge_regions.cpp
+  test_walls.cpp
   test_diffusion_target.cpp
   test_png_reader.cpp
   test_rectifier.cpp

@@ -113,6 +113,10 @@ class Replay(unittest.TestCase):
             self.assertIn("diffuse", f["timing_ms"])
             self.assertGreater(f["depth"]["dense_fraction"], f["depth"]["filtered_fraction"])
             self.assertIsInstance(f["depth"]["diffusion_converged"], bool)
+            self.assertIn("texture", f["timing_ms"])
+            self.assertFalse(f["walls"]["colour"])  # EuRoC is grey: every gradient is kept
+            self.assertGreaterEqual(f["walls"]["regions"], 1)
+            self.assertTrue(0 <= f["walls"]["wall_fraction"] <= 1)
             self.assertGreaterEqual(f["timing_ms"]["total"], f["timing_ms"]["rectify"])
             self.assertNotIn("room", f)  # no room stage yet: nothing invented
             if i >= 3 and f["heap_allocs"] is not None:  # telemetry.warmup_frames = 3
@@ -186,10 +190,11 @@ class Replay(unittest.TestCase):
             self.assertIn("--labels", r.stderr)
             for i in range(2):
                 for name in ("rectified_left.png", "rectified_right.png", "disparity.png", "disparity_filtered.png",
-                             "depth_dense.png"):
+                             "depth_dense.png", "regions.png", "wall_mask.png"):
                     self.assertEqual(png_size(os.path.join(out, "%06d" % i, name)), (200, 150))
-                for name in ("disparity.png", "disparity_filtered.png", "depth_dense.png"):
+                for name in ("disparity.png", "disparity_filtered.png", "depth_dense.png", "regions.png"):
                     self.assertEqual(png_bit_depth(os.path.join(out, "%06d" % i, name)), 16, name)
+                self.assertEqual(png_bit_depth(os.path.join(out, "%06d" % i, "wall_mask.png")), 8)
             self.assertFalse(os.path.exists(os.path.join(d, "labels")))
 
     def test_frames_limits_the_run(self):

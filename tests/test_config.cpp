@@ -45,7 +45,7 @@ TEST(Config, DefaultsAreTheSchemaDefaults) {
     EXPECT_DOUBLE_EQ(cfg.budget_ms, 100.0);
     EXPECT_EQ(cfg.source, "sim");
     EXPECT_TRUE(cfg.rectify.use_calibration_rectification);
-    EXPECT_EQ(cfg.memory.arena_mb, 64);
+    EXPECT_EQ(cfg.memory.arena_mb, 128);
 }
 
 TEST(Config, DefaultYamlIsThePrintedDefaults) {
@@ -75,7 +75,7 @@ TEST(Config, FileOverridesDefaults) {
     const auto cfg = store.typed();
     EXPECT_DOUBLE_EQ(cfg.budget_ms, 40.0);
     EXPECT_EQ(cfg.stereo.num_disparities, 128);
-    EXPECT_EQ(cfg.memory.arena_mb, 64);
+    EXPECT_EQ(cfg.memory.arena_mb, 128);
 }
 
 TEST(Config, UnknownKeyNamesFileLineKeyAndSuggestion) {

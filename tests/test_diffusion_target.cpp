@@ -84,8 +84,8 @@ TEST(DiffusionTarget, NinetyPercentOfTheTruthRemovedComesBack) {
 }
 
 TEST(DiffusionTarget, DenseDepthIsWithinTwoPixelsOnMorePixelsThanSgbm) {
-    // bad-2 with pixels without an estimate counted as bad (non-occluded mask). teddy is short of the
-    // target today (14.2 % vs SGBM's 13.8 %); the bound there guards against it getting worse.
+    // bad-2 with pixels without an estimate counted as bad (non-occluded mask), the region map from the
+    // 2D segmentation joined with the depth edges. teddy is the close one (13.6 % vs SGBM's 13.8 %).
     REQUIRE_SHARED_DATA();
     for (const char* name : {"tsukuba", "venus", "teddy", "cones"}) {
         roomsense::testing::MiddleburyPair p;
@@ -98,7 +98,6 @@ TEST(DiffusionTarget, DenseDepthIsWithinTwoPixelsOnMorePixelsThanSgbm) {
             roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, defaults().stereo.num_disparities), p.gt16, p.nonocc);
         std::printf("[ measured ] %-8s dense bad2 (missing = bad) %.2f %% density %.1f %% | SGBM %.2f %% density %.1f %%\n", name,
                     dense.bad2_all, dense.density, sgbm.bad2_all, sgbm.density);
-        if (std::string(name) == "teddy") EXPECT_LT(dense.bad2_all, 1.05 * sgbm.bad2_all) << name;
-        else EXPECT_LT(dense.bad2_all, sgbm.bad2_all) << name;
+        EXPECT_LT(dense.bad2_all, sgbm.bad2_all) << name;
     }
 }

@@ -1,0 +1,61 @@
+// ReflectanceGradients: seed 000's "Color Image Processing" on the rectified left image. A 3x3
+// bilateral filter first (edge-preserving noise removal); then, with the image model I = S x R (shading
+// times reflectance), each gradient of log-intensity is classified as a reflectance or a shading change
+// by the extended Weiss-Tappen rule: a change of chromaticity (r, g) = (R, G) / (R + G + B) across the
+// gradient means the material changed (reflectance); an intensity change at constant chromaticity is
+// lighting (shading), unless it is a step too sharp for lighting (`shading_max_step`: a grey table
+// against a white wall has the wall's chromaticity). The reflectance-only gradients feed the segmentation, so that shading on a wall
+// (a lamp's fall-off, a shadow) draws no border. Grey cameras have no chromaticity: their gradients
+// are all kept (full gradients), and say so.
+//
+// The disparity is in the left view, and so are these images: after rectification both are on the
+// left camera's rectified pixel grid, so depth and colour align pixel for pixel (registration is the
+// rectification itself; no reprojection is needed).
+#pragma once
+
+#include "algo/arena.hpp"
+
+#include <opencv2/core.hpp>
+
+namespace roomsense::algo {
+
+struct ReflectanceConfig {
+    bool bilateral = true;
+    double bilateral_sigma_grey = 12.0;   // range sigma of the bilateral filter, grey levels (sum over channels / 3)
+    double chroma_threshold = 0.02;       // |dr| + |dg| at or above which a gradient is a reflectance change
+    double shading_max_step = 0.25;       // |d log I| at or above which a gradient is a reflectance change even
+                                          // at constant chromaticity (lighting varies smoothly; a white door on
+                                          // a white wall does not)
+    bool reflectance_only = true;         // false: keep every gradient (the seed's full-gradient figure E)
+};
+
+struct ReflectanceStats {
+    bool colour = false;              // the input had chromaticity
+    double reflectance_fraction = 0;  // share of the gradient magnitude kept as reflectance
+};
+
+class ReflectanceGradients {
+public:
+    ReflectanceGradients(const ReflectanceConfig& cfg, cv::Size size, Arena& arena);
+
+    // left: CV_8UC3 (BGR) or CV_8UC1, rectified.
+    ReflectanceStats run(const cv::Mat& left);
+
+    const cv::Mat& smoothed_gray() const { return gray_; }  // CV_8UC1, after the bilateral filter
+    const cv::Mat& gradient_x() const { return gx_; }       // CV_32FC1, d log I / dx (forward), 0 = shading
+    const cv::Mat& gradient_y() const { return gy_; }
+    const cv::Mat& magnitude() const { return magnitude_; } // CV_32FC1, |gx| + |gy|
+
+private:
+    ReflectanceConfig cfg_;
+    cv::Size size_;
+    cv::Mat smoothed_;   // CV_8UC3
+    cv::Mat gray_;       // CV_8UC1
+    cv::Mat sum_;        // CV_16UC1, B + G + R of the input
+    cv::Mat log_i_, chroma_r_, chroma_g_;  // CV_32FC1
+    cv::Mat gx_, gy_, magnitude_;
+    float range_weight_[766] = {};  // bilateral range kernel by |d(B + G + R)|
+    float log_table_[766] = {};     // log(B + G + R + 3)
+};
+
+}  // namespace roomsense::algo

@@ -1,0 +1,169 @@
+// The colour-image stages of seed 000: reflectance-only gradients ignore shading, the multi-scale
+// segmentation closes regions, and the texture step marks low-texture bright large regions wall-like.
+#include "algo/arena.hpp"
+#include "algo/reflectance.hpp"
+#include "algo/segmenter.hpp"
+#include "algo/texture.hpp"
+#include "app/config.hpp"
+#include "app/stage_configs.hpp"
+#include "tests/support/test_support.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/ximgproc/segmentation.hpp>
+
+#include <random>
+
+using roomsense::algo::Arena;
+using roomsense::algo::ReflectanceConfig;
+using roomsense::algo::ReflectanceGradients;
+using roomsense::algo::Segmenter;
+using roomsense::algo::SegmenterConfig;
+using roomsense::algo::TextureConfig;
+using roomsense::algo::WallTexture;
+
+namespace {
+
+// Left half a beige wall lit from the left (intensity falls by half across it), right half a blue
+// wall of the same brightness at the border: one reflectance edge, and shading everywhere.
+cv::Mat two_walls(cv::Size size) {
+    cv::Mat img(size, CV_8UC3);
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+            const double light = 1.0 - 0.5 * x / size.width;
+            const cv::Vec3d albedo = x < size.width / 2 ? cv::Vec3d(150, 190, 220) : cv::Vec3d(230, 160, 120);  // BGR
+            img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<std::uint8_t>(albedo[0] * light),
+                                                cv::saturate_cast<std::uint8_t>(albedo[1] * light),
+                                                cv::saturate_cast<std::uint8_t>(albedo[2] * light));
+        }
+    return img;
+}
+
+double sum_over(const cv::Mat& m, cv::Rect r) { return cv::sum(m(r))[0]; }
+
+}  // namespace
+
+TEST(Reflectance, ShadingIsNotAReflectanceChangeButAColourStepIs) {
+    const cv::Size size(160, 80);
+    const cv::Mat img = two_walls(size);
+    Arena arena(16u << 20, "test");
+    ReflectanceConfig only, full;
+    full.reflectance_only = false;
+    ReflectanceGradients a(only, size, arena), b(full, size, arena);
+    const auto sa = a.run(img);
+    b.run(img);
+    EXPECT_TRUE(sa.colour);
+    const cv::Rect left_wall(5, 5, 60, 70), border(78, 5, 4, 70);
+    EXPECT_LT(sum_over(a.magnitude(), left_wall), 0.05 * sum_over(b.magnitude(), left_wall)) << "shading must be dropped";
+    EXPECT_GT(sum_over(b.magnitude(), left_wall), 1.0) << "the full gradients see the shading";
+    EXPECT_GT(sum_over(a.magnitude(), border), 0.9 * sum_over(b.magnitude(), border)) << "the colour edge must stay";
+}
+
+TEST(Reflectance, GreyImagesKeepEveryGradientAndSaySo) {
+    const cv::Size size(64, 48);
+    cv::Mat grey(size, CV_8UC1);
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) grey.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(60 + 2 * x);
+    Arena arena(8u << 20, "test");
+    ReflectanceGradients r(ReflectanceConfig{}, size, arena);
+    const auto st = r.run(grey);
+    EXPECT_FALSE(st.colour);
+    EXPECT_DOUBLE_EQ(st.reflectance_fraction, 1.0);
+    EXPECT_GT(cv::sum(r.magnitude())[0], 0.0);
+}
+
+TEST(Segmenter, ShadedWallsMakeTwoRegionsOnReflectanceGradientsOnly) {
+    const cv::Size size(160, 120);
+    const cv::Mat img = two_walls(size);
+    Arena arena(32u << 20, "test");
+    ReflectanceConfig full_cfg;
+    full_cfg.reflectance_only = false;
+    ReflectanceGradients only(ReflectanceConfig{}, size, arena), full(full_cfg, size, arena);
+    SegmenterConfig sc;
+    sc.edge_threshold = 0.004;  // below the shading's 0.0055 per pixel: full gradients split the lit wall
+    Segmenter segmenter(sc, size, arena);
+    cv::Mat regions(size, CV_16UC1);
+    only.run(img);
+    const auto a = segmenter.run(only.magnitude(), only.smoothed_gray(), regions);
+    EXPECT_EQ(a.regions, 2);
+    EXPECT_EQ(a.unlabelled, 0);
+    EXPECT_NE(regions.at<std::uint16_t>(60, 20), regions.at<std::uint16_t>(60, 140));
+    // The border lies on the colour edge, within one coarse cell (4 px; the sweep fill moves it).
+    EXPECT_EQ(regions.at<std::uint16_t>(60, 75), regions.at<std::uint16_t>(60, 20));
+    EXPECT_EQ(regions.at<std::uint16_t>(60, 84), regions.at<std::uint16_t>(60, 140));
+    full.run(img);
+    const auto b = segmenter.run(full.magnitude(), full.smoothed_gray(), regions);
+    EXPECT_NE(b.regions, 2) << "with shading gradients the same threshold cuts the walls up (or merges them)";
+}
+
+TEST(Texture, LargeBrightPlainRegionsAreWallLikeTexturedOrDarkOnesAreNot) {
+    const cv::Size size(120, 90);
+    cv::Mat grey(size, CV_8UC1), regions(size, CV_16UC1), mask(size, CV_8UC1);
+    std::mt19937 rng(5);
+    std::uniform_int_distribution<int> texture(0, 255);
+    std::normal_distribution<double> noise(0, 2.0);
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+            const int region = x < 40 ? 1 : x < 80 ? 2 : 3;
+            regions.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(region);
+            const double v = region == 1 ? 180 + noise(rng) : region == 2 ? texture(rng) : 60 + noise(rng);
+            grey.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(v);
+        }
+    Arena arena(16u << 20, "test");
+    WallTexture wt(TextureConfig{}, size, arena);
+    const int n = wt.run(grey, regions, 3, mask);
+    ASSERT_EQ(n, 3);  // each region spans a third of the image (> 1/15)
+    EXPECT_TRUE(wt.candidates()[0].wall_like) << "plain and bright";
+    EXPECT_FALSE(wt.candidates()[1].wall_like) << "textured";
+    EXPECT_FALSE(wt.candidates()[2].wall_like) << "plain but dark (grey < 100)";
+    EXPECT_GT(wt.candidates()[0].homogeneity, 0.99);
+    EXPECT_GT(wt.candidates()[1].contrast, 1.0);
+    EXPECT_EQ(mask.at<std::uint8_t>(45, 20), 255);
+    EXPECT_EQ(mask.at<std::uint8_t>(45, 60), 0);
+    EXPECT_EQ(mask.at<std::uint8_t>(45, 100), 0);
+}
+
+TEST(WallsTarget, MaskMislabelsFewerPixelsThanFelzenszwalbHuttenlocher) {
+    // Issue 6 on the dev rooms (ground truth wall | floor | ceiling): today ours mislabels 0.90 of what
+    // FH + the same texture step does (the target is 0.50); the bounds guard what there is.
+    REQUIRE_SHARED_DATA();
+    const auto cfg = roomsense::app::ConfigStore().typed();
+    long ours = 0, full = 0, fh = 0;
+    for (int k = 0; k < 12; ++k) {
+        char name[8];
+        std::snprintf(name, sizeof name, "d%03d", k);
+        const auto dir = roomsense::testing::data_dir() / "dev" / name;
+        const cv::Mat bgr = cv::imread((dir / "left.png").string(), cv::IMREAD_COLOR);
+        const cv::Mat labels = cv::imread((dir / "labels.png").string(), cv::IMREAD_UNCHANGED);
+        ASSERT_FALSE(bgr.empty() || labels.empty()) << name;
+        const cv::Mat truth = (labels == 1) | (labels == 2) | (labels == 3);
+        Arena arena(64u << 20, "test");
+        auto mislabelled = [&](const cv::Mat& mask) { return static_cast<long>(cv::countNonZero((mask != 0) != truth)); };
+        for (const bool only : {true, false}) {
+            auto rc = roomsense::app::reflectance_config(cfg);
+            rc.reflectance_only = only;
+            ReflectanceGradients r(rc, bgr.size(), arena);
+            Segmenter s(roomsense::app::segmenter_config(cfg), bgr.size(), arena);
+            WallTexture t(roomsense::app::texture_config(cfg), bgr.size(), arena);
+            cv::Mat regions(bgr.size(), CV_16UC1), mask(bgr.size(), CV_8UC1);
+            r.run(bgr);
+            const auto st = s.run(r.magnitude(), r.smoothed_gray(), regions);
+            t.run(r.smoothed_gray(), regions, st.regions, mask);
+            (only ? ours : full) += mislabelled(mask);
+            if (!only) continue;
+            auto seg = cv::ximgproc::segmentation::createGraphSegmentation(0.5, 300, static_cast<int>(0.0005 * 307200) + 1);
+            cv::Mat labels32, fh_regions, fh_mask(bgr.size(), CV_8UC1);
+            seg->processImage(bgr, labels32);
+            labels32.convertTo(fh_regions, CV_16U, 1, 1);
+            double max_label = 0;
+            cv::minMaxLoc(labels32, nullptr, &max_label);
+            WallTexture(roomsense::app::texture_config(cfg), bgr.size(), arena)
+                .run(r.smoothed_gray(), fh_regions, static_cast<int>(max_label) + 1, fh_mask);
+            fh += mislabelled(fh_mask);
+        }
+    }
+    std::printf("[ measured ] dev mislabelled: ours %ld, full gradients %ld, FH + texture %ld (ours / FH %.2f)\n", ours, full, fh,
+                static_cast<double>(ours) / static_cast<double>(fh));
+    EXPECT_LT(ours, fh);
+    EXPECT_LE(ours, full);
+}

@@ -1,0 +1,176 @@
+// roomsense_segment_eval: the wall-like mask of the colour-image stages against labelled rooms.
+// usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR]
+//   DATA_DIR/dev/d*: mislabelled pixels (mask XOR ground truth wall|floor|ceiling) of ours with
+//   reflectance-only gradients, ours with full gradients, and OpenCV ximgproc's Felzenszwalb-Huttenlocher
+//   segmentation followed by the same texture step (seed 000's comparison).
+//   DATA_DIR/rgbd/nyuv2_labeled_samples/vainf_train_idx0003: the same figures on a real office frame
+//   (NYU40: 1 wall, 2 floor, 22 ceiling). --out DIR writes each frame's masks and regions as PNGs to look at.
+#include "algo/arena.hpp"
+#include "algo/reflectance.hpp"
+#include "algo/segmenter.hpp"
+#include "algo/texture.hpp"
+#include "app/config.hpp"
+#include "app/stage_configs.hpp"
+
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/segmentation.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+using namespace roomsense;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Masks {
+    cv::Mat reflectance, full, fh, regions_reflectance, regions_fh;
+    int regions_r = 0, regions_full = 0, regions_f = 0;
+};
+
+static cv::Mat g_truth;
+Masks run_all(const app::Config& cfg, const cv::Mat& bgr) {
+    algo::Arena arena(256u << 20, "eval");
+    Masks m;
+    for (const bool reflectance_only : {true, false}) {
+        algo::ReflectanceConfig rc = app::reflectance_config(cfg);
+        rc.reflectance_only = reflectance_only;
+        algo::ReflectanceGradients gradients(rc, bgr.size(), arena);
+        algo::Segmenter segmenter(app::segmenter_config(cfg), bgr.size(), arena);
+        algo::WallTexture texture(app::texture_config(cfg), bgr.size(), arena);
+        cv::Mat regions(bgr.size(), CV_16UC1), mask(bgr.size(), CV_8UC1);
+        gradients.run(bgr);
+        const auto st = segmenter.run(gradients.magnitude(), gradients.smoothed_gray(), regions);
+        const int nc = texture.run(gradients.smoothed_gray(), regions, st.regions, mask);
+        if (std::getenv("RS_DEBUG"))
+            for (int k = 0; k < nc; ++k) {
+                const auto& c = texture.candidates()[k];
+                int in_truth = 0;
+                if (!g_truth.empty()) in_truth = cv::countNonZero(g_truth & (regions == c.label));
+                std::printf("   truth %.2f %s region %d area %d grey %.0f H %.3f C %.4f R %.3f%s U %.3f E %.2f score %.2f %s\n", static_cast<double>(in_truth) / c.area, reflectance_only ? "refl" : "full", c.label, c.area, c.mean_grey, c.homogeneity, c.contrast, c.correlation, c.correlation_defined ? "" : "(undef)", c.energy, c.entropy, c.score, c.wall_like ? "WALL" : "");
+            }
+        if (reflectance_only) m.reflectance = mask, m.regions_reflectance = regions, m.regions_r = st.regions;
+        else m.full = mask, m.regions_full = st.regions;
+    }
+    // Felzenszwalb-Huttenlocher on the same bilateral-filtered image, then the same texture step.
+    algo::ReflectanceGradients gradients(app::reflectance_config(cfg), bgr.size(), arena);
+    gradients.run(bgr);
+    cv::Mat smoothed_bgr;
+    cv::cvtColor(gradients.smoothed_gray(), smoothed_bgr, cv::COLOR_GRAY2BGR);
+    auto fh = cv::ximgproc::segmentation::createGraphSegmentation(0.5, 300, static_cast<int>(0.0005 * static_cast<double>(bgr.total())) + 1);
+    cv::Mat labels32;
+    fh->processImage(bgr, labels32);
+    double max_label = 0;
+    cv::minMaxLoc(labels32, nullptr, &max_label);
+    cv::Mat regions(bgr.size(), CV_16UC1);
+    labels32.convertTo(regions, CV_16U, 1, 1);  // FH labels from 0; ours from 1
+    m.regions_f = static_cast<int>(max_label) + 1;
+    algo::WallTexture texture(app::texture_config(cfg), bgr.size(), arena);
+    m.fh.create(bgr.size(), CV_8UC1);
+    texture.run(gradients.smoothed_gray(), regions, std::min(m.regions_f, 65535), m.fh);
+    m.regions_fh = regions;
+    return m;
+}
+
+int mislabelled(const cv::Mat& mask, const cv::Mat& truth, const cv::Mat& evaluated) {
+    int n = 0;
+    for (int y = 0; y < mask.rows; ++y)
+        for (int x = 0; x < mask.cols; ++x)
+            if (evaluated.at<std::uint8_t>(y, x)) n += (mask.at<std::uint8_t>(y, x) != 0) != (truth.at<std::uint8_t>(y, x) != 0);
+    return n;
+}
+
+void write_look(const fs::path& out, const std::string& name, const cv::Mat& bgr, const Masks& m) {
+    if (out.empty()) return;
+    fs::create_directories(out);
+    cv::imwrite((out / (name + "_mask_reflectance.png")).string(), m.reflectance);
+    cv::imwrite((out / (name + "_mask_full.png")).string(), m.full);
+    cv::imwrite((out / (name + "_mask_fh.png")).string(), m.fh);
+    cv::Mat overlay = bgr.clone();
+    for (int y = 0; y < bgr.rows; ++y)
+        for (int x = 0; x < bgr.cols; ++x) {
+            const bool border = (x + 1 < bgr.cols && m.regions_reflectance.at<std::uint16_t>(y, x) != m.regions_reflectance.at<std::uint16_t>(y, x + 1)) ||
+                                (y + 1 < bgr.rows && m.regions_reflectance.at<std::uint16_t>(y, x) != m.regions_reflectance.at<std::uint16_t>(y + 1, x));
+            auto& px = overlay.at<cv::Vec3b>(y, x);
+            if (border) px = cv::Vec3b(0, 0, 255);
+            else if (m.reflectance.at<std::uint8_t>(y, x)) px = cv::Vec3b(static_cast<std::uint8_t>(px[0] / 2), static_cast<std::uint8_t>(px[1] / 2 + 127), static_cast<std::uint8_t>(px[2] / 2));
+        }
+    cv::imwrite((out / (name + "_overlay.png")).string(), overlay);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    cv::setNumThreads(0);
+    if (argc < 2) {
+        std::fprintf(stderr, "usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR]\n");
+        return 2;
+    }
+    try {
+        app::ConfigStore store;
+        fs::path out;
+        for (int i = 2; i + 1 < argc; i += 2) {
+            if (std::string(argv[i]) == "--set") store.apply_set(argv[i + 1]);
+            else if (std::string(argv[i]) == "--out") out = argv[i + 1];
+        }
+        const app::Config cfg = store.typed();
+        const fs::path data(argv[1]);
+        std::printf("mislabelled pixels (wall-like mask XOR truth wall|floor|ceiling), regions in brackets\n");
+        std::printf("%-8s %9s %22s %22s %22s %8s\n", "frame", "pixels", "ours reflectance-only", "ours full gradients",
+                    "FH + texture", "ours/FH");
+        long total_r = 0, total_full = 0, total_fh = 0;
+        std::vector<fs::path> scenes;
+        if (fs::is_directory(data / "dev"))
+            for (const auto& e : fs::directory_iterator(data / "dev")) if (e.is_directory()) scenes.push_back(e.path());
+        std::sort(scenes.begin(), scenes.end());
+        for (const auto& dir : scenes) {
+            const cv::Mat bgr = cv::imread((dir / "left.png").string(), cv::IMREAD_COLOR);
+            const cv::Mat labels = cv::imread((dir / "labels.png").string(), cv::IMREAD_UNCHANGED);
+            if (bgr.empty() || labels.empty()) continue;
+            cv::Mat truth = (labels == 1) | (labels == 2) | (labels == 3);
+            const cv::Mat evaluated(labels.size(), CV_8UC1, cv::Scalar(1));
+            g_truth = truth;
+            const Masks m = run_all(cfg, bgr);
+            const int a = mislabelled(m.reflectance, truth, evaluated), b = mislabelled(m.full, truth, evaluated),
+                      c = mislabelled(m.fh, truth, evaluated);
+            total_r += a, total_full += b, total_fh += c;
+            std::printf("%-8s %9zu %14d [%5d] %14d [%5d] %14d [%5d] %8.2f\n", dir.filename().string().c_str(), bgr.total(), a,
+                        m.regions_r, b, m.regions_full, c, m.regions_f, static_cast<double>(a) / std::max(c, 1));
+            write_look(out, dir.filename().string(), bgr, m);
+        }
+        if (!scenes.empty())
+            std::printf("dev total: ours %ld, full gradients %ld, FH %ld mislabelled: ours / FH = %.2f (target <= 0.50), "
+                        "reflectance-only / full = %.2f\n",
+                        total_r, total_full, total_fh, static_cast<double>(total_r) / static_cast<double>(std::max(total_fh, 1L)),
+                        static_cast<double>(total_r) / static_cast<double>(std::max(total_full, 1L)));
+        const fs::path nyu = data / "rgbd" / "nyuv2_labeled_samples" / "vainf_train_idx0003";
+        const cv::Mat nyu_bgr = cv::imread((nyu / "image.png").string(), cv::IMREAD_COLOR);
+        const cv::Mat nyu_labels = cv::imread((nyu / "label40_ids_decoded.png").string(), cv::IMREAD_UNCHANGED);
+        if (!nyu_bgr.empty() && !nyu_labels.empty()) {
+            cv::Mat truth = (nyu_labels == 1) | (nyu_labels == 2) | (nyu_labels == 22);
+            const cv::Mat evaluated = nyu_labels != 0;
+            g_truth = truth;
+            const Masks m = run_all(cfg, nyu_bgr);
+            const cv::Mat door = nyu_labels == 8;
+            std::printf("nyu0003  %9zu %14d [%5d] %14d [%5d] %14d [%5d]   (labelled pixels only)\n", nyu_bgr.total(),
+                        mislabelled(m.reflectance, truth, evaluated), m.regions_r, mislabelled(m.full, truth, evaluated),
+                        m.regions_full, mislabelled(m.fh, truth, evaluated), m.regions_f);
+            std::printf("nyu0003: wall pixels marked wall-like %.1f %%, door pixels marked wall-like %.1f %%, other objects marked %.1f %%\n",
+                        100.0 * cv::countNonZero(m.reflectance & (nyu_labels == 1)) / std::max(1, cv::countNonZero(nyu_labels == 1)),
+                        100.0 * cv::countNonZero(m.reflectance & door) / std::max(1, cv::countNonZero(door)),
+                        100.0 * cv::countNonZero(m.reflectance & evaluated & ~truth & ~door) /
+                            std::max(1, cv::countNonZero(evaluated & ~truth & ~door)));
+            write_look(out, "nyu0003", nyu_bgr, m);
+        }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "roomsense_segment_eval: %s\n", e.what());
+        return 2;
+    }
+    return 0;
+}
