@@ -8,6 +8,7 @@ add_custom_target(roomsense_git_revision
 
 add_library(roomsense_app STATIC
   bench.cpp
+  reflectance_image.cpp
   config.cpp
   frame_loop.cpp
   pipeline.cpp

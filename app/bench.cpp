@@ -1,5 +1,6 @@
 #include "app/bench.hpp"
 
+#include "app/reflectance_image.hpp"
 #include "app/stage_configs.hpp"
 
 #include "algo/arena.hpp"
@@ -249,6 +250,11 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                         const auto r = sb->segmenter->run(sb->reflectance->magnitude(), sb->reflectance->smoothed_gray(), sb->seg_regions);
                         sb->texture->run(sb->reflectance->smoothed_gray(), sb->seg_regions, r.regions, sb->wall_mask);
                     }
+                });
+            if (want("reflectance"))
+                add("reflectance-image", "ours", size, [sb](benchmark::State& st) {
+                    cv::Mat image;
+                    for (auto _ : st) reconstruct_reflectance(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(), image);
                 });
             add("colour", "opencv-stereobm", size, [sb](benchmark::State& st) {
                 for (auto _ : st) sb->bm->compute(sb->in.left, sb->in.right, sb->peer);

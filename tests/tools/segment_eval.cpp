@@ -10,6 +10,7 @@
 #include "algo/segmenter.hpp"
 #include "algo/texture.hpp"
 #include "app/config.hpp"
+#include "app/reflectance_image.hpp"
 #include "app/stage_configs.hpp"
 
 #include <opencv2/core/utility.hpp>
@@ -30,7 +31,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct Masks {
-    cv::Mat reflectance, full, fh, regions_reflectance, regions_fh;
+    cv::Mat reflectance, full, fh, regions_reflectance, regions_fh, reflectance_image;
     int regions_r = 0, regions_full = 0, regions_f = 0;
 };
 
@@ -55,7 +56,10 @@ Masks run_all(const app::Config& cfg, const cv::Mat& bgr) {
                 if (!g_truth.empty()) in_truth = cv::countNonZero(g_truth & (regions == c.label));
                 std::printf("   truth %.2f %s region %d area %d grey %.0f H %.3f C %.4f R %.3f%s U %.3f E %.2f score %.2f %s\n", static_cast<double>(in_truth) / c.area, reflectance_only ? "refl" : "full", c.label, c.area, c.mean_grey, c.homogeneity, c.contrast, c.correlation, c.correlation_defined ? "" : "(undef)", c.energy, c.entropy, c.score, c.wall_like ? "WALL" : "");
             }
-        if (reflectance_only) m.reflectance = mask, m.regions_reflectance = regions, m.regions_r = st.regions;
+        if (reflectance_only) {
+            m.reflectance = mask, m.regions_reflectance = regions, m.regions_r = st.regions;
+            app::reconstruct_reflectance(gradients.gradient_x(), gradients.gradient_y(), m.reflectance_image);
+        }
         else m.full = mask, m.regions_full = st.regions;
     }
     // Felzenszwalb-Huttenlocher on the same bilateral-filtered image, then the same texture step.
@@ -92,6 +96,7 @@ void write_look(const fs::path& out, const std::string& name, const cv::Mat& bgr
     cv::imwrite((out / (name + "_mask_reflectance.png")).string(), m.reflectance);
     cv::imwrite((out / (name + "_mask_full.png")).string(), m.full);
     cv::imwrite((out / (name + "_mask_fh.png")).string(), m.fh);
+    cv::imwrite((out / (name + "_reflectance.png")).string(), m.reflectance_image);
     cv::Mat overlay = bgr.clone();
     for (int y = 0; y < bgr.rows; ++y)
         for (int x = 0; x < bgr.cols; ++x) {
