@@ -30,6 +30,13 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
+# nanopb: Debian ships the generator, the headers and the runtime library, but no CMake helper; the
+# rule in app/CMakeLists.txt runs the generator at build time.
+find_program(NANOPB_GENERATOR NAMES nanopb_generator nanopb_generator.py REQUIRED)
+find_library(NANOPB_LIBRARY NAMES protobuf-nanopb REQUIRED)
+find_path(NANOPB_INCLUDE_DIR pb_encode.h REQUIRED)
+find_program(PROTOC protoc REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(nanopb REQUIRED)
 find_package(PkgConfig REQUIRED)

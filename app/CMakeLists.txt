@@ -6,8 +6,26 @@ add_custom_target(roomsense_git_revision
           -P ${CMAKE_CURRENT_SOURCE_DIR}/git_revision.cmake
   COMMENT "git revision for --version")
 
+# The link schema: nanopb's generator writes roomsense.pb.{c,h} into the build tree at build time.
+set(ROOMSENSE_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/link/roomsense.proto)
+set(ROOMSENSE_PB_DIR ${CMAKE_CURRENT_BINARY_DIR}/link)
+add_custom_command(
+  OUTPUT ${ROOMSENSE_PB_DIR}/roomsense.pb.c ${ROOMSENSE_PB_DIR}/roomsense.pb.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${ROOMSENSE_PB_DIR}
+  COMMAND ${NANOPB_GENERATOR} -q -D ${ROOMSENSE_PB_DIR} -I ${CMAKE_CURRENT_SOURCE_DIR}/link
+          -f ${CMAKE_CURRENT_SOURCE_DIR}/link/roomsense.options roomsense.proto
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/link
+  DEPENDS ${ROOMSENSE_PROTO} ${CMAKE_CURRENT_SOURCE_DIR}/link/roomsense.options
+  COMMENT "nanopb: roomsense.proto")
+# Generated C and the protocol code: the wire format, shared by the firmware, decode and the fuzzer.
+add_library(roomsense_link STATIC ${ROOMSENSE_PB_DIR}/roomsense.pb.c link/protocol.cpp)
+target_include_directories(roomsense_link PUBLIC ${ROOMSENSE_PB_DIR} ${PROJECT_SOURCE_DIR} SYSTEM PUBLIC ${NANOPB_INCLUDE_DIR})
+target_link_libraries(roomsense_link PUBLIC ${NANOPB_LIBRARY} ZLIB::ZLIB PRIVATE roomsense_warnings)
+
 add_library(roomsense_app STATIC
   bench.cpp
+  decode.cpp
+  link/descriptor.cpp
   reflectance_image.cpp
   config.cpp
   frame_loop.cpp
@@ -22,8 +40,8 @@ add_library(roomsense_app STATIC
 add_dependencies(roomsense_app roomsense_git_revision)
 target_compile_definitions(roomsense_app PRIVATE ROOMSENSE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(roomsense_app
-  PUBLIC roomsense_algo roomsense_hal yaml-cpp benchmark::benchmark
-  PRIVATE opencv_ximgproc roomsense_warnings)
+  PUBLIC roomsense_algo roomsense_hal roomsense_link yaml-cpp benchmark::benchmark
+  PRIVATE opencv_ximgproc nlohmann_json::nlohmann_json roomsense_warnings)
 # Only the headers of libcamera (its version); see version.cpp for why the library is not linked.
 target_include_directories(roomsense_app SYSTEM PRIVATE ${LIBCAMERA_INCLUDE_DIRS})
 

@@ -310,6 +310,24 @@ const ConfigKey kSchema[] = {
      "starts the next).",
      [](Config& c, const ConfigValue& v) { c.diffusion.coarse_tolerance_factor = v.number; }},
 
+    {"link.path", KeyType::Text, "\"\"", 0, 0, 0, "", "",
+     "Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link "
+     "(--link PATH overrides).",
+     [](Config& c, const ConfigValue& v) { c.link.path = v.text; }},
+    {"link.baud", KeyType::Integer, "115200", 9600, 3000000, 0, "", "baud",
+     "Serial ports: the line rate (8N1, raw); one of the standard rates.",
+     [](Config& c, const ConfigValue& v) { c.link.baud = static_cast<int>(v.number); }},
+    {"link.queue_bytes", KeyType::Integer, "8192", 2048, 1048576, 0, "", "bytes",
+     "Frames waiting for a slow reader; a frame that does not fit is dropped and counted (writes never block).",
+     [](Config& c, const ConfigValue& v) { c.link.queue_bytes = static_cast<int>(v.number); }},
+    {"link.status_every_frames", KeyType::Integer, "10", 0, 100000, 0, "", "frames",
+     "A Status message after every this many frames (0 = only at the end of a run).",
+     [](Config& c, const ConfigValue& v) { c.link.status_every_frames = static_cast<int>(v.number); }},
+    {"link.reopen_backoff_ms", KeyType::Integer, "200", 1, 60000, 0, "", "ms",
+     "After EIO, EPIPE or a hang-up (or a FIFO without a reader) the link is reopened after this, doubling "
+     "up to 5 s.",
+     [](Config& c, const ConfigValue& v) { c.link.reopen_backoff_ms = static_cast<int>(v.number); }},
+
     {"memory.arena_mb", KeyType::Integer, "128", 1, 4096, 0, "", "MiB",
      "Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.",
      [](Config& c, const ConfigValue& v) { c.memory.arena_mb = static_cast<int>(v.number); }},

@@ -112,6 +112,13 @@ struct Config {
         int block_px = 0;
         double coarse_tolerance_factor = 0;
     } diffusion;
+    struct Link {
+        std::string path;  // "" = no link
+        int baud = 0;
+        int queue_bytes = 0;
+        int status_every_frames = 0;
+        int reopen_backoff_ms = 0;
+    } link;
     struct Memory {
         int arena_mb = 0;
     } memory;

@@ -97,6 +97,8 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
     hal::StereoFrame frame;
     static JsonLine line;  // 8 KiB: kept off the stack, allocated once with the program
     std::uint64_t heap_mark = heap_allocation_count();
+    const std::int64_t loop_start_ns = hal::monotonic_ns();
+    std::uint64_t source_drops = 0, last_sequence = 0;
 
     for (std::uint64_t index = 0; !stop_requested() && (options.max_frames == 0 || index < options.max_frames);
          ++index) {
@@ -128,7 +130,25 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
             std::fflush(outputs.json);
         }
         if (outputs.dump != nullptr) dump_frame(*outputs.dump, index, result);
+        // Frames the source skipped: gaps in its own numbering.
+        const bool gap = index > 0 && frame.sequence > last_sequence + 1;
+        if (gap) source_drops += frame.sequence - last_sequence - 1;
+        last_sequence = frame.sequence;
+        if (outputs.link != nullptr) {
+            link::FrameFacts facts;
+            facts.frame = index;
+            facts.deadline_miss = deadline_miss;
+            facts.source_gap = gap;
+            facts.total_ns = total_ns;
+            facts.emit_ns = hal::monotonic_ns();
+            outputs.link->frame(frame, result, facts, telemetry, source_drops, facts.emit_ns - loop_start_ns);
+        }
         telemetry.record(Stage::emit, hal::monotonic_ns() - emit_start_ns);
+    }
+    if (outputs.link != nullptr) {  // the closing Status, then what the reader still takes
+        const std::int64_t now = hal::monotonic_ns();
+        outputs.link->status(telemetry, source_drops, now - loop_start_ns, now);
+        outputs.link->link().drain(200);
     }
     // The last frame's emit.
     const std::uint64_t tail = heap_allocation_count() - heap_mark;

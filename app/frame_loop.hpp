@@ -1,6 +1,7 @@
 // The frame loop: acquire -> pipeline -> emit, one frame at a time, on one thread.
 #pragma once
 
+#include "app/link/descriptor.hpp"
 #include "app/pipeline.hpp"
 #include "app/telemetry.hpp"
 #include "hal/image_writer.hpp"
@@ -20,6 +21,7 @@ struct LoopOptions {
 struct LoopOutputs {
     std::FILE* json = nullptr;           // per-frame JSON lines (CONTRACT.md), or none
     hal::ImageWriter* dump = nullptr;    // intermediate images, or none
+    link::LinkWriter* link = nullptr;    // the descriptor link, or none
 };
 
 // Runs until the source ends, max_frames, or SIGINT/SIGTERM. Counts into `telemetry`.

@@ -2,10 +2,13 @@
 // Start-up errors print one line naming the file, key or value and exit with status 2.
 #include "app/bench.hpp"
 #include "app/config.hpp"
+#include "app/decode.hpp"
 #include "app/heap_counter.hpp"
+#include "app/link/descriptor.hpp"
 #include "app/session.hpp"
 #include "app/signals.hpp"
 #include "app/version.hpp"
+#include "hal/byte_link.hpp"
 #include "hal/calibration.hpp"
 #include "hal/image_writer.hpp"
 #include "hal/sim/capture_writer.hpp"
@@ -34,6 +37,7 @@ void add_config_options(CLI::App& cmd, ConfigArgs& args) {
 }
 
 struct LoopArgs {
+    std::string link;
     std::string json;
     std::string labels;
     std::string dump;
@@ -42,7 +46,22 @@ struct LoopArgs {
 
 int run_loop(const app::Config& cfg, const std::string& capture, const LoopArgs& args) {
     app::Session session(cfg, capture);
+    // The descriptor link: --link PATH, else link.path.
+    std::unique_ptr<hal::ByteLink> link;
+    std::unique_ptr<app::link::LinkWriter> link_writer;
+    const std::string link_path = !args.link.empty() ? args.link : cfg.link.path;
+    if (!link_path.empty()) {
+        hal::ByteLinkOptions lo;
+        lo.path = link_path;
+        lo.baud = cfg.link.baud;
+        lo.queue_bytes = static_cast<std::size_t>(cfg.link.queue_bytes);
+        lo.reopen_backoff_ms = cfg.link.reopen_backoff_ms;
+        link = std::make_unique<hal::ByteLink>(lo);
+        link_writer = std::make_unique<app::link::LinkWriter>(*link, cfg.link.status_every_frames);
+    }
+    // Start-up can still fail above with its one line; from here on the run is reported.
     std::fputs(session.startup_report().c_str(), stderr);
+    if (link) std::fprintf(stderr, "roomsense: link: %s\n", link->describe().c_str());
 
     std::FILE* json = nullptr;
     std::unique_ptr<std::FILE, int (*)(std::FILE*)> json_file(nullptr, std::fclose);
@@ -65,9 +84,16 @@ int run_loop(const app::Config& cfg, const std::string& capture, const LoopArgs&
     app::LoopOutputs outputs;
     outputs.json = json;
     outputs.dump = dump ? &*dump : nullptr;
+    outputs.link = link_writer.get();
     app::install_stop_handlers();
     session.run(app::loop_options(cfg, args.frames), outputs);
     std::fputs(session.telemetry().summary(app::heap_counting_enabled()).c_str(), stderr);
+    if (link) {
+        const auto& st = link->stats();
+        std::fprintf(stderr, "roomsense: link: %llu messages sent, %llu dropped, %llu bytes written, %llu reopens\n",
+                     static_cast<unsigned long long>(st.frames_sent), static_cast<unsigned long long>(st.frames_dropped),
+                     static_cast<unsigned long long>(st.bytes_written), static_cast<unsigned long long>(st.reopens));
+    }
     return 0;
 }
 
@@ -102,11 +128,18 @@ int main(int argc, char** argv) {
     replay->add_option("--labels", replay_args.labels, "label images to DIR/<frame>.png");
     replay->add_option("--dump", replay_args.dump, "intermediate images to DIR/<frame>/");
     replay->add_option("--frames", replay_args.frames, "stop after N frames (0 = all)");
+    replay->add_option("--link", replay_args.link, "descriptor link to PATH: tty, pty, FIFO or file (link.path)");
 
     CLI::App* run = cli.add_subcommand("run", "the board's entry point: source from the config");
     add_config_options(*run, run_config);
     run->add_option("--json", run_args.json, "per-frame JSON lines to FILE, '-' = stdout");
     run->add_option("--frames", run_args.frames, "stop after N frames (0 = until stopped)");
+    run->add_option("--link", run_args.link, "descriptor link to PATH: tty, pty, FIFO or file (link.path)");
+
+    CLI::App* decode = cli.add_subcommand("decode", "a link stream to JSON lines, one per message; damaged frames reported");
+    std::string decode_input = "-", decode_payloads;
+    decode->add_option("INPUT", decode_input, "the stream: a file, or '-' for stdin (default)");
+    decode->add_option("--payloads", decode_payloads, "write each payload to DIR/<6-digit index>.<message name>.bin");
 
     ConfigArgs sim_config;
     std::optional<int> sim_seed;
@@ -166,6 +199,7 @@ int main(int argc, char** argv) {
             return 0;
         }
         const app::Config cfg = store.typed();
+        if (decode->parsed()) return app::run_decode(decode_input, decode_payloads);
         if (replay->parsed()) return run_loop(cfg, capture, replay_args);
         if (run->parsed()) return run_loop(cfg, "", run_args);
         if (simulate->parsed()) {

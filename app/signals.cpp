@@ -15,6 +15,8 @@ void install_stop_handlers() {
     action.sa_flags = 0;  // no SA_RESTART: a blocking read returns EINTR and the loop sees the flag
     sigaction(SIGINT, &action, nullptr);
     sigaction(SIGTERM, &action, nullptr);
+    // A link reader that goes away (a FIFO, a pty) must cost an EPIPE from write(), not the process.
+    std::signal(SIGPIPE, SIG_IGN);
 }
 
 bool stop_requested() { return g_stop != 0; }

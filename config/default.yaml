@@ -298,6 +298,23 @@ diffusion:
   # a number in 1..100; default: 4
   coarse_tolerance_factor: 4
 
+link:
+  # Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link (--link PATH overrides).
+  # a string; default: ""
+  path: ""
+  # Serial ports: the line rate (8N1, raw); one of the standard rates.
+  # unit: baud; an integer in 9600..3000000; default: 115200
+  baud: 115200
+  # Frames waiting for a slow reader; a frame that does not fit is dropped and counted (writes never block).
+  # unit: bytes; an integer in 2048..1048576; default: 8192
+  queue_bytes: 8192
+  # A Status message after every this many frames (0 = only at the end of a run).
+  # unit: frames; an integer in 0..100000; default: 10
+  status_every_frames: 10
+  # After EIO, EPIPE or a hang-up (or a FIFO without a reader) the link is reopened after this, doubling up to 5 s.
+  # unit: ms; an integer in 1..60000; default: 200
+  reopen_backoff_ms: 200
+
 memory:
   # Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.
   # unit: MiB; an integer in 1..4096; default: 128

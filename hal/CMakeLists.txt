@@ -1,5 +1,6 @@
 # hal/: everything that touches devices and files: stereo sources, calibration files, image files, clock.
 add_library(roomsense_hal STATIC
+  byte_link.cpp
   calibration.cpp
   image_writer.cpp
   png_reader.cpp

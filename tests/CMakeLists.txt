@@ -32,7 +32,7 @@ set_target_properties(roomsense_diffusion_eval PROPERTIES RUNTIME_OUTPUT_DIRECTO
 function(roomsense_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE roomsense_app roomsense_heap_counter roomsense_test_support
-    opencv_features2d opencv_imgproc opencv_calib3d opencv_ximgproc nlohmann_json::nlohmann_json GTest::gtest_main roomsense_warnings)
+    opencv_features2d opencv_imgproc opencv_calib3d opencv_ximgproc util nlohmann_json::nlohmann_json GTest::gtest_main roomsense_warnings)
   target_compile_definitions(${name} PRIVATE ROOMSENSE_TEST_DATA_DIR="${ROOMSENSE_TEST_DATA_DIR}"
     ROOMSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -43,6 +43,7 @@ roomsense_test(roomsense_unit_tests
   test_config.cpp
   test_diffusion.cpp
   test_edge_regions.cpp
+  test_link.cpp
   test_walls.cpp
   test_diffusion_target.cpp
   test_png_reader.cpp

@@ -248,6 +248,105 @@ class Bench(unittest.TestCase):
         self.assertIn("warp", line)
 
 
+class Link(unittest.TestCase):
+    PROTO_DIR = property(lambda self: os.path.join(ARGS.source, "app", "link"))
+
+    def replay_to(self, link, *extra):
+        return roomsense("replay", euroc(), "--link", link, "--json", "-", *extra)
+
+    def test_replay_streamed_to_a_file_decodes_frame_for_frame(self):
+        need_data(self)
+        with tempfile.TemporaryDirectory() as d:
+            stream = os.path.join(d, "link.bin")
+            r = self.replay_to(stream)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            frames = [json.loads(l) for l in r.stdout.splitlines()]
+            self.assertRegex(r.stderr, r"link: \d+ messages sent, 0 dropped")
+            payloads = os.path.join(d, "payloads")
+            dec = roomsense("decode", stream, "--payloads", payloads)
+            self.assertEqual(dec.returncode, 0, dec.stderr)
+            lines = [json.loads(l) for l in dec.stdout.splitlines()]
+            descriptors = [l for l in lines if l.get("type") == "roomsense.v1.RoomDescriptor"]
+            statuses = [l for l in lines if l.get("type") == "roomsense.v1.Status"]
+            self.assertFalse([l for l in lines if l.get("damaged")])
+            self.assertEqual(len(descriptors), len(frames))
+            for f, m in zip(frames, descriptors):
+                self.assertEqual(m["message"]["frame"], f["frame"])
+                self.assertEqual(m["message"]["capture_t_ns"], f["t_ns"])
+                self.assertEqual(m["message"]["valid"], f["valid"])
+            self.assertEqual(statuses[-1]["message"]["frames"], len(frames))
+            # Every payload decodes with protoc against the shipped schema.
+            names = sorted(os.listdir(payloads))
+            self.assertEqual(len(names), len(lines))
+            self.assertRegex(names[7], r"^000007\.roomsense\.v1\.(RoomDescriptor|Status)\.bin$")
+            for name in names:
+                kind = name.split(".", 1)[1][:-len(".bin")]
+                with open(os.path.join(payloads, name), "rb") as f:
+                    p = subprocess.run(["protoc", "--decode", kind, "-I", self.PROTO_DIR, "roomsense.proto"],
+                                       stdin=f, capture_output=True)
+                self.assertEqual(p.returncode, 0, name + ": " + p.stderr.decode())
+            # The repository's Python decoder reads the same stream.
+            py = subprocess.run([sys.executable, os.path.join(ARGS.source, "tests", "tools", "decode_link.py"), stream],
+                                capture_output=True, text=True)
+            self.assertEqual(py.returncode, 0, py.stderr)
+            self.assertEqual(len(py.stdout.splitlines()), len(lines))
+
+    def test_garbage_spliced_in_loses_only_the_frames_it_hits(self):
+        need_data(self)
+        with tempfile.TemporaryDirectory() as d:
+            stream = os.path.join(d, "link.bin")
+            r = self.replay_to(stream, "--frames", "20")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            with open(stream, "rb") as f:
+                data = f.read()
+            frames = data.split(b"\0")[:-1]
+            # Garbage into frames 3 and 11 (inside them), and a burst between frames 6 and 7.
+            hit = {3, 11}
+            damaged = b""
+            for i, fr in enumerate(frames):
+                if i in hit:
+                    fr = fr[:5] + bytes([0x5A, 0xA5, 0x33]) + fr[5:]
+                damaged += fr + b"\0"
+                if i == 6:
+                    damaged += bytes(range(1, 200)) + b"\0" + bytes(range(7, 90))
+            with open(stream, "wb") as f:
+                f.write(damaged)
+            dec = roomsense("decode", stream)
+            self.assertEqual(dec.returncode, 0, dec.stderr)
+            lines = [json.loads(l) for l in dec.stdout.splitlines()]
+            good = [l["sequence"] for l in lines if not l.get("damaged")]
+            # Frame 7 is eaten by the unterminated garbage in front of it; 3 and 11 by their own damage.
+            expected = [i for i in range(len(frames)) if i not in hit and i != 7]
+            self.assertEqual(good, expected)
+            self.assertGreaterEqual(len([l for l in lines if l.get("damaged")]), 3)
+
+    def test_a_pty_nobody_reads_drops_but_never_blocks(self):
+        need_data(self)
+        import pty
+        master, slave = pty.openpty()
+        try:
+            name = os.ttyname(slave)
+            r = self.replay_to(name)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(len(r.stdout.splitlines()), 40)
+            m = re.search(r"link: (\d+) messages sent, (\d+) dropped", r.stderr)
+            self.assertIsNotNone(m, r.stderr)
+            self.assertIn("serial", r.stderr)
+        finally:
+            os.close(master)
+            os.close(slave)
+
+    def test_decode_of_a_missing_file_is_one_line(self):
+        line = one_line_error(self, roomsense("decode", "/nonexistent/link.bin"))
+        self.assertIn("/nonexistent/link.bin", line)
+
+    def test_a_directory_as_link_is_one_line(self):
+        need_data(self)
+        with tempfile.TemporaryDirectory() as d:
+            line = one_line_error(self, roomsense("replay", euroc(), "--link", d))
+            self.assertIn("directory", line)
+
+
 class Run(unittest.TestCase):
     def test_run_on_the_simulated_camera(self):
         r = roomsense("run", "--frames", "5", "--json", "-", "--set", "sim.width=160", "--set", "sim.height=120")

@@ -2,6 +2,8 @@
 // emit) must take no heap memory per frame after warm-up, and must not start a thread.
 // Every stage added to app::Pipeline is covered here without changing this file; add a capture
 // below when a stage needs inputs these do not exercise.
+#include "app/link/descriptor.hpp"
+#include "hal/byte_link.hpp"
 #include "app/config.hpp"
 #include "app/heap_counter.hpp"
 #include "app/session.hpp"
@@ -9,6 +11,11 @@
 #include "tests/support/test_support.hpp"
 
 #include <gtest/gtest.h>
+
+#include <pty.h>
+#include <unistd.h>
+
+#include <memory>
 
 #include <cstdio>
 
@@ -27,7 +34,8 @@ struct GuardResult {
     int threads = 0;
 };
 
-GuardResult run_guarded(const std::string& capture, const std::vector<std::string>& sets = {}) {
+GuardResult run_guarded(const std::string& capture, const std::vector<std::string>& sets = {},
+                        const std::string& link_path = "") {
     ConfigStore store;
     for (const auto& s : sets) store.apply_set(s);
     const auto cfg = store.typed();
@@ -35,6 +43,15 @@ GuardResult run_guarded(const std::string& capture, const std::vector<std::strin
     std::FILE* json = std::tmpfile();
     LoopOutputs outputs;
     outputs.json = json;
+    std::unique_ptr<roomsense::hal::ByteLink> link;
+    std::unique_ptr<roomsense::app::link::LinkWriter> writer;
+    if (!link_path.empty()) {  // the descriptor link in the loop, as main() sets it up
+        roomsense::hal::ByteLinkOptions o;
+        o.path = link_path;
+        link = std::make_unique<roomsense::hal::ByteLink>(o);
+        writer = std::make_unique<roomsense::app::link::LinkWriter>(*link, 5);
+        outputs.link = writer.get();
+    }
     session.run(roomsense::app::loop_options(cfg, 0), outputs);
     std::fclose(json);
     const auto& t = session.telemetry();
@@ -61,6 +78,19 @@ TEST(AllocationGuard, CountingIsLive) {
     delete[] p;
     cv::Mat m(100, 100, CV_8UC1);
     EXPECT_GE(roomsense::app::heap_allocation_count() - before, 2u);
+}
+
+TEST(AllocationGuard, DescriptorLinkToAFileAndToAnUnreadPty) {
+    REQUIRE_SHARED_DATA();
+    ScratchDir dir;
+    const std::string euroc = (roomsense::testing::data_dir() / "euroc_v1_01_easy").string();
+    expect_guarded(run_guarded(euroc, {}, (dir.path() / "link.bin").string()), 40);
+    int master = -1, slave = -1;
+    char name[128];
+    ASSERT_EQ(openpty(&master, &slave, name, nullptr, nullptr), 0);
+    expect_guarded(run_guarded(euroc, {}, name), 40);  // nobody reads: drops, no allocation, no block
+    ::close(master);
+    ::close(slave);
 }
 
 TEST(AllocationGuard, DistortedColourCapture) {

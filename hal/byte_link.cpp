@@ -1,0 +1,153 @@
+#include "hal/byte_link.hpp"
+
+#include "hal/clock.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/stat.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+
+namespace roomsense::hal {
+namespace {
+
+speed_t baud_constant(int baud) {
+    switch (baud) {
+        case 9600: return B9600;
+        case 19200: return B19200;
+        case 38400: return B38400;
+        case 57600: return B57600;
+        case 115200: return B115200;
+        case 230400: return B230400;
+        case 460800: return B460800;
+        case 921600: return B921600;
+        case 1000000: return B1000000;
+        case 2000000: return B2000000;
+        case 3000000: return B3000000;
+        default: return 0;
+    }
+}
+
+}  // namespace
+
+ByteLink::ByteLink(const ByteLinkOptions& options) : options_(options) {
+    if (options.path.empty()) throw std::runtime_error("link: no path given");
+    if (baud_constant(options.baud) == 0)
+        throw std::runtime_error("link.baud: " + std::to_string(options.baud) +
+                                 " is not a supported rate (9600 .. 3000000, the standard steps)");
+    if (options.queue_bytes < 2048) throw std::runtime_error("link.queue_bytes must be at least 2048");
+    struct stat st {};
+    if (::stat(options.path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+        throw std::runtime_error("link " + options.path + ": is a directory (expected a tty, a pty, a FIFO or a file)");
+    queue_ = new std::uint8_t[options.queue_bytes];
+    try_open(monotonic_ns());
+    if (fd_ < 0 && open_errno_ != ENXIO) {
+        const std::string why = std::strerror(open_errno_);
+        delete[] queue_;
+        throw std::runtime_error("link " + options.path + ": cannot open: " + why);
+    }
+}
+
+ByteLink::~ByteLink() {
+    if (fd_ >= 0) ::close(fd_);
+    delete[] queue_;
+}
+
+void ByteLink::try_open(std::int64_t now_ns) {
+    struct stat st {};
+    const bool exists = ::stat(options_.path.c_str(), &st) == 0;
+    const bool fifo = exists && S_ISFIFO(st.st_mode);
+    const bool character = exists && S_ISCHR(st.st_mode);
+    int flags = O_WRONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC;
+    if (!exists) flags |= O_CREAT | O_TRUNC;  // a regular file
+    else if (!fifo && !character) flags |= O_TRUNC;
+    if (character) flags = O_RDWR | O_NONBLOCK | O_NOCTTY | O_CLOEXEC;
+    fd_ = ::open(options_.path.c_str(), flags, 0644);
+    open_errno_ = fd_ < 0 ? errno : 0;
+    if (fd_ < 0) {  // e.g. ENXIO: a FIFO nobody reads yet
+        backoff_ms_ = backoff_ms_ == 0 ? options_.reopen_backoff_ms : std::min(5000, 2 * backoff_ms_);
+        retry_at_ns_ = now_ns + static_cast<std::int64_t>(backoff_ms_) * 1000000;
+        description_ = options_.path + (fifo ? " (FIFO, no reader yet)" : " (not open)");
+        return;
+    }
+    serial_ = character && ::isatty(fd_);
+    if (serial_) {
+        termios t {};
+        if (::tcgetattr(fd_, &t) == 0) {
+            ::cfmakeraw(&t);  // raw: no echo, no line editing, no translation
+            t.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CSIZE);
+            t.c_cflag |= CS8 | CLOCAL | CREAD;  // 8N1
+            ::cfsetispeed(&t, baud_constant(options_.baud));
+            ::cfsetospeed(&t, baud_constant(options_.baud));
+            ::tcsetattr(fd_, TCSANOW, &t);
+        }
+    }
+    backoff_ms_ = 0;
+    description_ = options_.path + (serial_ ? " (serial, " + std::to_string(options_.baud) + " 8N1 raw)"
+                                            : fifo ? " (FIFO)" : character ? " (character device)" : " (file)");
+}
+
+void ByteLink::close_port(std::int64_t now_ns) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+    size_ = 0;  // the reader is gone: what was queued for it is lost (counted as dropped by send)
+    backoff_ms_ = backoff_ms_ == 0 ? options_.reopen_backoff_ms : std::min(5000, 2 * backoff_ms_);
+    retry_at_ns_ = now_ns + static_cast<std::int64_t>(backoff_ms_) * 1000000;
+}
+
+void ByteLink::flush(std::int64_t now_ns) {
+    while (fd_ >= 0 && size_ > 0) {
+        const std::size_t chunk = std::min(size_, options_.queue_bytes - head_);
+        const ssize_t n = ::write(fd_, queue_ + head_, chunk);
+        if (n > 0) {
+            head_ = (head_ + static_cast<std::size_t>(n)) % options_.queue_bytes;
+            size_ -= static_cast<std::size_t>(n);
+            stats_.bytes_written += static_cast<std::uint64_t>(n);
+            continue;
+        }
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return;  // the reader is slow
+        ++stats_.write_errors;  // EIO, EPIPE, hang-up: reopen later
+        close_port(now_ns);
+        ++stats_.reopens;
+        return;
+    }
+}
+
+bool ByteLink::send(const std::uint8_t* frame, std::size_t n, std::int64_t now_ns) {
+    poll(now_ns);
+    if (fd_ < 0 || n > options_.queue_bytes - size_) {
+        ++stats_.frames_dropped;
+        return false;
+    }
+    std::size_t tail = (head_ + size_) % options_.queue_bytes;
+    for (std::size_t i = 0; i < n; ++i) {
+        queue_[tail] = frame[i];
+        tail = tail + 1 == options_.queue_bytes ? 0 : tail + 1;
+    }
+    size_ += n;
+    ++stats_.frames_sent;
+    flush(now_ns);
+    return true;
+}
+
+void ByteLink::poll(std::int64_t now_ns) {
+    if (fd_ < 0 && now_ns >= retry_at_ns_) try_open(now_ns);
+    flush(now_ns);
+}
+
+void ByteLink::drain(int timeout_ms) {
+    const std::int64_t end = monotonic_ns() + static_cast<std::int64_t>(timeout_ms) * 1000000;
+    while (fd_ >= 0 && size_ > 0 && monotonic_ns() < end) {
+        pollfd p{fd_, POLLOUT, 0};
+        if (::poll(&p, 1, 10) < 0 && errno != EINTR) break;
+        flush(monotonic_ns());
+    }
+}
+
+}  // namespace roomsense::hal

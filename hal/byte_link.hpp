@@ -1,0 +1,67 @@
+// ByteLink: the descriptor link's byte pipe to the robot's controller: a serial port (termios: raw,
+// 8N1, the configured baud) on a tty or pty, a FIFO, or a regular file. Writes never block the loop:
+// frames go into a bounded queue and leave it through non-blocking writes; a frame that does not fit
+// the queue (a slow reader, or none) is dropped whole and counted. EIO, EPIPE or a hang-up close the
+// port; it is reopened with a growing backoff, frames sent meanwhile are dropped and counted.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace roomsense::hal {
+
+struct ByteLinkOptions {
+    std::string path;
+    int baud = 115200;               // serial ports only
+    std::size_t queue_bytes = 8192;  // frames waiting for the reader
+    int reopen_backoff_ms = 200;     // first retry; doubles up to 5 s
+};
+
+struct ByteLinkStats {
+    std::uint64_t frames_sent = 0;      // queued whole (their bytes leave as the reader takes them)
+    std::uint64_t frames_dropped = 0;   // did not fit the queue, or the link was closed
+    std::uint64_t bytes_written = 0;
+    std::uint64_t reopens = 0;
+    std::uint64_t write_errors = 0;
+};
+
+class ByteLink {
+public:
+    // Opens the path (a FIFO without a reader is retried later, not an error); throws
+    // std::runtime_error naming the path when it cannot be a link (missing directory, a directory,
+    // an unsupported baud rate). The queue is allocated here, once.
+    explicit ByteLink(const ByteLinkOptions& options);
+    ~ByteLink();
+    ByteLink(const ByteLink&) = delete;
+    ByteLink& operator=(const ByteLink&) = delete;
+
+    // Queues one whole frame (or drops it) and writes what the reader takes now. Never blocks.
+    bool send(const std::uint8_t* frame, std::size_t n, std::int64_t now_ns);
+    // Writes what the reader takes now, reopens a closed port when its backoff has passed.
+    void poll(std::int64_t now_ns);
+    // At the end of a run: keeps writing for up to `timeout_ms` while the reader takes bytes.
+    void drain(int timeout_ms);
+
+    const ByteLinkStats& stats() const { return stats_; }
+    bool open() const { return fd_ >= 0; }
+    const std::string& describe() const { return description_; }
+
+private:
+    void try_open(std::int64_t now_ns);
+    void close_port(std::int64_t now_ns);
+    void flush(std::int64_t now_ns);
+
+    ByteLinkOptions options_;
+    std::string description_;
+    int fd_ = -1;
+    bool serial_ = false;
+    std::uint8_t* queue_ = nullptr;
+    std::size_t head_ = 0, size_ = 0;  // ring buffer
+    std::int64_t retry_at_ns_ = 0;
+    int backoff_ms_ = 0;
+    int open_errno_ = 0;
+    ByteLinkStats stats_;
+};
+
+}  // namespace roomsense::hal
