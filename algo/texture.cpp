@@ -58,6 +58,20 @@ int WallTexture::run(const cv::Mat& gray, const cv::Mat& regions, int max_label,
         ++n;
     }
     std::fill(glcm_, glcm_ + n * L * L, 0u);
+    // Exposure: with normalise_exposure the grey-level test sees the image as if its median were mid-grey
+    // (what an auto-exposed camera delivers), so a dim room's walls are judged as a bright one's.
+    double grey_scale = 1.0;
+    if (cfg_.normalise_exposure) {
+        std::uint32_t histogram[256] = {};
+        for (int y = 0; y < H; ++y) {
+            const auto* g = gray.ptr<std::uint8_t>(y);
+            for (int x = 0; x < W; ++x) ++histogram[g[x]];
+        }
+        std::uint64_t seen = 0;
+        int median = 0;
+        for (; median < 255 && seen + histogram[median] < static_cast<std::uint64_t>(W) * H / 2; ++median) seen += histogram[median];
+        grey_scale = 128.0 / std::max(median, 1);
+    }
     // Co-occurrences of horizontal neighbours inside one region.
     for (int y = 0; y < H; ++y) {
         const auto* r = regions.ptr<std::uint16_t>(y);
@@ -110,7 +124,7 @@ int WallTexture::run(const cv::Mat& gray, const cv::Mat& regions, int max_label,
         // Correlation: the seed counts a uniform region (undefined) or a negative one as meeting it.
         if (!c.correlation_defined || c.correlation < 0) c.score += ws.correlation;
         else c.score += feature_score(c.correlation, true, sf.correlation_min, hd.correlation_min, ws.correlation, wh.correlation);
-        c.wall_like = c.score > cfg_.score_threshold && c.mean_grey > cfg_.min_mean_grey;
+        c.wall_like = c.score > cfg_.score_threshold && c.mean_grey * grey_scale > cfg_.min_mean_grey;
         wall_[c.label] = c.wall_like ? 255 : 0;
     }
     for (int y = 0; y < H; ++y) {

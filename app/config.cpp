@@ -268,6 +268,10 @@ const ConfigKey kSchema[] = {
     {"texture.min_mean_grey", KeyType::Real, "100", 0, 255, 0, "", "grey levels",
      "A wall-like region's mean grey level is above this (seed 000: 100 / 255).",
      [](Config& c, const ConfigValue& v) { c.texture.min_mean_grey = v.number; }},
+    {"texture.normalise_exposure", KeyType::Boolean, "false", 0, 0, 0, "", "",
+     "Judge the grey-level test as if the image's median grey were 128 (an auto-exposed camera); false = the "
+     "seed's absolute 100 / 255.",
+     [](Config& c, const ConfigValue& v) { c.texture.normalise_exposure = v.flag; }},
     {"texture.levels", KeyType::Integer, "8", 2, 64, 0, "", "",
      "Grey levels of the co-occurrence matrix (8, as MATLAB's graycomatrix, which the seed's thresholds fit).",
      [](Config& c, const ConfigValue& v) { c.texture.levels = static_cast<int>(v.number); }},

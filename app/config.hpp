@@ -97,6 +97,7 @@ struct Config {
         double min_span_fraction = 0;
         double min_mean_grey = 0;
         int levels = 0;
+        bool normalise_exposure = false;
     } texture;
     struct Regions {
         double depth_jump_px = 0;

@@ -83,6 +83,7 @@ algo::TextureConfig texture_config(const Config& cfg) {
     c.min_span_fraction = t.min_span_fraction;
     c.min_mean_grey = t.min_mean_grey;
     c.levels = t.levels;
+    c.normalise_exposure = t.normalise_exposure;
     return c;
 }
 

@@ -260,6 +260,9 @@ texture:
   # A wall-like region's mean grey level is above this (seed 000: 100 / 255).
   # unit: grey levels; a number in 0..255; default: 100
   min_mean_grey: 100
+  # Judge the grey-level test as if the image's median grey were 128 (an auto-exposed camera); false = the seed's absolute 100 / 255.
+  # true or false; default: false
+  normalise_exposure: false
   # Grey levels of the co-occurrence matrix (8, as MATLAB's graycomatrix, which the seed's thresholds fit).
   # an integer in 2..64; default: 8
   levels: 8
