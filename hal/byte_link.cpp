@@ -45,18 +45,14 @@ ByteLink::ByteLink(const ByteLinkOptions& options) : options_(options) {
     struct stat st {};
     if (::stat(options.path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
         throw std::runtime_error("link " + options.path + ": is a directory (expected a tty, a pty, a FIFO or a file)");
-    queue_ = new std::uint8_t[options.queue_bytes];
+    queue_ = std::make_unique<std::uint8_t[]>(options.queue_bytes);
     try_open(monotonic_ns());
-    if (fd_ < 0 && open_errno_ != ENXIO) {
-        const std::string why = std::strerror(open_errno_);
-        delete[] queue_;
-        throw std::runtime_error("link " + options.path + ": cannot open: " + why);
-    }
+    if (fd_ < 0 && open_errno_ != ENXIO)
+        throw std::runtime_error("link " + options.path + ": cannot open: " + std::strerror(open_errno_));
 }
 
 ByteLink::~ByteLink() {
     if (fd_ >= 0) ::close(fd_);
-    delete[] queue_;
 }
 
 void ByteLink::try_open(std::int64_t now_ns) {
@@ -65,8 +61,8 @@ void ByteLink::try_open(std::int64_t now_ns) {
     const bool fifo = exists && S_ISFIFO(st.st_mode);
     const bool character = exists && S_ISCHR(st.st_mode);
     int flags = O_WRONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC;
-    if (!exists) flags |= O_CREAT | O_TRUNC;  // a regular file
-    else if (!fifo && !character) flags |= O_TRUNC;
+    // A regular file starts empty; reopened after an error it is appended to, not cut.
+    if (!fifo && !character) flags |= O_CREAT | (opened_once_ ? O_APPEND : O_TRUNC);
     if (character) flags = O_RDWR | O_NONBLOCK | O_NOCTTY | O_CLOEXEC;
     fd_ = ::open(options_.path.c_str(), flags, 0644);
     open_errno_ = fd_ < 0 ? errno : 0;
@@ -76,6 +72,7 @@ void ByteLink::try_open(std::int64_t now_ns) {
         description_ = options_.path + (fifo ? " (FIFO, no reader yet)" : " (not open)");
         return;
     }
+    opened_once_ = true;
     serial_ = character && ::isatty(fd_);
     if (serial_) {
         termios t {};
@@ -104,7 +101,7 @@ void ByteLink::close_port(std::int64_t now_ns) {
 void ByteLink::flush(std::int64_t now_ns) {
     while (fd_ >= 0 && size_ > 0) {
         const std::size_t chunk = std::min(size_, options_.queue_bytes - head_);
-        const ssize_t n = ::write(fd_, queue_ + head_, chunk);
+        const ssize_t n = ::write(fd_, queue_.get() + head_, chunk);
         if (n > 0) {
             head_ = (head_ + static_cast<std::size_t>(n)) % options_.queue_bytes;
             size_ -= static_cast<std::size_t>(n);

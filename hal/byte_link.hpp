@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 namespace roomsense::hal {
@@ -56,7 +57,8 @@ private:
     std::string description_;
     int fd_ = -1;
     bool serial_ = false;
-    std::uint8_t* queue_ = nullptr;
+    bool opened_once_ = false;
+    std::unique_ptr<std::uint8_t[]> queue_;
     std::size_t head_ = 0, size_ = 0;  // ring buffer
     std::int64_t retry_at_ns_ = 0;
     int backoff_ms_ = 0;
