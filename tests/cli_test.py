@@ -323,7 +323,10 @@ class Link(unittest.TestCase):
     def test_a_pty_nobody_reads_drops_but_never_blocks(self):
         need_data(self)
         import pty
-        master, slave = pty.openpty()
+        try:
+            master, slave = pty.openpty()
+        except OSError as e:
+            self.skipTest("no pseudo-terminals in this environment: %s" % e)
         try:
             name = os.ttyname(slave)
             r = self.replay_to(name)

@@ -12,6 +12,7 @@
 #include <pty.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstring>
 #include <random>
 #include <string>
@@ -130,7 +131,8 @@ TEST(LinkProtocol, ResynchronisesAfterGarbageTruncationAndBitFlips) {
 TEST(ByteLink, APtyNobodyReadsNeverBlocksAndCountsDrops) {
     int master = -1, slave = -1;
     char name[128];
-    ASSERT_EQ(openpty(&master, &slave, name, nullptr, nullptr), 0);
+    if (openpty(&master, &slave, name, nullptr, nullptr) != 0)
+        GTEST_SKIP() << "no pseudo-terminals in this environment (openpty: " << std::strerror(errno) << ")";
     ByteLinkOptions o;
     o.path = name;
     ByteLink link(o);
