@@ -409,16 +409,33 @@ void Diffusion::restrict_level(const Level& fine, Level& coarse) {
 }
 
 void Diffusion::prolong(const Level& coarse, Level& fine) {
-    // Each free fine pixel starts from its coarse parent's value when the parent is of its region and
-    // has an estimate, else from a coarse neighbour that is; the block sweeps do the rest.
+    // Bilinear prolongation inside a region: a free fine pixel starts from the 4 coarse pixels around
+    // it (weights 9, 3, 3, 1 / 16 by distance) that have an estimate and are of its region, renormalised;
+    // with none of them, from any coarse neighbour of its region; with none at all it keeps its
+    // component's mean (setup). The block sweeps do the rest.
     static constexpr int kOffsets[9][2] = {{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
     for (int y = 0; y < fine.height; ++y)
         for (int x = 0; x < fine.width; ++x) {
             const int p = fine.at(x, y);
             if (!(fine.links[p] & kFree)) continue;
             const int X = std::min(x / 2, coarse.width - 1), Y = std::min(y / 2, coarse.height - 1);
+            // The coarse pixel centres nearest to this fine pixel's centre: (x + 0.5) / 2 - 0.5 in coarse units.
+            const int dx = (x % 2 == 0) ? -1 : 1, dy = (y % 2 == 0) ? -1 : 1;
+            const int base = coarse.at(X, Y);
+            const int taps[4] = {base, base + dx, base + dy * coarse.stride, base + dx + dy * coarse.stride};
+            static constexpr float kWeights[4] = {9.0f, 3.0f, 3.0f, 1.0f};
+            float sum = 0, weight = 0;
+            for (int k = 0; k < 4; ++k) {
+                const int c = taps[k];  // the frame is never estimated and has no region
+                const bool estimated = (coarse.links[c] & kFree) || coarse.data[c] > 0;
+                if (estimated && coarse.region[c] == fine.region[p]) sum += kWeights[k] * coarse.value[c], weight += kWeights[k];
+            }
+            if (weight > 0) {
+                fine.value[p] = sum / weight;
+                continue;
+            }
             for (const auto& o : kOffsets) {
-                const int c = coarse.at(X, Y) + o[0] + o[1] * coarse.stride;  // the frame is never estimated
+                const int c = base + o[0] + o[1] * coarse.stride;
                 const bool estimated = (coarse.links[c] & kFree) || coarse.data[c] > 0;
                 if (estimated && coarse.region[c] == fine.region[p]) {
                     fine.value[p] = coarse.value[c];
