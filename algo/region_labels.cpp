@@ -25,8 +25,8 @@ void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
 
 }  // namespace
 
-RegionLabeller::RegionLabeller(cv::Size size, int max_regions, int min_region_px, bool layered_fill, Arena& arena)
-    : size_(size), max_regions_(max_regions), min_region_px_(min_region_px), filler_(size, layered_fill, arena) {
+RegionLabeller::RegionLabeller(cv::Size size, int max_regions, int min_region_px, Arena& arena)
+    : size_(size), max_regions_(max_regions), min_region_px_(min_region_px), filler_(size) {
     if (max_regions < 1 || max_regions > 65535) throw std::invalid_argument("max_regions must be 1..65535");
     if (min_region_px < 1) throw std::invalid_argument("min_region_px must be >= 1");
     const auto n = static_cast<std::size_t>(size.area());
@@ -95,9 +95,12 @@ RegionLabelStats RegionLabeller::run(const std::uint8_t* border, const cv::Mat& 
     return stats;
 }
 
-int RegionFiller::run_sweeps(const cv::Mat& gray, cv::Mat& regions) const {
-    // A forward sweep (labels travel along a border band from its top-left side) and a backward one
-    // for what the first could not reach.
+int RegionFiller::run(const cv::Mat& gray, cv::Mat& regions) const {
+    // Pixels in no region join the 4-neighbour region of most similar grey level: a forward sweep
+    // (labels travel along a border band from its top-left side) and a backward one for what the
+    // first could not reach.
+    if (gray.size() != size_ || regions.size() != size_)
+        throw std::invalid_argument("region fill: images of another size than configured");
     const int W = size_.width, H = size_.height;
     auto visit = [&](int x, int y) {
         std::uint16_t* out = regions.ptr<std::uint16_t>(y);
@@ -128,54 +131,6 @@ int RegionFiller::run_sweeps(const cv::Mat& gray, cv::Mat& regions) const {
         for (int x = 0; x < W; ++x) unlabelled += out[x] == 0;
     }
     return unlabelled;
-}
-
-RegionFiller::RegionFiller(cv::Size size, bool layered, Arena& arena) : size_(size), layered_(layered) {
-    const auto n = static_cast<std::size_t>(size.area());
-    pending_ = arena.array<std::int32_t>(n, "region fill");
-    chosen_ = arena.array<std::uint16_t>(n, "region fill");
-}
-
-int RegionFiller::run(const cv::Mat& gray, cv::Mat& regions) {
-    if (!layered_) return run_sweeps(gray, regions);
-    // Pixels in no region join the 4-neighbour region of most similar grey level, one layer at a time
-    // (a pixel takes a label only from pixels labelled before this layer), so that a border band fills
-    // from both sides towards its middle instead of from one side across.
-    const int W = size_.width, H = size_.height;
-    int pending = 0;
-    for (int y = 0; y < H; ++y) {
-        const auto* out = regions.ptr<std::uint16_t>(y);
-        for (int x = 0; x < W; ++x)
-            if (out[x] == 0) pending_[pending++] = y * W + x;
-    }
-    while (pending > 0) {
-        for (int i = 0; i < pending; ++i) {
-            const int p = pending_[i], y = p / W, x = p % W;
-            const auto* row = regions.ptr<std::uint16_t>(y);
-            const auto* g = gray.ptr<std::uint8_t>(y);
-            const int v = g[x];
-            int best = std::numeric_limits<int>::max();
-            std::uint16_t label = 0;
-            auto consider = [&](std::uint16_t l, int grey) {
-                const int diff = std::abs(grey - v);
-                if (l != 0 && diff < best) best = diff, label = l;
-            };
-            if (x > 0) consider(row[x - 1], g[x - 1]);
-            if (x + 1 < W) consider(row[x + 1], g[x + 1]);
-            if (y > 0) consider(regions.ptr<std::uint16_t>(y - 1)[x], gray.ptr<std::uint8_t>(y - 1)[x]);
-            if (y + 1 < H) consider(regions.ptr<std::uint16_t>(y + 1)[x], gray.ptr<std::uint8_t>(y + 1)[x]);
-            chosen_[i] = label;
-        }
-        int still = 0;
-        for (int i = 0; i < pending; ++i) {
-            const int p = pending_[i];
-            if (chosen_[i] != 0) regions.ptr<std::uint16_t>(p / W)[p % W] = chosen_[i];
-            else pending_[still++] = p;
-        }
-        if (still == pending) break;  // nothing labelled near what is left
-        pending = still;
-    }
-    return pending;
 }
 
 }  // namespace roomsense::algo

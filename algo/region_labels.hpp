@@ -19,28 +19,21 @@ struct RegionLabelStats {
     int unlabelled = 0;     // pixels left with label 0 (no region within reach)
 };
 
-// Gives every pixel with label 0 the label of its 4-neighbour region of most similar grey level;
-// run() returns how many stay 0 (no region within reach). Layered: all regions grow a layer at a time,
-// so a border band fills from both sides towards its middle (the borders land on the image edges).
-// Sweeps: a forward and a backward raster sweep, labels running along a band (cheaper; bands a pixel
-// or two wide, as depth edges are, come out the same).
+// Gives every pixel with label 0 the label of its 4-neighbour region of most similar grey level (a
+// forward and a backward raster sweep); run() returns how many stay 0 (no region within reach).
 class RegionFiller {
 public:
-    RegionFiller(cv::Size size, bool layered, Arena& arena);
-    int run(const cv::Mat& gray, cv::Mat& regions);
+    explicit RegionFiller(cv::Size size) : size_(size) {}
+    int run(const cv::Mat& gray, cv::Mat& regions) const;
 
 private:
-    int run_sweeps(const cv::Mat& gray, cv::Mat& regions) const;
     cv::Size size_;
-    bool layered_;
-    std::int32_t* pending_ = nullptr;
-    std::uint16_t* chosen_ = nullptr;
 };
 
 class RegionLabeller {
 public:
-    // max_regions <= 65535; layered_fill: see RegionFiller.
-    RegionLabeller(cv::Size size, int max_regions, int min_region_px, bool layered_fill, Arena& arena);
+    // max_regions <= 65535.
+    RegionLabeller(cv::Size size, int max_regions, int min_region_px, Arena& arena);
 
     // border: width*height bytes, row-major, 1 = border. gray: CV_8UC1. regions: CV_16UC1.
     RegionLabelStats run(const std::uint8_t* border, const cv::Mat& gray, cv::Mat& regions);

@@ -18,8 +18,8 @@ int min_cells(const SegmenterConfig& cfg, cv::Size size) {
 }  // namespace
 
 Segmenter::Segmenter(const SegmenterConfig& cfg, cv::Size size, Arena& arena)
-    : cfg_(cfg), size_(size), cells_(cells_of(size)), labeller_(cells_of(size), cfg.max_regions, min_cells(cfg, size), false, arena),
-      filler_(size, false, arena) {
+    : cfg_(cfg), size_(size), cells_(cells_of(size)), labeller_(cells_of(size), cfg.max_regions, min_cells(cfg, size), arena),
+      filler_(size) {
     if (!(cfg.edge_threshold > 0)) throw std::invalid_argument("segment.edge_threshold must be > 0");
     half_ = arena.mat(cv::Size((size.width + 1) / 2, (size.height + 1) / 2), CV_32FC1, "segmentation");
     edges_ = arena.mat(size, CV_8UC1, "segmentation");
