@@ -156,12 +156,13 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
             StageTimer timer(telemetry, Stage::texture);
             result.texture_candidates =
                 texture_.run(reflectance_.smoothed_gray(), result.regions, result.segment_stats.regions, result.wall_mask);
+            // The mask is the union of the wall-like candidates: their areas give its share, no pass over it.
             result.wall_regions = 0;
-            for (int i = 0; i < result.texture_candidates; ++i) result.wall_regions += texture_.candidates()[i].wall_like;
             int wall = 0;
-            for (int y = 0; y < result.wall_mask.rows; ++y) {
-                const auto* m = result.wall_mask.ptr<std::uint8_t>(y);
-                for (int x = 0; x < result.wall_mask.cols; ++x) wall += m[x] != 0;
+            for (int i = 0; i < result.texture_candidates; ++i) {
+                const auto& c = texture_.candidates()[i];
+                result.wall_regions += c.wall_like;
+                if (c.wall_like) wall += c.area;
             }
             result.wall_fraction = static_cast<double>(wall) / static_cast<double>(result.wall_mask.total());
         }

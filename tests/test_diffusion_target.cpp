@@ -93,6 +93,10 @@ TEST(DiffusionTarget, DenseDepthIsWithinTwoPixelsOnMorePixelsThanSgbm) {
         roomsense::testing::PipelineRun run;
         roomsense::testing::run_pipeline(defaults(), p, run);
         ASSERT_TRUE(run.result->diffused);
+        // The reported wall-like share is the mask's (the pipeline takes it from the candidates' areas).
+        EXPECT_DOUBLE_EQ(run.result->wall_fraction,
+                         static_cast<double>(cv::countNonZero(run.result->wall_mask)) / static_cast<double>(run.result->wall_mask.total()))
+            << name;
         const auto dense = roomsense::testing::score_disparity(roomsense::testing::to_x16(run.result->disparity_dense), p.gt16, p.nonocc);
         const auto sgbm = roomsense::testing::score_disparity(
             roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, defaults().stereo.num_disparities), p.gt16, p.nonocc);

@@ -12,6 +12,7 @@
 #include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
 #include "app/stage_configs.hpp"
+#include "tests/support/depth_scores.hpp"
 #include "tests/support/disparity_scores.hpp"
 #include "tests/support/middlebury.hpp"
 
@@ -165,7 +166,8 @@ void dev(const app::Config& cfg_in, const fs::path& root) {
     std::sort(scenes.begin(), scenes.end());
     std::printf("\n3. dev scenes (num_disparities %d): median |Z - Z_gt| mm / density %% of filtered, dense, StereoSGBM\n",
                 cfg.stereo.num_disparities);
-    std::vector<double> med[3], dens[3];
+    roomsense::testing::SceneSummary summary[3];
+    summary[0].method = "filtered", summary[1].method = "dense", summary[2].method = "sgbm";
     for (const auto& dir : scenes) {
         roomsense::testing::MiddleburyPair p;  // same files: left, right, calib.yaml
         p.dir = dir;
@@ -186,34 +188,13 @@ void dev(const app::Config& cfg_in, const fs::path& root) {
         const cv::Mat* maps[3] = {&r.depth_mm, &r.depth_dense_mm, &peer_mm};
         std::printf("%-5s", p.name.c_str());
         for (int k = 0; k < 3; ++k) {
-            std::vector<double> err;
-            int n = 0;
-            for (int y = 0; y < gt.rows; ++y)
-                for (int x = 0; x < gt.cols; ++x) {
-                    const int z_gt = gt.at<std::uint16_t>(y, x);
-                    if (z_gt == 0) continue;
-                    ++n;
-                    const int z = maps[k]->at<std::uint16_t>(y, x);
-                    if (z > 0) err.push_back(std::abs(z - z_gt));
-                }
-            std::sort(err.begin(), err.end());
-            const double m = err.empty() ? 0 : err[err.size() / 2];
-            const double d = 100.0 * static_cast<double>(err.size()) / std::max(n, 1);
-            med[k].push_back(m);
-            dens[k].push_back(d);
-            std::printf("   %6.0f mm / %5.1f %%", m, d);
+            const auto sc = roomsense::testing::score_depth(*maps[k], gt);
+            summary[k].add(sc);
+            std::printf("   %6.0f mm / %5.1f %%", sc.median_mm, sc.density);
         }
         std::printf("\n");
     }
-    const char* names[3] = {"filtered", "dense", "sgbm"};
-    for (int k = 0; k < 3; ++k) {
-        if (med[k].empty()) continue;
-        std::sort(med[k].begin(), med[k].end());
-        double d = 0;
-        for (double v : dens[k]) d += v;
-        std::printf("dev overall %-9s median of scene medians %.0f mm, mean density %.1f %%\n", names[k],
-                    med[k][med[k].size() / 2], d / static_cast<double>(dens[k].size()));
-    }
+    for (auto& sm : summary) sm.print();
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "app/config.hpp"
 #include "app/stage_configs.hpp"
 #include "hal/calibration.hpp"
+#include "tests/support/depth_scores.hpp"
 #include "tests/support/disparity_scores.hpp"
 
 #include <opencv2/core/utility.hpp>
@@ -117,7 +118,8 @@ void dev(const app::Config& cfg_in, const fs::path& root) {
     std::vector<fs::path> scenes;
     for (const auto& e : fs::directory_iterator(root)) if (e.is_directory()) scenes.push_back(e.path());
     std::sort(scenes.begin(), scenes.end());
-    std::vector<double> all_med[3], all_dens[3];
+    roomsense::testing::SceneSummary summary[3];
+    summary[0].method = "raw", summary[1].method = "filtered", summary[2].method = "sgbm";
     for (const auto& dir : scenes) {
         const cv::Mat left = cv::imread((dir / "left.png").string(), cv::IMREAD_GRAYSCALE);
         const cv::Mat right = cv::imread((dir / "right.png").string(), cv::IMREAD_GRAYSCALE);
@@ -130,38 +132,14 @@ void dev(const app::Config& cfg_in, const fs::path& root) {
         for (const auto& [method, m] : rows) {
             cv::Mat depth(left.size(), CV_16UC1);
             algo::disparity_to_depth_mm(*m, calib.M1(0, 0), calib.baseline_m(), depth);
-            std::vector<double> err;
-            int n = 0, rel_bad = 0;
-            for (int y = 0; y < gt.rows; ++y)
-                for (int x = 0; x < gt.cols; ++x) {
-                    const int g = gt.at<std::uint16_t>(y, x);
-                    if (g == 0) continue;
-                    ++n;
-                    const int z = depth.at<std::uint16_t>(y, x);
-                    if (z == 0) continue;
-                    err.push_back(std::abs(z - g));
-                    rel_bad += std::abs(z - g) > 0.1 * g;
-                }
-            std::sort(err.begin(), err.end());
-            const double med = err.empty() ? 0 : err[err.size() / 2];
-            const double p90 = err.empty() ? 0 : err[err.size() * 9 / 10];
-            const double dens = 100.0 * static_cast<double>(err.size()) / std::max(n, 1);
-            std::printf("%-5s %-9s %10.0f %10.0f %10.2f %8.1f\n", dir.filename().string().c_str(), method, med, p90,
-                        100.0 * rel_bad / std::max<double>(1.0, static_cast<double>(err.size())), dens);
-            all_med[k].push_back(med);
-            all_dens[k].push_back(dens);
+            const auto sc = roomsense::testing::score_depth(depth, gt);
+            std::printf("%-5s %-9s %10.0f %10.0f %10.2f %8.1f\n", dir.filename().string().c_str(), method, sc.median_mm,
+                        sc.p90_mm, sc.relative_bad, sc.density);
+            summary[k].add(sc);
             ++k;
         }
     }
-    const char* names[] = {"raw", "filtered", "sgbm"};
-    for (int k = 0; k < 3; ++k) {
-        if (all_med[k].empty()) continue;
-        std::sort(all_med[k].begin(), all_med[k].end());
-        double dens = 0;
-        for (double d : all_dens[k]) dens += d;
-        std::printf("dev overall %-9s median of scene medians %.0f mm, mean density %.1f %%\n", names[k],
-                    all_med[k][all_med[k].size() / 2], dens / static_cast<double>(all_dens[k].size()));
-    }
+    for (auto& sm : summary) sm.print();
 }
 
 }  // namespace
