@@ -14,23 +14,24 @@ constexpr std::uint8_t kLeft = 1, kRight = 2, kUp = 4, kDown = 8, kFree = 16;
 
 inline float bit(std::uint8_t links, std::uint8_t b) { return (links & b) != 0 ? 1.0f : 0.0f; }
 
-// The couplings of a links byte as floats (a table lookup instead of four bit tests per pixel).
-struct Couplings {
-    float left, right, up, down;
-};
-struct CouplingTable {
-    Couplings entry[32];
-    constexpr CouplingTable() : entry{} {
-        for (int m = 0; m < 32; ++m)
-            entry[m] = Couplings{(m & kLeft) ? 1.0f : 0.0f, (m & kRight) ? 1.0f : 0.0f, (m & kUp) ? 1.0f : 0.0f,
-                                 (m & kDown) ? 1.0f : 0.0f};
-    }
-};
-constexpr CouplingTable kCouplings;
-
 inline int link_count(std::uint8_t links) {
     return ((links & kLeft) != 0) + ((links & kRight) != 0) + ((links & kUp) != 0) + ((links & kDown) != 0);
 }
+
+#if CV_SIMD128
+// The links bytes of 4 pixels as 32-bit lanes (through an aligned copy: OpenCV's v_load_expand_q reads
+// the 4 bytes as one int, which need not be aligned here).
+inline cv::v_uint32x4 load_links4(const std::uint8_t* links) {
+    alignas(16) std::uint8_t four[16] = {};
+    std::memcpy(four, links, 4);
+    return cv::v_load_expand_q(four);
+}
+
+// All-ones lanes where the links have bit b (to AND a value with: the coupling is 0 or 1).
+inline cv::v_float32x4 lanes_with(const cv::v_uint32x4& links, unsigned b) {
+    return cv::v_reinterpret_as_f32((links & cv::v_setall_u32(b)) != cv::v_setzero_u32());
+}
+#endif
 
 // Union-find with the smaller index as the root, so that parent[p] <= p always holds and one pass in
 // index order flattens every tree.
@@ -56,6 +57,7 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
     if (cfg.max_iterations < 1) throw std::invalid_argument("diffusion.max_iterations must be >= 1");
     if (cfg.block_px < 4 || cfg.block_px > kMaxBlock) throw std::invalid_argument("diffusion.block_px must be 4..256");
     if (!(cfg.abs_err_tol_px > 0)) throw std::invalid_argument("diffusion.abs_err_tol_px must be > 0");
+    if (!(cfg.visit_change_factor > 0)) throw std::invalid_argument("diffusion.visit_change_factor must be > 0");
     if (cfg.filtering && !(cfg.data_weight > 0)) throw std::invalid_argument("diffusion.data_weight must be > 0");
     if (size.width < 1 || size.height < 1) throw std::invalid_argument("diffusion: empty image size");
     const int T = cfg.block_px;
@@ -72,11 +74,7 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
         l.links = arena.array<std::uint8_t>(n, "diffusion matrix");
         l.data = arena.array<float>(n, "diffusion matrix");
         l.g_row = arena.array<float>(n, "diffusion recurrences");
-        l.q_row = arena.array<float>(n, "diffusion recurrences");
-        l.ga_row = arena.array<float>(n, "diffusion recurrences");
-        l.ga_col = arena.array<float>(n, "diffusion recurrences");
         l.g_col = arena.array<float>(n, "diffusion recurrences");
-        l.q_col = arena.array<float>(n, "diffusion recurrences");
         // The frame stays empty for good: no region, no couplings, value 0.
         std::fill(l.known, l.known + n, 0.0f);
         std::fill(l.region, l.region + n, std::uint16_t{0});
@@ -91,11 +89,24 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
         w = (w + 1) / 2;
         h = (h + 1) / 2;
     }
-    parent_ = arena.array<std::int32_t>(static_cast<std::size_t>((size.width + 2) * (size.height + 2)), "diffusion components");
-    block_m_ = arena.array<float>(static_cast<std::size_t>(T * T), "diffusion block");
+    const auto pixels = static_cast<std::size_t>(size.width) * static_cast<std::size_t>(size.height);
+    row_runs_ = arena.array<std::int32_t>(static_cast<std::size_t>(size.height) + 1, "diffusion components");
+    run_x0_ = arena.array<std::int32_t>(pixels, "diffusion components");
+    run_x1_ = arena.array<std::int32_t>(pixels, "diffusion components");
+    run_region_ = arena.array<std::uint16_t>(pixels, "diffusion components");
+    run_parent_ = arena.array<std::int32_t>(pixels, "diffusion components");
+    run_known_ = arena.array<float>(pixels, "diffusion components");
+    run_sum_ = arena.array<float>(pixels, "diffusion components");
+    const auto blocks = static_cast<std::size_t>(levels_[0].blocks_x * levels_[0].blocks_y);
+    stale_ = arena.array<std::uint8_t>(blocks, "diffusion blocks");
+    block_residual_ = arena.array<float>(blocks, "diffusion blocks");
+    const auto block_pixels = static_cast<std::size_t>(T * T);
+    block_before_ = arena.array<float>(block_pixels, "diffusion block");
+    block_a_ = arena.array<float>(block_pixels, "diffusion block");
+    block_b_ = arena.array<float>(block_pixels, "diffusion block");
+    block_c_ = arena.array<float>(block_pixels, "diffusion block");
     zero_line_ = arena.array<float>(static_cast<std::size_t>(T), "diffusion block");
     std::fill(zero_line_, zero_line_ + T, 0.0f);
-    border_ = arena.array<float>(static_cast<std::size_t>(4 * T), "diffusion block");
 }
 
 Diffusion::Block Diffusion::block(const Level& l, int index) const {
@@ -114,250 +125,382 @@ void Diffusion::setup(Level& l) {
     const std::uint16_t* region = l.region;
     const float* known = l.known;
     std::uint8_t* links = l.links;
-    // Couplings and the components of the region map (4-connected, one label), by union-find.
+    // Couplings: a bit per 4-neighbour of the same region (the frame has region 0: no coupling).
     for (int y = 0; y < H; ++y) {
         const int row = l.at(0, y);
-        for (int p = row; p < row + W; ++p) {
+        int x = 0;
+#if CV_SIMD128
+        const cv::v_uint16x8 zero16 = cv::v_setzero_u16();
+        const cv::v_uint16x8 left16 = cv::v_setall_u16(kLeft), right16 = cv::v_setall_u16(kRight);
+        const cv::v_uint16x8 up16 = cv::v_setall_u16(kUp), down16 = cv::v_setall_u16(kDown);
+        for (; x + 8 <= W; x += 8) {
+            const int p = row + x;
+            const cv::v_uint16x8 r = cv::v_load(region + p);
+            const cv::v_uint16x8 m = ((cv::v_load(region + p - 1) == r) & left16) | ((cv::v_load(region + p + 1) == r) & right16) |
+                                     ((cv::v_load(region + p - S) == r) & up16) | ((cv::v_load(region + p + S) == r) & down16);
+            cv::v_pack_store(links + p, cv::v_select(r == zero16, zero16, m));
+        }
+#endif
+        for (int p = row + x; p < row + W; ++p) {
             const std::uint16_t r = region[p];
-            parent_[p] = p;
-            if (r == 0) {
-                links[p] = 0;
-                continue;
-            }
-            const std::uint8_t m = static_cast<std::uint8_t>((region[p - 1] == r ? kLeft : 0) | (region[p + 1] == r ? kRight : 0) |
-                                                             (region[p - S] == r ? kUp : 0) | (region[p + S] == r ? kDown : 0));
-            links[p] = m;
-            // p is new: join it to the component above, then to the one on the left unless the
-            // pixel up-left (of the same region) already joins those two.
-            if (m & kUp) parent_[p] = find_root(parent_, p - S);
-            if ((m & kLeft) && !((m & kUp) && region[p - S - 1] == r)) unite(parent_, p, p - 1);
+            links[p] = r == 0 ? std::uint8_t{0}
+                              : static_cast<std::uint8_t>((region[p - 1] == r ? kLeft : 0) | (region[p + 1] == r ? kRight : 0) |
+                                                          (region[p - S] == r ? kUp : 0) | (region[p + S] == r ? kDown : 0));
         }
     }
-    // Per component: how many known pixels and their sum (the start of pixels no coarser level
-    // reaches, and of the whole coarsest level). Two of the row recurrences' images hold these until
-    // the row recurrences are computed, last.
-    float* count = l.ga_row;
-    float* sum = l.g_row;
-    const int first = l.at(0, 0), last = l.at(W - 1, H - 1);
-    std::fill(count + first, count + last + 1, 0.0f);
-    std::fill(sum + first, sum + last + 1, 0.0f);
+    // The components of the region map (4-connected, one label): runs of one region along each row,
+    // joined to the runs of the row above that they touch and share the region with. Per run the
+    // number and sum of its known pixels, gathered at the component's root.
+    int runs = 0;
     for (int y = 0; y < H; ++y) {
+        row_runs_[y] = runs;
         const int row = l.at(0, y);
-        for (int p = row; p < row + W; ++p) {
-            parent_[p] = parent_[parent_[p]];  // flattened: parent_[p] is now the root
-            if (region[p] != 0 && known[p] > 0) {
-                count[parent_[p]] += 1;
-                sum[parent_[p]] += known[p];
+        for (int x = 0; x < W;) {
+            const std::uint16_t r = region[row + x];
+            int end = x + 1;
+            while (end < W && region[row + end] == r) ++end;
+            if (r != 0) {
+                float count = 0, sum = 0;
+                for (int p = row + x; p < row + end; ++p)
+                    if (known[p] > 0) count += 1, sum += known[p];
+                run_x0_[runs] = x;
+                run_x1_[runs] = end;
+                run_region_[runs] = r;
+                run_parent_[runs] = runs;
+                run_known_[runs] = count;
+                run_sum_[runs] = sum;
+                ++runs;
             }
+            x = end;
         }
     }
-    // Line recurrences (they depend on the matrix only): G = 1 / (b - a Q_prev), Q = G c, with a the
-    // coupling to the previous pixel of the line (-1 or 0), c to the next, b the diagonal; a line
-    // restarts at every block border (the coupling across it is a fringe term of B). Stored: G, G a
-    // negated (the weight of M_prev in M) and Q.
+    row_runs_[H] = runs;
+    for (int y = 1; y < H; ++y) {
+        int above = row_runs_[y - 1];
+        const int above_end = row_runs_[y];
+        for (int run = row_runs_[y]; run < row_runs_[y + 1]; ++run) {
+            while (above < above_end && run_x1_[above] <= run_x0_[run]) ++above;
+            for (int a = above; a < above_end && run_x0_[a] < run_x1_[run]; ++a)
+                if (run_region_[a] == run_region_[run]) unite(run_parent_, a, run);
+        }
+    }
+    for (int run = 0; run < runs; ++run) {
+        run_parent_[run] = run_parent_[run_parent_[run]];  // flattened: the root
+        const std::int32_t root = run_parent_[run];
+        if (root != run) run_known_[root] += run_known_[run], run_sum_[root] += run_sum_[run];
+    }
+    // Per pixel: free or fixed, the data term and the start value (the component's mean known value,
+    // where no coarser level reaches).
     const float w = static_cast<float>(cfg_.data_weight);
     const float known_weight = cfg_.filtering ? w : 0.0f;
-    // Row by row: the pixel's row of A (couplings, data, start value), then the column recurrences of
-    // the row (they need this row and the one above only), 4 pixels at a time.
     for (int y = 0; y < H; ++y) {
         const int row = l.at(0, y);
-        for (int p = row; p < row + W; ++p) {
-            l.data[p] = 0;
-            l.value[p] = 0;
-            if (region[p] == 0) continue;
-            const std::int32_t root = parent_[p];
-            if (count[root] <= 0) {
-                links[p] = 0;  // no estimate
-            } else if (known[p] > 0 && !cfg_.filtering) {
-                links[p] = 0;  // a fixed row: u = known
-                l.data[p] = l.value[p] = known[p];
-            } else {
-                links[p] |= kFree;
-                if (cfg_.filtering && known[p] > 0) l.data[p] = w * known[p];
-                l.value[p] = sum[root] / count[root];  // the start where no coarser value reaches
+        std::fill(l.data + row, l.data + row + W, 0.0f);
+        std::fill(l.value + row, l.value + row + W, 0.0f);
+        for (int run = row_runs_[y]; run < row_runs_[y + 1]; ++run) {
+            const std::int32_t root = run_parent_[run];
+            const int p0 = row + run_x0_[run], p1 = row + run_x1_[run];
+            if (run_known_[root] <= 0) {
+                std::fill(links + p0, links + p1, std::uint8_t{0});  // no estimate
+                continue;
+            }
+            const float mean = run_sum_[root] / run_known_[root];
+            for (int p = p0; p < p1; ++p) {
+                if (known[p] > 0 && !cfg_.filtering) {
+                    links[p] = 0;  // a fixed row: u = known
+                    l.data[p] = l.value[p] = known[p];
+                } else {
+                    links[p] |= kFree;
+                    if (known[p] > 0) l.data[p] = w * known[p];
+                    l.value[p] = mean;
+                }
             }
         }
-        const bool line_start = y % T == 0, line_end = (y + 1) % T == 0 || y + 1 == H;
+    }
+    // The pivots of the line recurrences (they depend on the matrix only): G = 1 / (b - a c' G_prev),
+    // with b the diagonal, a the coupling to the previous pixel of the line and c' the previous pixel's
+    // coupling to this one; a line restarts at every block border (the coupling across it is a fringe
+    // term of B). Columns first, a row at a time, 4 pixels at once; the diagonal goes to g_row for the
+    // rows, which follow.
+    for (int y = 0; y < H; ++y) {
+        const int row = l.at(0, y);
+        const bool line_start = y % T == 0;
         int i = 0;
 #if CV_SIMD128
-        const cv::v_uint32x4 zero_u = cv::v_setzero_u32();
         const cv::v_float32x4 one = cv::v_setall_f32(1.0f), zero = cv::v_setzero_f32();
-        const cv::v_float32x4 start = cv::v_setall_f32(line_start ? 0.0f : 1.0f), end = cv::v_setall_f32(line_end ? 0.0f : 1.0f);
         const cv::v_float32x4 kw = cv::v_setall_f32(known_weight);
-        auto mask = [&](const cv::v_uint32x4& m, unsigned b) { return cv::v_reinterpret_as_f32((m & cv::v_setall_u32(b)) != zero_u); };
         for (; i + 4 <= W; i += 4) {
             const int p = row + i;
-            alignas(16) std::uint8_t four[16] = {};
-            std::memcpy(four, links + p, 4);
-            const cv::v_uint32x4 m = cv::v_load_expand_q(four);
-            const cv::v_float32x4 free = mask(m, kFree);
-            const cv::v_float32x4 links_n = (one & mask(m, kLeft)) + (one & mask(m, kRight)) + (one & mask(m, kUp)) +
-                                            (one & mask(m, kDown));
+            const cv::v_uint32x4 m = load_links4(links + p);
+            const cv::v_float32x4 links_n = (one & lanes_with(m, kLeft)) + (one & lanes_with(m, kRight)) +
+                                            (one & lanes_with(m, kUp)) + (one & lanes_with(m, kDown));
             const cv::v_float32x4 has_known = cv::v_reinterpret_as_f32(cv::v_load(known + p) > zero);
-            const cv::v_float32x4 b = cv::v_select(free, links_n + (kw & has_known), one);
-            const cv::v_float32x4 up = (one & mask(m, kUp)) * start, down = (one & mask(m, kDown)) * end;
-            const cv::v_float32x4 q_prev = y > 0 ? cv::v_load(l.q_col + p - S) : zero;
-            const cv::v_float32x4 g = one / (b + up * q_prev);
-            cv::v_store(l.g_col + p, g);
-            cv::v_store(l.ga_col + p, g * up);
-            cv::v_store(l.q_col + p, zero - g * down);
+            const cv::v_float32x4 b = cv::v_select(lanes_with(m, kFree), links_n + (kw & has_known), one);
+            cv::v_store(l.g_row + p, b);
+            cv::v_float32x4 pivot = b;
+            if (!line_start) {
+                const cv::v_uint32x4 m_up = load_links4(links + p - S);
+                const cv::v_float32x4 joined = lanes_with(m, kUp) & lanes_with(m_up, kDown);
+                pivot = b - (cv::v_load(l.g_col + p - S) & joined);
+            }
+            cv::v_store(l.g_col + p, one / pivot);
         }
 #endif
         for (; i < W; ++i) {
             const int p = row + i;
             const std::uint8_t m = links[p];
             const float b = (m & kFree) ? static_cast<float>(link_count(m)) + (known[p] > 0 ? known_weight : 0.0f) : 1.0f;
-            const float up = (m & kUp) && !line_start ? 1.0f : 0.0f, down = (m & kDown) && !line_end ? 1.0f : 0.0f;
-            const float g = 1.0f / (b + up * (y > 0 ? l.q_col[p - S] : 0.0f));
-            l.g_col[p] = g;
-            l.ga_col[p] = g * up;
-            l.q_col[p] = -g * down;
+            l.g_row[p] = b;
+            const bool joined = !line_start && (m & kUp) && (links[p - S] & kDown);
+            l.g_col[p] = 1.0f / (joined ? b - l.g_col[p - S] : b);
         }
     }
-    // The row recurrences, a band of block_px rows at a time, column by column inside the band: the
-    // divisions of different rows do not wait on each other as they would along one row, and the
-    // band stays in the cache.
+    // The row pivots in place of the diagonal, a band of block_px rows at a time, column by column inside
+    // the band: the divisions of different rows do not wait on each other as they would along one row,
+    // and the band stays in the cache.
     for (int y0 = 0; y0 < H; y0 += T) {
         const int y1 = std::min(H, y0 + T);
         for (int x = 0; x < W; ++x) {
-            const bool line_start = x % T == 0, line_end = (x + 1) % T == 0 || x + 1 == W;
+            const bool line_start = x % T == 0;
             for (int y = y0; y < y1; ++y) {
                 const int p = l.at(x, y);
-                const std::uint8_t m = links[p];
-                const float b = (m & kFree) ? static_cast<float>(link_count(m)) + (known[p] > 0 ? known_weight : 0.0f) : 1.0f;
-                const float left = (m & kLeft) && !line_start ? 1.0f : 0.0f, right = (m & kRight) && !line_end ? 1.0f : 0.0f;
-                const float g = 1.0f / (b + left * (line_start ? 0.0f : l.q_row[p - 1]));
-                l.g_row[p] = g;
-                l.ga_row[p] = g * left;
-                l.q_row[p] = -g * right;
+                const bool joined = !line_start && (links[p] & kLeft) && (links[p - 1] & kRight);
+                l.g_row[p] = 1.0f / (joined ? l.g_row[p] - l.g_row[p - 1] : l.g_row[p]);
             }
         }
     }
 }
 
-Diffusion::Change Diffusion::visit(Level& l, const Block& b) {
-    // One IBS iteration on a block (the seed's ForwardSubstitution, BackwardSubstitution), first along
-    // its rows, then along its columns: with G and Q set up once, M = G (B - a M_prev) and
-    // X = M - Q X_next; B holds the data term and the couplings to the fringes (the neighbouring lines,
-    // and across the block border the neighbouring blocks, with their latest values). Pixels that are
-    // not free have G = 1, Q = 0, no couplings and B = their value, so they come out unchanged.
+void Diffusion::rows_scalar(Level& l, const Block& b) {
+    // The rows of one colour run interleaved, x outer and rows inner: the chains of different rows
+    // overlap instead of waiting on each other.
     const int S = l.stride, bw = b.x1 - b.x0, bh = b.y1 - b.y0;
     float* value = l.value;
     const float* data = l.data;
     const std::uint8_t* links = l.links;
-    // The block's border lines before the visit: their change decides which neighbours need a visit.
-    const int top = l.at(b.x0, b.y0), bottom = l.at(b.x0, b.y1 - 1);
-    float* border_top = border_;
-    float* border_bottom = border_ + bw;
-    float* border_left = border_ + 2 * cfg_.block_px;
-    float* border_right = border_left + bh;
-    for (int i = 0; i < bw; ++i) border_top[i] = value[top + i], border_bottom[i] = value[bottom + i];
-    for (int i = 0; i < bh; ++i) border_left[i] = value[top + i * S], border_right[i] = value[top + i * S + bw - 1];
-    float change = 0;
-
-    // Rows in two colours (even rows of the block, then odd: zebra line Gauss-Seidel). The rows of one
-    // colour do not depend on each other, so their recurrences run interleaved, x outer and rows
-    // inner: the chains M(x-1) -> M(x) of different rows overlap instead of waiting on each other.
+    const int top = l.at(b.x0, b.y0);
+    float* const fa = block_a_;
+    float* const fb = block_b_;
+    float* const fc = block_c_;
     float carry[kMaxBlock / 2 + 1];
     for (int parity = 0; parity < 2; ++parity) {
         const int rows = (bh - parity + 1) / 2;
-        const int first_row = top + parity * S;
-        for (int r = 0; r < rows; ++r) carry[r] = 0;
-        for (int i = 0; i < bw; ++i) {
-            const float left_fringe = i == 0 ? 1.0f : 0.0f, right_fringe = i == bw - 1 ? 1.0f : 0.0f;
-            for (int r = 0; r < rows; ++r) {
-                const int p = first_row + 2 * r * S + i;
-                const Couplings& c = kCouplings.entry[links[p]];
-                const float rhs = data[p] + c.up * value[p - S] + c.down * value[p + S] + left_fringe * c.left * value[p - 1] +
-                                  right_fringe * c.right * value[p + 1];
-                carry[r] = l.g_row[p] * rhs + l.ga_row[p] * carry[r];
-                block_m_[(parity + 2 * r) * bw + i] = carry[r];
+        for (int r = 0; r < rows; ++r) {
+            const int j = parity + 2 * r, row = top + j * S;
+            float* a_row = fa + j * bw;
+            float* b_row = fb + j * bw;
+            float* c_row = fc + j * bw;
+            int i = 0;
+#if CV_SIMD128
+            for (; i + 4 <= bw; i += 4) {
+                const int p = row + i;
+                const cv::v_uint32x4 m = load_links4(links + p);
+                const cv::v_float32x4 g = cv::v_load(l.g_row + p);
+                const cv::v_float32x4 rhs = cv::v_load(data + p) + (cv::v_load(value + p - S) & lanes_with(m, kUp)) +
+                                            (cv::v_load(value + p + S) & lanes_with(m, kDown));
+                cv::v_store(a_row + i, g * rhs);
+                cv::v_store(b_row + i, g & lanes_with(m, kLeft));
+                cv::v_store(c_row + i, g & lanes_with(m, kRight));
             }
+#endif
+            for (; i < bw; ++i) {
+                const int p = row + i;
+                const std::uint8_t m = links[p];
+                const float g = l.g_row[p];
+                a_row[i] = g * (data[p] + bit(m, kUp) * value[p - S] + bit(m, kDown) * value[p + S]);
+                b_row[i] = g * bit(m, kLeft);
+                c_row[i] = g * bit(m, kRight);
+            }
+            // Across the block's left and right borders: fringe terms of B (the recurrences restart).
+            a_row[0] += b_row[0] * value[row - 1];
+            a_row[bw - 1] += c_row[bw - 1] * value[row + bw];
+            b_row[0] = 0;
+            c_row[bw - 1] = 0;
         }
+        for (int r = 0; r < rows; ++r) carry[r] = 0;
+        for (int i = 0; i < bw; ++i)
+            for (int r = 0; r < rows; ++r) {
+                const int k = (parity + 2 * r) * bw + i;
+                carry[r] = fa[k] + fb[k] * carry[r];
+                fa[k] = carry[r];
+            }
         for (int r = 0; r < rows; ++r) carry[r] = 0;
         for (int i = bw - 1; i >= 0; --i)
             for (int r = 0; r < rows; ++r) {
-                const int p = first_row + 2 * r * S + i;
-                const float v = block_m_[(parity + 2 * r) * bw + i] - l.q_row[p] * carry[r];
-                change = std::max(change, std::abs(v - value[p]));
-                value[p] = v;
-                carry[r] = v;
+                const int j = parity + 2 * r, k = j * bw + i;
+                carry[r] = fa[k] + fc[k] * carry[r];
+                value[top + j * S + i] = carry[r];
             }
     }
-    // Columns, all of the block's at once walking down for M and up for X (contiguous memory, 4 lanes
-    // at a time; the left and right fringes are the values the rows just left).
-    const float* g_col = l.g_col;
-    const float* q_col = l.q_col;
+}
+
 #if CV_SIMD128
-    const cv::v_uint32x4 zero_u = cv::v_setzero_u32();
-    const cv::v_uint32x4 left_bit = cv::v_setall_u32(kLeft), right_bit = cv::v_setall_u32(kRight);
-    const cv::v_uint32x4 up_bit = cv::v_setall_u32(kUp), down_bit = cv::v_setall_u32(kDown);
-    cv::v_float32x4 change4 = cv::v_setzero_f32();
+void Diffusion::rows_simd(Level& l, const Block& b) {
+    // The rows of one colour as the 4 lanes of a vector: the factors are computed along the rows and
+    // stored transposed (column i of the colour's rows at i * rows), so that each step of the
+    // recurrences is one vector multiply-add for 4 rows; the solution is transposed back into the rows.
+    const int S = l.stride, bw = b.x1 - b.x0, bh = b.y1 - b.y0, rows = bh / 2, groups = rows / 4;
+    float* value = l.value;
+    const float* data = l.data;
+    const std::uint8_t* links = l.links;
+    const int top = l.at(b.x0, b.y0);
+    float* const ta = block_a_;
+    float* const tb = block_b_;
+    float* const tc = block_c_;
+    cv::v_float32x4 carry[kMaxBlock / 8];
+    for (int parity = 0; parity < 2; ++parity) {
+        for (int g = 0; g < groups; ++g) {
+            for (int i = 0; i < bw; i += 4) {
+                cv::v_float32x4 fa[4], fb[4], fc[4];
+                for (int k = 0; k < 4; ++k) {
+                    const int p = top + (parity + 2 * (4 * g + k)) * S + i;
+                    const cv::v_uint32x4 m = load_links4(links + p);
+                    const cv::v_float32x4 gv = cv::v_load(l.g_row + p);
+                    const cv::v_float32x4 rhs = cv::v_load(data + p) + (cv::v_load(value + p - S) & lanes_with(m, kUp)) +
+                                                (cv::v_load(value + p + S) & lanes_with(m, kDown));
+                    fa[k] = gv * rhs;
+                    fb[k] = gv & lanes_with(m, kLeft);
+                    fc[k] = gv & lanes_with(m, kRight);
+                }
+                cv::v_float32x4 t0, t1, t2, t3;
+                float* at = ta + i * rows + 4 * g;
+                cv::v_transpose4x4(fa[0], fa[1], fa[2], fa[3], t0, t1, t2, t3);
+                cv::v_store(at, t0), cv::v_store(at + rows, t1), cv::v_store(at + 2 * rows, t2), cv::v_store(at + 3 * rows, t3);
+                at = tb + i * rows + 4 * g;
+                cv::v_transpose4x4(fb[0], fb[1], fb[2], fb[3], t0, t1, t2, t3);
+                cv::v_store(at, t0), cv::v_store(at + rows, t1), cv::v_store(at + 2 * rows, t2), cv::v_store(at + 3 * rows, t3);
+                at = tc + i * rows + 4 * g;
+                cv::v_transpose4x4(fc[0], fc[1], fc[2], fc[3], t0, t1, t2, t3);
+                cv::v_store(at, t0), cv::v_store(at + rows, t1), cv::v_store(at + 2 * rows, t2), cv::v_store(at + 3 * rows, t3);
+            }
+        }
+        // Across the block's left and right borders: fringe terms of B (the recurrences restart).
+        for (int r = 0; r < rows; ++r) {
+            const int row = top + (parity + 2 * r) * S, last = (bw - 1) * rows + r;
+            ta[r] += tb[r] * value[row - 1];
+            tb[r] = 0;
+            ta[last] += tc[last] * value[row + bw];
+            tc[last] = 0;
+        }
+        for (int g = 0; g < groups; ++g) carry[g] = cv::v_setzero_f32();
+        for (int i = 0; i < bw; ++i)
+            for (int g = 0; g < groups; ++g) {
+                const int k = i * rows + 4 * g;
+                carry[g] = cv::v_load(ta + k) + cv::v_load(tb + k) * carry[g];
+                cv::v_store(ta + k, carry[g]);
+            }
+        for (int g = 0; g < groups; ++g) {
+            cv::v_float32x4 x = cv::v_setzero_f32();
+            for (int i = bw - 4; i >= 0; i -= 4) {
+                cv::v_float32x4 column[4];
+                for (int c = 3; c >= 0; --c) {
+                    const int k = (i + c) * rows + 4 * g;
+                    x = cv::v_load(ta + k) + cv::v_load(tc + k) * x;
+                    column[c] = x;
+                }
+                cv::v_float32x4 r0, r1, r2, r3;
+                cv::v_transpose4x4(column[0], column[1], column[2], column[3], r0, r1, r2, r3);
+                const int p = top + (parity + 8 * g) * S + i;
+                cv::v_store(value + p, r0), cv::v_store(value + p + 2 * S, r1), cv::v_store(value + p + 4 * S, r2),
+                    cv::v_store(value + p + 6 * S, r3);
+            }
+        }
+    }
+}
 #endif
+
+Diffusion::Change Diffusion::visit(Level& l, const Block& b) {
+    // One IBS iteration on a block (the seed's ForwardSubstitution, BackwardSubstitution), first along
+    // its rows, then along its columns. With the pivots G set up once, M = G (B + a M_prev) and
+    // X = M + G c X_next (a, c: the couplings to the previous and next pixel of the line, 0 or 1); B
+    // holds the data term and the couplings to the fringes (the neighbouring lines, and across the block
+    // border the neighbouring blocks, with their latest values). The parts that do not wait on the
+    // previous pixel are computed first for the whole block, 4 pixels at a time, into A = G B, B' = G a
+    // and C = G c, so the recurrences themselves are one multiply-add per pixel. Pixels that are not free
+    // have G = 1, no couplings and B = their value, so they come out unchanged.
+    const int S = l.stride, bw = b.x1 - b.x0, bh = b.y1 - b.y0;
+    float* value = l.value;
+    const float* data = l.data;
+    const std::uint8_t* links = l.links;
+    const int top = l.at(b.x0, b.y0);
+    for (int j = 0; j < bh; ++j) std::copy_n(value + top + j * S, bw, block_before_ + j * bw);
+    float* const fa = block_a_;
+    float* const fc = block_c_;
+#if CV_SIMD128
+    const cv::v_float32x4 zero4 = cv::v_setzero_f32();
+#endif
+
+    // Rows in two colours (even rows of the block, then odd: zebra line Gauss-Seidel): the rows of one
+    // colour do not depend on each other.
+#if CV_SIMD128
+    if (bw % 4 == 0 && bh % 8 == 0) rows_simd(l, b);
+    else
+#endif
+        rows_scalar(l, b);
+    // Columns, all of the block's at once walking down for M and up for X (contiguous memory, 4 lanes at
+    // a time; the left and right fringes are the values the rows just left). The line above the block's
+    // first row is a fringe term of B, inside the block it is M_prev: the same form, a different source.
     for (int j = 0; j < bh; ++j) {
         const int row = top + j * S;
-        const float* m_up = j > 0 ? block_m_ + (j - 1) * bw : zero_line_;
-        float* m_row = block_m_ + j * bw;
-        const float top_fringe = j == 0 ? 1.0f : 0.0f, bottom_fringe = j == bh - 1 ? 1.0f : 0.0f;
+        const float* above = j > 0 ? fa + (j - 1) * bw : value + row - S;
+        const bool last = j == bh - 1;
+        float* m_row = fa + j * bw;
+        float* c_row = fc + j * bw;
         int i = 0;
 #if CV_SIMD128
-        const cv::v_float32x4 top4 = cv::v_setall_f32(top_fringe), bottom4 = cv::v_setall_f32(bottom_fringe);
         for (; i + 4 <= bw; i += 4) {
             const int p = row + i;
-            // Through an aligned copy: OpenCV's v_load_expand_q reads the 4 bytes as one int.
-            alignas(16) std::uint8_t four[16] = {};
-            std::memcpy(four, links + p, 4);
-            const cv::v_uint32x4 m = cv::v_load_expand_q(four);
-            const cv::v_float32x4 ml = cv::v_reinterpret_as_f32((m & left_bit) != zero_u);
-            const cv::v_float32x4 mr = cv::v_reinterpret_as_f32((m & right_bit) != zero_u);
-            const cv::v_float32x4 mu = cv::v_reinterpret_as_f32((m & up_bit) != zero_u);
-            const cv::v_float32x4 md = cv::v_reinterpret_as_f32((m & down_bit) != zero_u);
-            const cv::v_float32x4 g = cv::v_load(g_col + p);
-            const cv::v_float32x4 rhs = cv::v_load(data + p) + (cv::v_load(value + p - 1) & ml) + (cv::v_load(value + p + 1) & mr) +
-                                        top4 * (cv::v_load(value + p - S) & mu) + bottom4 * (cv::v_load(value + p + S) & md);
-            cv::v_store(m_row + i, g * rhs + cv::v_load(l.ga_col + p) * cv::v_load(m_up + i));
+            const cv::v_uint32x4 m = load_links4(links + p);
+            const cv::v_float32x4 g = cv::v_load(l.g_col + p);
+            const cv::v_float32x4 down = lanes_with(m, kDown);
+            const cv::v_float32x4 below = last ? cv::v_load(value + p + S) & down : zero4;
+            const cv::v_float32x4 rhs = cv::v_load(data + p) + (cv::v_load(value + p - 1) & lanes_with(m, kLeft)) +
+                                        (cv::v_load(value + p + 1) & lanes_with(m, kRight)) +
+                                        (cv::v_load(above + i) & lanes_with(m, kUp)) + below;
+            cv::v_store(m_row + i, g * rhs);
+            cv::v_store(c_row + i, g & down);
         }
 #endif
         for (; i < bw; ++i) {
             const int p = row + i;
             const std::uint8_t m = links[p];
-            const float up = bit(m, kUp), g = g_col[p];
-            const float rhs = data[p] + bit(m, kLeft) * value[p - 1] + bit(m, kRight) * value[p + 1] +
-                              top_fringe * up * value[p - S] + bottom_fringe * bit(m, kDown) * value[p + S];
-            m_row[i] = g * rhs + l.ga_col[p] * m_up[i];
+            const float g = l.g_col[p];
+            const float rhs = data[p] + bit(m, kLeft) * value[p - 1] + bit(m, kRight) * value[p + 1] + bit(m, kUp) * above[i] +
+                              (last ? bit(m, kDown) * value[p + S] : 0.0f);
+            m_row[i] = g * rhs;
+            c_row[i] = g * bit(m, kDown);
         }
     }
     for (int j = bh - 1; j >= 0; --j) {
         const int row = top + j * S;
-        const float* m_row = block_m_ + j * bw;
+        const float* m_row = fa + j * bw;
+        const float* c_row = fc + j * bw;
         const float* below = j + 1 < bh ? value + row + S : zero_line_;
         int i = 0;
 #if CV_SIMD128
-        for (; i + 4 <= bw; i += 4) {
-            const cv::v_float32x4 u = cv::v_load(value + row + i);
-            const cv::v_float32x4 v = cv::v_load(m_row + i) - cv::v_load(q_col + row + i) * cv::v_load(below + i);
-            change4 = cv::v_max(change4, cv::v_abs(v - u));
-            cv::v_store(value + row + i, v);
-        }
+        for (; i + 4 <= bw; i += 4)
+            cv::v_store(value + row + i, cv::v_load(m_row + i) + cv::v_load(c_row + i) * cv::v_load(below + i));
 #endif
-        for (; i < bw; ++i) {
-            const float v = m_row[i] - q_col[row + i] * below[i];
-            change = std::max(change, std::abs(v - value[row + i]));
-            value[row + i] = v;
-        }
+        for (; i < bw; ++i) value[row + i] = m_row[i] + c_row[i] * below[i];
     }
-#if CV_SIMD128
-    change = std::max(change, cv::v_reduce_max(change4));
-#endif
+    // How far the visit moved the block, and each of its border lines (which decide the neighbours' visits).
     Change ch;
-    ch.all = change;
-    for (int i = 0; i < bw; ++i) {
-        ch.top = std::max(ch.top, std::abs(value[top + i] - border_top[i]));
-        ch.bottom = std::max(ch.bottom, std::abs(value[bottom + i] - border_bottom[i]));
-    }
-    for (int i = 0; i < bh; ++i) {
-        ch.left = std::max(ch.left, std::abs(value[top + i * S] - border_left[i]));
-        ch.right = std::max(ch.right, std::abs(value[top + i * S + bw - 1] - border_right[i]));
+    for (int j = 0; j < bh; ++j) {
+        const float* now = value + top + j * S;
+        const float* before = block_before_ + j * bw;
+        float row_change = 0;
+        int i = 0;
+#if CV_SIMD128
+        cv::v_float32x4 change4 = zero4;
+        for (; i + 4 <= bw; i += 4) change4 = cv::v_max(change4, cv::v_abs(cv::v_load(now + i) - cv::v_load(before + i)));
+        row_change = cv::v_reduce_max(change4);
+#endif
+        for (; i < bw; ++i) row_change = std::max(row_change, std::abs(now[i] - before[i]));
+        ch.all = std::max(ch.all, row_change);
+        if (j == 0) ch.top = row_change;
+        if (j == bh - 1) ch.bottom = row_change;
+        ch.left = std::max(ch.left, std::abs(now[0] - before[0]));
+        ch.right = std::max(ch.right, std::abs(now[bw - 1] - before[bw - 1]));
     }
     return ch;
 }
@@ -370,7 +513,26 @@ float Diffusion::residual(const Level& l, const Block& b) const {
     float worst = 0;
     for (int y = b.y0; y < b.y1; ++y) {
         const int row = l.at(0, y);
-        for (int p = row + b.x0; p < row + b.x1; ++p) {
+        int p = row + b.x0;
+#if CV_SIMD128
+        const cv::v_float32x4 one = cv::v_setall_f32(1.0f), zero = cv::v_setzero_f32(), w4 = cv::v_setall_f32(w);
+        cv::v_float32x4 worst4 = zero;
+        for (; p + 4 <= row + b.x1; p += 4) {
+            const cv::v_uint32x4 m = load_links4(l.links + p);
+            const cv::v_float32x4 ml = lanes_with(m, kLeft), mr = lanes_with(m, kRight), mu = lanes_with(m, kUp),
+                                  md = lanes_with(m, kDown);
+            const cv::v_float32x4 has_known = cv::v_reinterpret_as_f32(cv::v_load(l.known + p) > zero);
+            const cv::v_float32x4 diag = (one & ml) + (one & mr) + (one & mu) + (one & md) + (w4 & has_known);
+            const cv::v_float32x4 sum = cv::v_load(l.data + p) + (cv::v_load(u + p - 1) & ml) + (cv::v_load(u + p + 1) & mr) +
+                                        (cv::v_load(u + p - S) & mu) + (cv::v_load(u + p + S) & md);
+            // Not free: no residual (diag stands in as 1 to divide by).
+            const cv::v_float32x4 free = lanes_with(m, kFree);
+            const cv::v_float32x4 r = cv::v_abs(diag * cv::v_load(u + p) - sum) / cv::v_select(free, diag, one);
+            worst4 = cv::v_max(worst4, r & free);
+        }
+        worst = std::max(worst, cv::v_reduce_max(worst4));
+#endif
+        for (; p < row + b.x1; ++p) {
             const std::uint8_t m = l.links[p];
             if (!(m & kFree)) continue;
             const float diag = static_cast<float>(link_count(m)) + (l.known[p] > 0 ? w : 0.0f);
@@ -412,46 +574,62 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
     // Bilinear prolongation inside a region: a free fine pixel starts from the 4 coarse pixels around
     // it (weights 9, 3, 3, 1 / 16 by distance) that have an estimate and are of its region, renormalised;
     // with none of them, from any coarse neighbour of its region; with none at all it keeps its
-    // component's mean (setup). The block sweeps do the rest.
+    // component's mean (setup). The block sweeps do the rest. The coarse level's region map holds 0
+    // where it has no estimate (run, after its solve), so one comparison tells both.
     static constexpr int kOffsets[9][2] = {{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
-    for (int y = 0; y < fine.height; ++y)
+    const int CS = coarse.stride;
+    for (int y = 0; y < fine.height; ++y) {
+        const int Y = std::min(y / 2, coarse.height - 1), dy = (y % 2 == 0) ? -CS : CS;
+        const int row = fine.at(0, y);
         for (int x = 0; x < fine.width; ++x) {
-            const int p = fine.at(x, y);
+            const int p = row + x;
             if (!(fine.links[p] & kFree)) continue;
-            const int X = std::min(x / 2, coarse.width - 1), Y = std::min(y / 2, coarse.height - 1);
             // The coarse pixel centres nearest to this fine pixel's centre: (x + 0.5) / 2 - 0.5 in coarse units.
-            const int dx = (x % 2 == 0) ? -1 : 1, dy = (y % 2 == 0) ? -1 : 1;
+            const int X = std::min(x / 2, coarse.width - 1), dx = (x % 2 == 0) ? -1 : 1;
             const int base = coarse.at(X, Y);
-            const int taps[4] = {base, base + dx, base + dy * coarse.stride, base + dx + dy * coarse.stride};
-            static constexpr float kWeights[4] = {9.0f, 3.0f, 3.0f, 1.0f};
-            float sum = 0, weight = 0;
-            for (int k = 0; k < 4; ++k) {
-                const int c = taps[k];  // the frame is never estimated and has no region
-                const bool estimated = (coarse.links[c] & kFree) || coarse.data[c] > 0;
-                if (estimated && coarse.region[c] == fine.region[p]) sum += kWeights[k] * coarse.value[c], weight += kWeights[k];
-            }
+            const std::uint16_t r = fine.region[p];
+            const float w0 = coarse.region[base] == r ? 9.0f : 0.0f, w1 = coarse.region[base + dx] == r ? 3.0f : 0.0f;
+            const float w2 = coarse.region[base + dy] == r ? 3.0f : 0.0f, w3 = coarse.region[base + dx + dy] == r ? 1.0f : 0.0f;
+            const float weight = w0 + w1 + w2 + w3;
             if (weight > 0) {
-                fine.value[p] = sum / weight;
+                fine.value[p] = (w0 * coarse.value[base] + w1 * coarse.value[base + dx] + w2 * coarse.value[base + dy] +
+                                 w3 * coarse.value[base + dx + dy]) /
+                                weight;
                 continue;
             }
             for (const auto& o : kOffsets) {
-                const int c = base + o[0] + o[1] * coarse.stride;
-                const bool estimated = (coarse.links[c] & kFree) || coarse.data[c] > 0;
-                if (estimated && coarse.region[c] == fine.region[p]) {
+                const int c = base + o[0] + o[1] * CS;  // the frame has no region
+                if (coarse.region[c] == r) {
                     fine.value[p] = coarse.value[c];
                     break;
                 }
             }
         }
+    }
 }
 
 void Diffusion::solve_level(Level& l, float tol, DiffusionStats* stats) {
     const int n = l.blocks_x * l.blocks_y, BX = l.blocks_x;
     std::fill(l.dirty, l.dirty + n, std::uint8_t{1});
+    std::fill(stale_, stale_ + n, std::uint8_t{1});
     long long updates = 0;
     int pass = 0;
-    float worst = 0;
     bool converged = false;
+    // Visits are scheduled by how far they move values (a cheap by-product of a visit): a block is
+    // due while it moves by more than visit_tol. That only orders the work; the exact residuals decide.
+    const float visit_tol = tol * static_cast<float>(cfg_.visit_change_factor);
+    auto check_stale = [&] {
+        // The exact residual of each block that moved, or has a neighbour that moved, since its last check.
+        bool any = false;
+        for (int k = 0; k < n; ++k) {
+            if (stale_[k]) {
+                block_residual_[k] = residual(l, block(l, k));
+                stale_[k] = 0;
+            }
+            if (block_residual_[k] > tol) l.dirty[k] = 1, any = true;
+        }
+        return any;
+    };
     while (pass < cfg_.max_iterations) {
         ++pass;
         bool any = false;
@@ -462,31 +640,26 @@ void Diffusion::solve_level(Level& l, float tol, DiffusionStats* stats) {
             const Block b = block(l, k);
             const Change c = visit(l, b);
             updates += (b.x1 - b.x0) * (b.y1 - b.y0);
-            l.dirty[k] = c.all > tol;
-            if (c.top > tol && k >= BX) l.dirty[k - BX] = 1;
-            if (c.bottom > tol && k + BX < n) l.dirty[k + BX] = 1;
-            if (c.left > tol && k % BX > 0) l.dirty[k - 1] = 1;
-            if (c.right > tol && k % BX + 1 < BX) l.dirty[k + 1] = 1;
+            l.dirty[k] = c.all > visit_tol;
+            stale_[k] = 1;
+            const bool has_up = k >= BX, has_down = k + BX < n, has_left = k % BX > 0, has_right = k % BX + 1 < BX;
+            if (has_up && c.top > 0) stale_[k - BX] = 1, l.dirty[k - BX] |= c.top > visit_tol;
+            if (has_down && c.bottom > 0) stale_[k + BX] = 1, l.dirty[k + BX] |= c.bottom > visit_tol;
+            if (has_left && c.left > 0) stale_[k - 1] = 1, l.dirty[k - 1] |= c.left > visit_tol;
+            if (has_right && c.right > 0) stale_[k + 1] = 1, l.dirty[k + 1] |= c.right > visit_tol;
             any = true;
         }
         if (any) continue;
-        // Nothing moves by more than the tolerance: check the exact residual of every block.
-        worst = 0;
-        for (int k = 0; k < n; ++k) {
-            const float r = residual(l, block(l, k));
-            worst = std::max(worst, r);
-            if (r > tol) l.dirty[k] = 1, any = true;
-        }
-        if (!any) {
+        // Nothing moves by more than the tolerance: check the exact residuals.
+        if (!check_stale()) {
             converged = true;
             break;
         }
     }
     if (stats != nullptr) {
-        if (!converged) {
-            worst = 0;
-            for (int k = 0; k < n; ++k) worst = std::max(worst, residual(l, block(l, k)));
-        }
+        if (!converged) check_stale();
+        float worst = 0;
+        for (int k = 0; k < n; ++k) worst = std::max(worst, block_residual_[k]);
         stats->iterations = pass;
         stats->max_residual_px = worst;
         stats->converged = worst <= tol;
@@ -515,6 +688,13 @@ DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv:
         // than the tolerance: it is solved to a tolerance coarse_tolerance_factor times looser per level.
         const float tol = static_cast<float>(cfg_.abs_err_tol_px * std::pow(cfg_.coarse_tolerance_factor, k));
         solve_level(levels_[k], tol, k == 0 ? &stats : nullptr);
+        if (k > 0) {
+            // For the prolongation: the region map of this level, 0 where it has no estimate.
+            Level& l = levels_[k];
+            for (int y = 0; y < l.height; ++y)
+                for (int p = l.at(0, y); p < l.at(0, y) + l.width; ++p)
+                    if (!((l.links[p] & kFree) || l.data[p] > 0)) l.region[p] = 0;
+        }
     }
     for (int y = 0; y < top.height; ++y) {
         auto* out = dense.ptr<float>(y);

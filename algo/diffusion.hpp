@@ -2,16 +2,18 @@
 // heat diffusion that never crosses a region border: c_ij = 1 between 4-neighbours of one region,
 // 0 across borders and at pixels without a region. The steady state is the sparse system A u = B
 // (block-tridiagonal with fringes in row order), solved with the line recurrences of the seed's
-// adaptation of Del'Osso's IBS method: each line of a block exact (G, Q once per run; M and X per
-// sweep), its neighbours as the fringes; started from a coarse-to-fine (cascadic multigrid) solution.
+// adaptation of Del'Osso's IBS method: each line of a block exact (the pivots G once per run; M and X
+// per sweep), its neighbours as the fringes; started from a coarse-to-fine (cascadic multigrid) solution.
 //
 // Block-wise: the image is cut into square blocks of `block_px`. A block is solved with the current
 // values of the pixels around it as its fringes (Dirichlet coupling: the c_ij that cross the block's
 // border move to the right-hand side), so the line recurrences restart at every block border and the
-// working set of one visit is the block. Blocks are visited while they change: a block whose sweep
-// moved no value by more than the tolerance is clean, and becomes dirty again only when a neighbour's
-// border values move by more than the tolerance (multiplicative Schwarz with a dirty list). When no
-// block is dirty the exact residual of every block is checked; a block over the tolerance is dirty again.
+// working set of one visit is the block. Blocks are visited while they change: a block whose visit
+// moved no value by more than visit_change_factor times the tolerance is clean, and becomes dirty
+// again only when a neighbour's border values move by more than that (multiplicative Schwarz with a
+// dirty list). When no block is dirty the exact residual of every block that moved (or whose neighbour
+// moved) since its last check is computed; a block over the tolerance is dirty again. Only the exact
+// residual decides convergence.
 #pragma once
 
 #include "algo/arena.hpp"
@@ -31,7 +33,10 @@ struct DiffusionConfig {
     int max_iterations = 500;      // passes over the dirty blocks per level (seed: MaxItr)
     int levels = 4;                // multigrid levels (1 = none)
     int block_px = 16;             // side of a block (the working set of one visit)
-    double coarse_tolerance_factor = 4.0;  // level k (0 = finest) is solved to abs_err_tol_px * factor^k
+    double coarse_tolerance_factor = 2.0;  // level k (0 = finest) is solved to abs_err_tol_px * factor^k
+    double visit_change_factor = 3.0;      // a block is due again while a visit moves it (or its neighbour's
+                                           // border) by more than this times the level's tolerance; only
+                                           // the exact residual check decides convergence
 };
 
 struct DiffusionStats {
@@ -64,16 +69,13 @@ private:
         std::uint16_t* region = nullptr;
         float* value = nullptr;          // current solution
         // The matrix, set up once per run (the seed's InitializeMatrixComputation): per pixel its
-        // couplings (bits), the right-hand side's data term, and the line recurrences G and Q of the
-        // row and of the column systems, restarted at block borders.
+        // couplings (bits), the right-hand side's data term, and the pivots G of the line recurrences of
+        // the row and of the column systems, restarted at block borders. The recurrences' other factors
+        // follow from G and the couplings (Q = -G c, G a), so they are not stored.
         std::uint8_t* links = nullptr;   // kLeft | kRight | kUp | kDown | kFree
         float* data = nullptr;           // not free: the value; free: the data term of B (w * known, filtering)
         float* g_row = nullptr;
-        float* q_row = nullptr;
         float* g_col = nullptr;
-        float* q_col = nullptr;
-        float* ga_row = nullptr;         // G times the coupling to the previous pixel of the line
-        float* ga_col = nullptr;
         int blocks_x = 0, blocks_y = 0;
         std::uint8_t* dirty = nullptr;   // per block
         int at(int x, int y) const { return (y + 1) * stride + x + 1; }
@@ -87,6 +89,8 @@ private:
     Block block(const Level& l, int index) const;
     void setup(Level& l);
     Change visit(Level& l, const Block& b);
+    void rows_scalar(Level& l, const Block& b);  // the row half of a visit
+    void rows_simd(Level& l, const Block& b);    // the same, 4 rows at once (block sides multiples of 4 and 8)
     float residual(const Level& l, const Block& b) const;
     void restrict_level(const Level& fine, Level& coarse);
     void prolong(const Level& coarse, Level& fine);
@@ -95,10 +99,26 @@ private:
     DiffusionConfig cfg_;
     Level levels_[8];
     int level_count_ = 1;
-    std::int32_t* parent_ = nullptr;  // union-find over a level's pixels (sized for the finest)
-    float* block_m_ = nullptr;        // forward substitution (M) of a block (block_px x block_px)
-    float* zero_line_ = nullptr;      // block_px zeros: M above a block's first row
-    float* border_ = nullptr;         // a block's border values before a visit (4 block_px)
+    // The components of a level's region map, as runs of one region along a row joined by union-find
+    // (sized for the finest level: a row has at most width runs).
+    std::int32_t* row_runs_ = nullptr;    // first run of each row, and the end (height + 1)
+    std::int32_t* run_x0_ = nullptr;      // first pixel of a run
+    std::int32_t* run_x1_ = nullptr;      // one past its last pixel
+    std::uint16_t* run_region_ = nullptr;
+    std::int32_t* run_parent_ = nullptr;  // union-find; the root is the component's smallest run
+    float* run_known_ = nullptr;          // known pixels of the run (of the component at its root)
+    float* run_sum_ = nullptr;            // their sum
+    // Per block of the level being solved: its residual needs a new check (it or a neighbour moved),
+    // and its last checked residual.
+    std::uint8_t* stale_ = nullptr;
+    float* block_residual_ = nullptr;
+    // One block's working set (block_px x block_px each): its values before the visit, and the factors
+    // of the line recurrences with the fringes folded in (M = A + B M_prev, X = M + C X_next).
+    float* block_before_ = nullptr;
+    float* block_a_ = nullptr;
+    float* block_b_ = nullptr;
+    float* block_c_ = nullptr;
+    float* zero_line_ = nullptr;  // block_px zeros: M above a block's first row, X below its last
 };
 
 }  // namespace roomsense::algo

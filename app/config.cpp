@@ -309,10 +309,14 @@ const ConfigKey kSchema[] = {
     {"diffusion.block_px", KeyType::Integer, "16", 4, 256, 0, "", "px",
      "Side of the blocks the image is solved in (the working set of one block visit).",
      [](Config& c, const ConfigValue& v) { c.diffusion.block_px = static_cast<int>(v.number); }},
-    {"diffusion.coarse_tolerance_factor", KeyType::Real, "4", 1, 100, 0, "", "",
+    {"diffusion.coarse_tolerance_factor", KeyType::Real, "2", 1, 100, 0, "", "",
      "Multigrid level k (0 = finest) is solved to abs_err_tol_px times this to the k (a coarse level only "
      "starts the next).",
      [](Config& c, const ConfigValue& v) { c.diffusion.coarse_tolerance_factor = v.number; }},
+    {"diffusion.visit_change_factor", KeyType::Real, "3", 0.1, 100, 0, "", "",
+     "A block is visited again while a visit moves it, or a neighbour's border, by more than this times "
+     "the level's tolerance; convergence is still decided by the exact residual (this only orders the work).",
+     [](Config& c, const ConfigValue& v) { c.diffusion.visit_change_factor = v.number; }},
 
     {"link.path", KeyType::Text, "\"\"", 0, 0, 0, "", "",
      "Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link "

@@ -112,6 +112,7 @@ struct Config {
         int levels = 0;
         int block_px = 0;
         double coarse_tolerance_factor = 0;
+        double visit_change_factor = 0;
     } diffusion;
     struct Link {
         std::string path;  // "" = no link

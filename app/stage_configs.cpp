@@ -51,6 +51,7 @@ algo::DiffusionConfig diffusion_config(const Config& cfg) {
     d.levels = cfg.diffusion.levels;
     d.block_px = cfg.diffusion.block_px;
     d.coarse_tolerance_factor = cfg.diffusion.coarse_tolerance_factor;
+    d.visit_change_factor = cfg.diffusion.visit_change_factor;
     return d;
 }
 

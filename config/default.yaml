@@ -298,8 +298,11 @@ diffusion:
   # unit: px; an integer in 4..256; default: 16
   block_px: 16
   # Multigrid level k (0 = finest) is solved to abs_err_tol_px times this to the k (a coarse level only starts the next).
-  # a number in 1..100; default: 4
-  coarse_tolerance_factor: 4
+  # a number in 1..100; default: 2
+  coarse_tolerance_factor: 2
+  # A block is visited again while a visit moves it, or a neighbour's border, by more than this times the level's tolerance; convergence is still decided by the exact residual (this only orders the work).
+  # a number in 0.1..100; default: 3
+  visit_change_factor: 3
 
 link:
   # Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link (--link PATH overrides).

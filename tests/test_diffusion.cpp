@@ -5,6 +5,8 @@
 #include <Eigen/Sparse>
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <algorithm>
 #include <random>
 #include <vector>
@@ -156,7 +158,7 @@ TEST_P(DiffusionBlocks, EqualsADirectSparseSolveOfTheSameSystem) {
     EXPECT_LT(worst, 1e-3) << "largest difference to the direct solve (px)";
 }
 
-INSTANTIATE_TEST_SUITE_P(BlockSizes, DiffusionBlocks, ::testing::Values(4, 8, 13, 32, 64));
+INSTANTIATE_TEST_SUITE_P(BlockSizes, DiffusionBlocks, ::testing::Values(4, 8, 13, 16, 32, 64));  // 8, 16, 32, 64: the 4-rows-at-once path; 4, 13: the scalar one
 
 TEST(Diffusion, MemoryIsFixedPerPixelAndTheWorkingSetByTheBlock) {
     // Everything image-sized is an image of the level (inputs, values, the matrix); the scratch of a
@@ -167,7 +169,8 @@ TEST(Diffusion, MemoryIsFixedPerPixelAndTheWorkingSetByTheBlock) {
     const double per_pixel_small = static_cast<double>(small.used_bytes()) / (320 * 240);
     const double per_pixel_large = static_cast<double>(large.used_bytes()) / (640 * 480);
     EXPECT_LT(per_pixel_large, per_pixel_small * 1.01);
-    EXPECT_LT(per_pixel_small, 64.0) << "bytes per pixel, all levels (57 today)";
+    std::printf("[ measured ] diffusion memory: %.1f bytes per pixel at 320x240, %.1f at 640x480\n", per_pixel_small, per_pixel_large);
+    EXPECT_LT(per_pixel_small, 64.0) << "bytes per pixel, all levels";
 }
 
 TEST(Diffusion, ReportsWhenTheIterationCapStopsItShort) {

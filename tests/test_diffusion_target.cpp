@@ -85,7 +85,7 @@ TEST(DiffusionTarget, NinetyPercentOfTheTruthRemovedComesBack) {
 
 TEST(DiffusionTarget, DenseDepthIsWithinTwoPixelsOnMorePixelsThanSgbm) {
     // bad-2 with pixels without an estimate counted as bad (non-occluded mask), the region map from the
-    // 2D segmentation joined with the depth edges. teddy is the close one (13.6 % vs SGBM's 13.8 %).
+    // 2D segmentation joined with the depth edges. teddy is the close one (13.4 % vs SGBM's 13.8 %).
     REQUIRE_SHARED_DATA();
     for (const char* name : {"tsukuba", "venus", "teddy", "cones"}) {
         roomsense::testing::MiddleburyPair p;
