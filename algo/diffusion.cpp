@@ -50,6 +50,16 @@ inline void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
     else if (b < a) parent[a] = b;
 }
 
+// 1 / n for the weight sums of the prolongation and the restriction (0..16; of[0] = 0): a multiplication
+// instead of a division per pixel.
+struct InverseTable {
+    float of[17];
+    constexpr InverseTable() : of{} {
+        for (int n = 1; n <= 16; ++n) of[n] = 1.0f / static_cast<float>(n);
+    }
+};
+constexpr InverseTable kInverse;
+
 }  // namespace
 
 Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg) {
@@ -81,6 +91,8 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
         std::fill(l.value, l.value + n, 0.0f);
         std::fill(l.links, l.links + n, std::uint8_t{0});
         std::fill(l.data, l.data + n, 0.0f);
+        std::fill(l.g_row, l.g_row + n, 1.0f);
+        std::fill(l.g_col, l.g_col + n, 1.0f);
         l.blocks_x = (w + T - 1) / T;
         l.blocks_y = (h + T - 1) / T;
         l.dirty = arena.array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
@@ -90,6 +102,7 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
         h = (h + 1) / 2;
     }
     const auto pixels = static_cast<std::size_t>(size.width) * static_cast<std::size_t>(size.height);
+    row_start_ = arena.array<float>(static_cast<std::size_t>(size.width), "diffusion components");
     row_runs_ = arena.array<std::int32_t>(static_cast<std::size_t>(size.height) + 1, "diffusion components");
     run_x0_ = arena.array<std::int32_t>(pixels, "diffusion components");
     run_x1_ = arena.array<std::int32_t>(pixels, "diffusion components");
@@ -160,9 +173,25 @@ void Diffusion::setup(Level& l) {
             int end = x + 1;
             while (end < W && region[row + end] == r) ++end;
             if (r != 0) {
+                // Summed in 4 lanes (a single float sum would wait on itself every pixel).
                 float count = 0, sum = 0;
-                for (int p = row + x; p < row + end; ++p)
-                    if (known[p] > 0) count += 1, sum += known[p];
+                int p = row + x;
+#if CV_SIMD128
+                cv::v_float32x4 count4 = cv::v_setzero_f32(), sum4 = cv::v_setzero_f32();
+                const cv::v_float32x4 one = cv::v_setall_f32(1.0f), zero = cv::v_setzero_f32();
+                for (; p + 4 <= row + end; p += 4) {
+                    const cv::v_float32x4 k = cv::v_load(known + p), has = cv::v_reinterpret_as_f32(k > zero);
+                    count4 += one & has;
+                    sum4 += k & has;
+                }
+                count = cv::v_reduce_sum(count4);
+                sum = cv::v_reduce_sum(sum4);
+#endif
+                for (; p < row + end; ++p) {
+                    const bool has = known[p] > 0;
+                    count += has ? 1.0f : 0.0f;
+                    sum += has ? known[p] : 0.0f;
+                }
                 run_x0_[runs] = x;
                 run_x1_[runs] = end;
                 run_region_[runs] = r;
@@ -193,28 +222,44 @@ void Diffusion::setup(Level& l) {
     // where no coarser level reaches).
     const float w = static_cast<float>(cfg_.data_weight);
     const float known_weight = cfg_.filtering ? w : 0.0f;
+    const float data_scale = cfg_.filtering ? w : 1.0f;
     for (int y = 0; y < H; ++y) {
         const int row = l.at(0, y);
-        std::fill(l.data + row, l.data + row + W, 0.0f);
-        std::fill(l.value + row, l.value + row + W, 0.0f);
+        // The start value of each pixel's component along the row, 0 where it has no estimate (no
+        // region, or a component without a known pixel; known values are > 0, so is their mean).
+        std::fill(row_start_, row_start_ + W, 0.0f);
         for (int run = row_runs_[y]; run < row_runs_[y + 1]; ++run) {
             const std::int32_t root = run_parent_[run];
-            const int p0 = row + run_x0_[run], p1 = row + run_x1_[run];
-            if (run_known_[root] <= 0) {
-                std::fill(links + p0, links + p1, std::uint8_t{0});  // no estimate
-                continue;
+            if (run_known_[root] > 0) std::fill(row_start_ + run_x0_[run], row_start_ + run_x1_[run], run_sum_[root] / run_known_[root]);
+        }
+        // Estimation: a known pixel is a fixed row (u = known, no couplings); filtering: every pixel is
+        // free, a known one with the data term w * known. No branches: known pixels are scattered.
+        int x = 0;
+#if CV_SIMD128
+        const cv::v_float32x4 zero = cv::v_setzero_f32(), scale4 = cv::v_setall_f32(data_scale);
+        const cv::v_float32x4 fixes = cv::v_reinterpret_as_f32(cv::v_setall_u32(cfg_.filtering ? 0u : ~0u));
+        const cv::v_uint32x4 free_bit = cv::v_setall_u32(kFree);
+        for (; x + 8 <= W; x += 8) {
+            cv::v_uint32x4 new_links[2];
+            for (int half = 0; half < 2; ++half) {
+                const int p = row + x + 4 * half;
+                const cv::v_float32x4 k = cv::v_load(known + p), start = cv::v_load(row_start_ + x + 4 * half);
+                const cv::v_float32x4 has = cv::v_reinterpret_as_f32(k > zero), estimated = cv::v_reinterpret_as_f32(start > zero);
+                const cv::v_float32x4 fixed = has & fixes & estimated, free = estimated & ~fixed;
+                cv::v_store(l.data + p, (scale4 * k) & has & estimated);
+                cv::v_store(l.value + p, cv::v_select(fixed, k, start));
+                new_links[half] = (load_links4(links + p) | free_bit) & cv::v_reinterpret_as_u32(free);
             }
-            const float mean = run_sum_[root] / run_known_[root];
-            for (int p = p0; p < p1; ++p) {
-                if (known[p] > 0 && !cfg_.filtering) {
-                    links[p] = 0;  // a fixed row: u = known
-                    l.data[p] = l.value[p] = known[p];
-                } else {
-                    links[p] |= kFree;
-                    if (known[p] > 0) l.data[p] = w * known[p];
-                    l.value[p] = mean;
-                }
-            }
+            cv::v_pack_store(links + row + x, cv::v_pack(new_links[0], new_links[1]));
+        }
+#endif
+        for (; x < W; ++x) {
+            const int p = row + x;
+            const bool estimated = row_start_[x] > 0, has = known[p] > 0, fixed = estimated && has && !cfg_.filtering;
+            const bool free = estimated && !fixed;
+            links[p] = free ? static_cast<std::uint8_t>(links[p] | kFree) : std::uint8_t{0};
+            l.data[p] = estimated && has ? data_scale * known[p] : 0.0f;
+            l.value[p] = fixed ? known[p] : row_start_[x];
         }
     }
     // The pivots of the line recurrences (they depend on the matrix only): G = 1 / (b - a c' G_prev),
@@ -257,13 +302,53 @@ void Diffusion::setup(Level& l) {
     }
     // The row pivots in place of the diagonal, a band of block_px rows at a time, column by column inside
     // the band: the divisions of different rows do not wait on each other as they would along one row,
-    // and the band stays in the cache.
+    // and the band stays in the cache. 4 rows by 4 columns at a time, transposed so that each step along
+    // the rows is one vector division for 4 rows.
     for (int y0 = 0; y0 < H; y0 += T) {
         const int y1 = std::min(H, y0 + T);
+        int y = y0;
+#if CV_SIMD128
+        const cv::v_float32x4 one = cv::v_setall_f32(1.0f);
+        for (; y + 4 <= y1; y += 4) {
+            const int row = l.at(0, y);
+            int x = 0;
+            for (; x + 4 <= W; x += 4) {
+                cv::v_float32x4 diag[4], joined[4];
+                for (int k = 0; k < 4; ++k) {
+                    const int p = row + k * S + x;
+                    diag[k] = cv::v_load(l.g_row + p);
+                    joined[k] = lanes_with(load_links4(links + p), kLeft) & lanes_with(load_links4(links + p - 1), kRight);
+                }
+                cv::v_float32x4 b0, b1, b2, b3, j0, j1, j2, j3;
+                cv::v_transpose4x4(diag[0], diag[1], diag[2], diag[3], b0, b1, b2, b3);
+                cv::v_transpose4x4(joined[0], joined[1], joined[2], joined[3], j0, j1, j2, j3);
+                const cv::v_float32x4 b[4] = {b0, b1, b2, b3}, j[4] = {j0, j1, j2, j3};
+                // The pivots of the column before x, for these 4 rows.
+                cv::v_float32x4 previous(l.g_row[row + x - 1], l.g_row[row + S + x - 1], l.g_row[row + 2 * S + x - 1],
+                                         l.g_row[row + 3 * S + x - 1]);
+                cv::v_float32x4 g[4];
+                for (int c = 0; c < 4; ++c) {
+                    const bool line_start = (x + c) % T == 0;
+                    previous = one / (line_start ? b[c] : b[c] - (previous & j[c]));
+                    g[c] = previous;
+                }
+                cv::v_float32x4 r0, r1, r2, r3;
+                cv::v_transpose4x4(g[0], g[1], g[2], g[3], r0, r1, r2, r3);
+                cv::v_store(l.g_row + row + x, r0), cv::v_store(l.g_row + row + S + x, r1);
+                cv::v_store(l.g_row + row + 2 * S + x, r2), cv::v_store(l.g_row + row + 3 * S + x, r3);
+            }
+            for (int k = 0; k < 4; ++k)
+                for (int xt = x; xt < W; ++xt) {
+                    const int p = row + k * S + xt;
+                    const bool joined = xt % T != 0 && (links[p] & kLeft) && (links[p - 1] & kRight);
+                    l.g_row[p] = 1.0f / (joined ? l.g_row[p] - l.g_row[p - 1] : l.g_row[p]);
+                }
+        }
+#endif
         for (int x = 0; x < W; ++x) {
             const bool line_start = x % T == 0;
-            for (int y = y0; y < y1; ++y) {
-                const int p = l.at(x, y);
+            for (int yt = y; yt < y1; ++yt) {
+                const int p = l.at(x, yt);
                 const bool joined = !line_start && (links[p] & kLeft) && (links[p - 1] & kRight);
                 l.g_row[p] = 1.0f / (joined ? l.g_row[p] - l.g_row[p - 1] : l.g_row[p]);
             }
@@ -547,26 +632,34 @@ float Diffusion::residual(const Level& l, const Block& b) const {
 void Diffusion::restrict_level(const Level& fine, Level& coarse) {
     // A coarse pixel takes the region most of its 2x2 fine pixels have, and the mean known value of
     // those fine pixels in that region. (Fine pixels past an odd edge are the empty frame.)
+    const int S = fine.stride;
     for (int Y = 0; Y < coarse.height; ++Y)
         for (int X = 0; X < coarse.width; ++X) {
-            const int f = fine.at(2 * X, 2 * Y), S = fine.stride;
+            const int f = fine.at(2 * X, 2 * Y);
             const int kids[4] = {f, f + 1, f + S, f + S + 1};
-            std::uint16_t best = 0;
-            int best_count = 0;
-            for (int i = 0; i < 4; ++i) {
-                const std::uint16_t label = fine.region[kids[i]];
-                if (label == 0) continue;
-                int count = 0;
-                for (int j = 0; j < 4; ++j) count += fine.region[kids[j]] == label;
-                if (count > best_count) best_count = count, best = label;
+            std::uint16_t best = fine.region[f];
+            if (best != fine.region[f + 1] || best != fine.region[f + S] || best != fine.region[f + S + 1]) {
+                // A region border: the majority (inside a region, the common case, all four agree).
+                best = 0;
+                int best_count = 0;
+                for (int i = 0; i < 4; ++i) {
+                    const std::uint16_t label = fine.region[kids[i]];
+                    if (label == 0) continue;
+                    int count = 0;
+                    for (int j = 0; j < 4; ++j) count += fine.region[kids[j]] == label;
+                    if (count > best_count) best_count = count, best = label;
+                }
             }
             float sum = 0;
             int known = 0;
-            for (int i = 0; i < 4; ++i)
-                if (best != 0 && fine.region[kids[i]] == best && fine.known[kids[i]] > 0) sum += fine.known[kids[i]], ++known;
+            for (int i = 0; i < 4; ++i) {
+                const bool use = best != 0 && fine.region[kids[i]] == best && fine.known[kids[i]] > 0;
+                sum += use ? fine.known[kids[i]] : 0.0f;
+                known += use;
+            }
             const int c = coarse.at(X, Y);
             coarse.region[c] = best;
-            coarse.known[c] = known > 0 ? sum / static_cast<float>(known) : 0.0f;
+            coarse.known[c] = sum * kInverse.of[known];  // of[0] is 0: no known value
         }
 }
 
@@ -588,13 +681,13 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
             const int X = std::min(x / 2, coarse.width - 1), dx = (x % 2 == 0) ? -1 : 1;
             const int base = coarse.at(X, Y);
             const std::uint16_t r = fine.region[p];
-            const float w0 = coarse.region[base] == r ? 9.0f : 0.0f, w1 = coarse.region[base + dx] == r ? 3.0f : 0.0f;
-            const float w2 = coarse.region[base + dy] == r ? 3.0f : 0.0f, w3 = coarse.region[base + dx + dy] == r ? 1.0f : 0.0f;
-            const float weight = w0 + w1 + w2 + w3;
+            const int w0 = coarse.region[base] == r ? 9 : 0, w1 = coarse.region[base + dx] == r ? 3 : 0;
+            const int w2 = coarse.region[base + dy] == r ? 3 : 0, w3 = coarse.region[base + dx + dy] == r ? 1 : 0;
+            const int weight = w0 + w1 + w2 + w3;
             if (weight > 0) {
-                fine.value[p] = (w0 * coarse.value[base] + w1 * coarse.value[base + dx] + w2 * coarse.value[base + dy] +
-                                 w3 * coarse.value[base + dx + dy]) /
-                                weight;
+                fine.value[p] = (static_cast<float>(w0) * coarse.value[base] + static_cast<float>(w1) * coarse.value[base + dx] +
+                                 static_cast<float>(w2) * coarse.value[base + dy] + static_cast<float>(w3) * coarse.value[base + dx + dy]) *
+                                kInverse.of[weight];
                 continue;
             }
             for (const auto& o : kOffsets) {

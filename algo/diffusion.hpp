@@ -108,6 +108,7 @@ private:
     std::int32_t* run_parent_ = nullptr;  // union-find; the root is the component's smallest run
     float* run_known_ = nullptr;          // known pixels of the run (of the component at its root)
     float* run_sum_ = nullptr;            // their sum
+    float* row_start_ = nullptr;          // one row: the start value of each pixel's component (0: none)
     // Per block of the level being solved: its residual needs a new check (it or a neighbour moved),
     // and its last checked residual.
     std::uint8_t* stale_ = nullptr;
