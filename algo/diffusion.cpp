@@ -356,6 +356,71 @@ void Diffusion::setup(Level& l) {
     }
 }
 
+#if CV_SIMD128
+namespace {
+
+// The row recurrences of one colour of a block, G groups of 4 rows (the lanes) with the carries in
+// registers: M = A + B' M_prev forward (in place of A), X = M + C X_next backward, X transposed back
+// into the rows. The factors are stored transposed: column i of the colour's rows at i * 4G.
+// rows_out: the colour's first row in the image; group g's rows are 8 g + 0, 2, 4, 6 image rows below.
+template <int G>
+void row_recurrences(float* ta, const float* tb, const float* tc, int bw, float* rows_out, int S) {
+    constexpr int rows = 4 * G;
+    cv::v_float32x4 carry[G];
+    for (int g = 0; g < G; ++g) carry[g] = cv::v_setzero_f32();
+    for (int i = 0; i < bw; ++i)
+        for (int g = 0; g < G; ++g) {
+            const int k = i * rows + 4 * g;
+            carry[g] = cv::v_load(ta + k) + cv::v_load(tb + k) * carry[g];
+            cv::v_store(ta + k, carry[g]);
+        }
+    for (int g = 0; g < G; ++g) carry[g] = cv::v_setzero_f32();
+    for (int i = bw - 4; i >= 0; i -= 4) {
+        cv::v_float32x4 column[G][4];
+        for (int c = 3; c >= 0; --c)
+            for (int g = 0; g < G; ++g) {
+                const int k = (i + c) * rows + 4 * g;
+                carry[g] = cv::v_load(ta + k) + cv::v_load(tc + k) * carry[g];
+                column[g][c] = carry[g];
+            }
+        for (int g = 0; g < G; ++g) {
+            cv::v_float32x4 r0, r1, r2, r3;
+            cv::v_transpose4x4(column[g][0], column[g][1], column[g][2], column[g][3], r0, r1, r2, r3);
+            float* out = rows_out + 8 * g * S + i;
+            cv::v_store(out, r0), cv::v_store(out + 2 * S, r1), cv::v_store(out + 4 * S, r2), cv::v_store(out + 6 * S, r3);
+        }
+    }
+}
+
+// The same for any number of groups (block sizes other than 8, 16, 32, 64), a group at a time.
+void row_recurrences_any(float* ta, const float* tb, const float* tc, int bw, int groups, float* rows_out, int S) {
+    const int rows = 4 * groups;
+    for (int g = 0; g < groups; ++g) {
+        cv::v_float32x4 carry = cv::v_setzero_f32();
+        for (int i = 0; i < bw; ++i) {
+            const int k = i * rows + 4 * g;
+            carry = cv::v_load(ta + k) + cv::v_load(tb + k) * carry;
+            cv::v_store(ta + k, carry);
+        }
+        carry = cv::v_setzero_f32();
+        for (int i = bw - 4; i >= 0; i -= 4) {
+            cv::v_float32x4 column[4];
+            for (int c = 3; c >= 0; --c) {
+                const int k = (i + c) * rows + 4 * g;
+                carry = cv::v_load(ta + k) + cv::v_load(tc + k) * carry;
+                column[c] = carry;
+            }
+            cv::v_float32x4 r0, r1, r2, r3;
+            cv::v_transpose4x4(column[0], column[1], column[2], column[3], r0, r1, r2, r3);
+            float* out = rows_out + 8 * g * S + i;
+            cv::v_store(out, r0), cv::v_store(out + 2 * S, r1), cv::v_store(out + 4 * S, r2), cv::v_store(out + 6 * S, r3);
+        }
+    }
+}
+
+}  // namespace
+#endif
+
 void Diffusion::rows_scalar(Level& l, const Block& b) {
     // The rows of one colour run interleaved, x outer and rows inner: the chains of different rows
     // overlap instead of waiting on each other.
@@ -432,7 +497,6 @@ void Diffusion::rows_simd(Level& l, const Block& b) {
     float* const ta = block_a_;
     float* const tb = block_b_;
     float* const tc = block_c_;
-    cv::v_float32x4 carry[kMaxBlock / 8];
     for (int parity = 0; parity < 2; ++parity) {
         for (int g = 0; g < groups; ++g) {
             for (int i = 0; i < bw; i += 4) {
@@ -467,28 +531,13 @@ void Diffusion::rows_simd(Level& l, const Block& b) {
             ta[last] += tc[last] * value[row + bw];
             tc[last] = 0;
         }
-        for (int g = 0; g < groups; ++g) carry[g] = cv::v_setzero_f32();
-        for (int i = 0; i < bw; ++i)
-            for (int g = 0; g < groups; ++g) {
-                const int k = i * rows + 4 * g;
-                carry[g] = cv::v_load(ta + k) + cv::v_load(tb + k) * carry[g];
-                cv::v_store(ta + k, carry[g]);
-            }
-        for (int g = 0; g < groups; ++g) {
-            cv::v_float32x4 x = cv::v_setzero_f32();
-            for (int i = bw - 4; i >= 0; i -= 4) {
-                cv::v_float32x4 column[4];
-                for (int c = 3; c >= 0; --c) {
-                    const int k = (i + c) * rows + 4 * g;
-                    x = cv::v_load(ta + k) + cv::v_load(tc + k) * x;
-                    column[c] = x;
-                }
-                cv::v_float32x4 r0, r1, r2, r3;
-                cv::v_transpose4x4(column[0], column[1], column[2], column[3], r0, r1, r2, r3);
-                const int p = top + (parity + 8 * g) * S + i;
-                cv::v_store(value + p, r0), cv::v_store(value + p + 2 * S, r1), cv::v_store(value + p + 4 * S, r2),
-                    cv::v_store(value + p + 6 * S, r3);
-            }
+        const int first_row = top + parity * S;
+        switch (groups) {
+            case 1: row_recurrences<1>(ta, tb, tc, bw, value + first_row, S); break;
+            case 2: row_recurrences<2>(ta, tb, tc, bw, value + first_row, S); break;
+            case 4: row_recurrences<4>(ta, tb, tc, bw, value + first_row, S); break;
+            case 8: row_recurrences<8>(ta, tb, tc, bw, value + first_row, S); break;
+            default: row_recurrences_any(ta, tb, tc, bw, groups, value + first_row, S);
         }
     }
 }
