@@ -174,9 +174,11 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
     const std::vector<std::string> stages = stages_arg.empty() ? bench_stages() : stages_arg;
     for (const auto& s : stages)
         if (std::find(bench_stages().begin(), bench_stages().end(), s) == bench_stages().end())
-            throw std::invalid_argument("bench: unknown stage '" + s +
-                                        "' (expected rectify, stereo, filter, stereo+filter, diffusion, reflectance, segment, texture, "
-                                        "colour)");
+        {
+            std::string expected;
+            for (const auto& stage : bench_stages()) expected += (expected.empty() ? "" : ", ") + stage;
+            throw std::invalid_argument("bench: unknown stage '" + s + "' (expected " + expected + ")");
+        }
     std::map<std::string, Row> rows;
     std::vector<std::string> order;
     std::vector<std::unique_ptr<SizeBench>> keep;

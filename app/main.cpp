@@ -159,7 +159,9 @@ int main(int argc, char** argv) {
     bool bench_json = false;
     int bench_reps = 9;
     CLI::App* bench = cli.add_subcommand("bench", "speed of the stages beside their peers (one thread)");
-    bench->add_option("STAGE", bench_stage_args, "rectify, stereo, filter, stereo+filter (default: all)");
+    std::string stage_list;
+    for (const auto& stage : roomsense::app::bench_stages()) stage_list += (stage_list.empty() ? "" : ", ") + stage;
+    bench->add_option("STAGE", bench_stage_args, stage_list + " (default: all)");
     bench->add_option("--size", bench_size, "WxH (default: 320x240 and 640x480)");
     bench->add_flag("--json", bench_json, "one JSON object per row (CONTRACT.md)");
     bench->add_option("--repetitions", bench_reps, "repetitions per row (median and p90 over them)")->check(CLI::Range(3, 1000));

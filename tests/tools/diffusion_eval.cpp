@@ -154,6 +154,24 @@ void pipeline(const app::Config& cfg, const fs::path& dir, int& wins) {
                 p.name.c_str(), r.region_stats.regions, f_no.bad2_all, f_no.density, d_no.bad2_all, d_no.density, d_no.bad2,
                 s_no.bad2_all, s_no.density, d_all.bad2_all, s_all.bad2_all, st.max_residual_px, st.converged ? "" : " (not converged)");
     wins += d_no.bad2_all < s_no.bad2_all;
+    // What stopping at the residual tolerance leaves: the same system solved to 1e-5 px, compared.
+    algo::DiffusionConfig tight = app::diffusion_config(cfg);
+    tight.abs_err_tol_px = 1e-5;
+    tight.max_iterations = 100000;
+    tight.visit_change_factor = 1;
+    algo::Arena arena(std::size_t{1} << 30, "tight solve");
+    algo::Diffusion solver(tight, r.disparity_dense.size(), arena);
+    cv::Mat sparse, exact(r.disparity_dense.size(), CV_32FC1);
+    r.disparity_filtered.convertTo(sparse, CV_32F, 1.0 / 16.0);
+    const auto tight_stats = solver.run(sparse, r.diffusion_regions, exact);
+    const cv::Mat difference = cv::abs(exact - r.disparity_dense);
+    double largest = 0;
+    cv::minMaxLoc(difference, nullptr, &largest);
+    const auto t_no = roomsense::testing::score_disparity(roomsense::testing::to_x16(exact), p.gt16, p.nonocc);
+    std::printf("%-8s   vs the same system solved to %.0e px (reached %.1e): mean |difference| %.3f px, largest %.2f px, "
+                "%.2f %% of pixels over 0.5 px; its bad2-all %.2f %%\n",
+                p.name.c_str(), tight.abs_err_tol_px, tight_stats.max_residual_px, cv::mean(difference)[0], largest,
+                100.0 * cv::countNonZero(difference > 0.5) / static_cast<double>(difference.total()), t_no.bad2_all);
 }
 
 // The rendered rooms of DATA_DIR/dev: depth error |Z - Z_gt| in mm over the pixels with a depth, and
