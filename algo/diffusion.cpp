@@ -719,30 +719,36 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
     // component's mean (setup). The block sweeps do the rest. The coarse level's region map holds 0
     // where it has no estimate (run, after its solve), so one comparison tells both.
     static constexpr int kOffsets[9][2] = {{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
-    const int CS = coarse.stride;
+    const int CS = coarse.stride, CW = coarse.width;
+    const std::uint16_t* coarse_region = coarse.region;
+    const float* coarse_value = coarse.value;
+    const std::uint16_t* fine_region = fine.region;
+    const std::uint8_t* fine_links = fine.links;
+    float* fine_value = fine.value;
     for (int y = 0; y < fine.height; ++y) {
         const int Y = std::min(y / 2, coarse.height - 1), dy = (y % 2 == 0) ? -CS : CS;
-        const int row = fine.at(0, y);
+        const int row = fine.at(0, y), coarse_row = coarse.at(0, Y);
         for (int x = 0; x < fine.width; ++x) {
             const int p = row + x;
-            if (!(fine.links[p] & kFree)) continue;
             // The coarse pixel centres nearest to this fine pixel's centre: (x + 0.5) / 2 - 0.5 in coarse units.
-            const int X = std::min(x / 2, coarse.width - 1), dx = (x % 2 == 0) ? -1 : 1;
-            const int base = coarse.at(X, Y);
-            const std::uint16_t r = fine.region[p];
-            const int w0 = coarse.region[base] == r ? 9 : 0, w1 = coarse.region[base + dx] == r ? 3 : 0;
-            const int w2 = coarse.region[base + dy] == r ? 3 : 0, w3 = coarse.region[base + dx + dy] == r ? 1 : 0;
+            // Computed for every pixel and kept for the free ones: no branch on the scattered fixed pixels.
+            const int base = coarse_row + std::min(x / 2, CW - 1), dx = (x % 2 == 0) ? -1 : 1;
+            const std::uint16_t r = fine_region[p];
+            const int w0 = coarse_region[base] == r ? 9 : 0, w1 = coarse_region[base + dx] == r ? 3 : 0;
+            const int w2 = coarse_region[base + dy] == r ? 3 : 0, w3 = coarse_region[base + dx + dy] == r ? 1 : 0;
             const int weight = w0 + w1 + w2 + w3;
-            if (weight > 0) {
-                fine.value[p] = (static_cast<float>(w0) * coarse.value[base] + static_cast<float>(w1) * coarse.value[base + dx] +
-                                 static_cast<float>(w2) * coarse.value[base + dy] + static_cast<float>(w3) * coarse.value[base + dx + dy]) *
+            const float start = (static_cast<float>(w0) * coarse_value[base] + static_cast<float>(w1) * coarse_value[base + dx] +
+                                 static_cast<float>(w2) * coarse_value[base + dy] +
+                                 static_cast<float>(w3) * coarse_value[base + dx + dy]) *
                                 kInverse.of[weight];
-                continue;
-            }
+            const bool free = (fine_links[p] & kFree) != 0;
+            fine_value[p] = free && weight > 0 ? start : fine_value[p];
+            if (!free || weight > 0) continue;
+            // None of the four: any coarse neighbour of its region, else the component's mean stays.
             for (const auto& o : kOffsets) {
                 const int c = base + o[0] + o[1] * CS;  // the frame has no region
-                if (coarse.region[c] == r) {
-                    fine.value[p] = coarse.value[c];
+                if (coarse_region[c] == r) {
+                    fine_value[p] = coarse_value[c];
                     break;
                 }
             }
