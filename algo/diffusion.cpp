@@ -728,30 +728,87 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
     for (int y = 0; y < fine.height; ++y) {
         const int Y = std::min(y / 2, coarse.height - 1), dy = (y % 2 == 0) ? -CS : CS;
         const int row = fine.at(0, y), coarse_row = coarse.at(0, Y);
-        for (int x = 0; x < fine.width; ++x) {
+        // None of the four: any coarse neighbour of its region, else the component's mean stays.
+        auto fallback = [&](int x) {
+            const int base = coarse_row + std::min(x / 2, CW - 1);
+            for (const auto& o : kOffsets) {
+                const int c = base + o[0] + o[1] * CS;  // the frame has no region
+                if (coarse_region[c] == fine_region[row + x]) {
+                    fine_value[row + x] = coarse_value[c];
+                    break;
+                }
+            }
+        };
+        int x = 0;
+#if CV_SIMD128
+        // 8 fine pixels from 4 coarse columns: the nearer coarse column of fine pixels 2k and 2k + 1 is k
+        // (a zip of the coarse row with itself), the farther k - 1 and k + 1 (a zip of the row shifted
+        // left and right).
+        const cv::v_float32x4 one = cv::v_setall_f32(1.0f), three = cv::v_setall_f32(3.0f), nine = cv::v_setall_f32(9.0f);
+        const cv::v_float32x4 zero = cv::v_setzero_f32();
+        for (; x + 8 <= fine.width; x += 8) {
+            const int p = row + x, near = coarse_row + x / 2, far = near + dy;
+            const cv::v_uint16x8 r = cv::v_load(fine_region + p);
+            auto same = [&](const std::uint16_t* c, bool far_x, cv::v_float32x4& lo, cv::v_float32x4& hi) {
+                cv::v_uint16x8 z0, z1;
+                if (far_x) cv::v_zip(cv::v_load_low(c - 1), cv::v_load_low(c + 1), z0, z1);
+                else cv::v_zip(cv::v_load_low(c), cv::v_load_low(c), z0, z1);
+                cv::v_int32x4 m0, m1;
+                cv::v_expand(cv::v_reinterpret_as_s16(z0 == r), m0, m1);
+                lo = cv::v_reinterpret_as_f32(m0);
+                hi = cv::v_reinterpret_as_f32(m1);
+            };
+            auto values = [&](const float* c, bool far_x, cv::v_float32x4& lo, cv::v_float32x4& hi) {
+                if (far_x) cv::v_zip(cv::v_load(c - 1), cv::v_load(c + 1), lo, hi);
+                else cv::v_zip(cv::v_load(c), cv::v_load(c), lo, hi);
+            };
+            cv::v_float32x4 m[4][2], v[4][2];  // near-near (9), near row far column (3), far row near column (3), far-far (1)
+            same(coarse_region + near, false, m[0][0], m[0][1]);
+            same(coarse_region + near, true, m[1][0], m[1][1]);
+            same(coarse_region + far, false, m[2][0], m[2][1]);
+            same(coarse_region + far, true, m[3][0], m[3][1]);
+            values(coarse_value + near, false, v[0][0], v[0][1]);
+            values(coarse_value + near, true, v[1][0], v[1][1]);
+            values(coarse_value + far, false, v[2][0], v[2][1]);
+            values(coarse_value + far, true, v[3][0], v[3][1]);
+            bool any_fallback = false;
+            for (int h = 0; h < 2; ++h) {
+                const cv::v_float32x4 weight = (nine & m[0][h]) + (three & m[1][h]) + (three & m[2][h]) + (one & m[3][h]);
+                const cv::v_float32x4 sum = ((nine * v[0][h]) & m[0][h]) + ((three * v[1][h]) & m[1][h]) +
+                                            ((three * v[2][h]) & m[2][h]) + (v[3][h] & m[3][h]);
+                const cv::v_float32x4 has = cv::v_reinterpret_as_f32(weight > zero);
+                const cv::v_float32x4 free = lanes_with(load_links4(fine_links + p + 4 * h), kFree);
+                float* out = fine_value + p + 4 * h;
+                cv::v_store(out, cv::v_select(free & has, sum / cv::v_select(has, weight, one), cv::v_load(out)));
+                any_fallback = any_fallback || cv::v_check_any(free & ~has);
+            }
+            if (any_fallback)
+                for (int k = 0; k < 8; ++k) {
+                    const int q = p + k;
+                    const int base = coarse_row + (x + k) / 2, dx = (x + k) % 2 == 0 ? -1 : 1;
+                    const std::uint16_t rk = fine_region[q];
+                    const bool none = coarse_region[base] != rk && coarse_region[base + dx] != rk && coarse_region[base + dy] != rk &&
+                                      coarse_region[base + dx + dy] != rk;
+                    if ((fine_links[q] & kFree) && none) fallback(x + k);
+                }
+        }
+#endif
+        for (; x < fine.width; ++x) {
             const int p = row + x;
             // The coarse pixel centres nearest to this fine pixel's centre: (x + 0.5) / 2 - 0.5 in coarse units.
-            // Computed for every pixel and kept for the free ones: no branch on the scattered fixed pixels.
             const int base = coarse_row + std::min(x / 2, CW - 1), dx = (x % 2 == 0) ? -1 : 1;
             const std::uint16_t r = fine_region[p];
             const int w0 = coarse_region[base] == r ? 9 : 0, w1 = coarse_region[base + dx] == r ? 3 : 0;
             const int w2 = coarse_region[base + dy] == r ? 3 : 0, w3 = coarse_region[base + dx + dy] == r ? 1 : 0;
             const int weight = w0 + w1 + w2 + w3;
-            const float start = (static_cast<float>(w0) * coarse_value[base] + static_cast<float>(w1) * coarse_value[base + dx] +
-                                 static_cast<float>(w2) * coarse_value[base + dy] +
-                                 static_cast<float>(w3) * coarse_value[base + dx + dy]) *
-                                kInverse.of[weight];
-            const bool free = (fine_links[p] & kFree) != 0;
-            fine_value[p] = free && weight > 0 ? start : fine_value[p];
-            if (!free || weight > 0) continue;
-            // None of the four: any coarse neighbour of its region, else the component's mean stays.
-            for (const auto& o : kOffsets) {
-                const int c = base + o[0] + o[1] * CS;  // the frame has no region
-                if (coarse_region[c] == r) {
-                    fine_value[p] = coarse_value[c];
-                    break;
-                }
+            if (!(fine_links[p] & kFree)) continue;
+            if (weight == 0) {
+                fallback(x);
+                continue;
             }
+            fine_value[p] = (static_cast<float>(w0) * coarse_value[base] + static_cast<float>(w1) * coarse_value[base + dx] +
+                             static_cast<float>(w2) * coarse_value[base + dy] + static_cast<float>(w3) * coarse_value[base + dx + dy]) *
+                            kInverse.of[weight];
         }
     }
 }
