@@ -682,34 +682,69 @@ void Diffusion::restrict_level(const Level& fine, Level& coarse) {
     // A coarse pixel takes the region most of its 2x2 fine pixels have, and the mean known value of
     // those fine pixels in that region. (Fine pixels past an odd edge are the empty frame.)
     const int S = fine.stride;
-    for (int Y = 0; Y < coarse.height; ++Y)
-        for (int X = 0; X < coarse.width; ++X) {
-            const int f = fine.at(2 * X, 2 * Y);
-            const int kids[4] = {f, f + 1, f + S, f + S + 1};
-            std::uint16_t best = fine.region[f];
-            if (best != fine.region[f + 1] || best != fine.region[f + S] || best != fine.region[f + S + 1]) {
-                // A region border: the majority (inside a region, the common case, all four agree).
-                best = 0;
-                int best_count = 0;
-                for (int i = 0; i < 4; ++i) {
-                    const std::uint16_t label = fine.region[kids[i]];
-                    if (label == 0) continue;
-                    int count = 0;
-                    for (int j = 0; j < 4; ++j) count += fine.region[kids[j]] == label;
-                    if (count > best_count) best_count = count, best = label;
-                }
-            }
-            float sum = 0;
-            int known = 0;
+    auto one_pixel = [&](int X, int Y) {
+        const int f = fine.at(2 * X, 2 * Y);
+        const int kids[4] = {f, f + 1, f + S, f + S + 1};
+        std::uint16_t best = fine.region[f];
+        if (best != fine.region[f + 1] || best != fine.region[f + S] || best != fine.region[f + S + 1]) {
+            // A region border: the majority (inside a region, the common case, all four agree).
+            best = 0;
+            int best_count = 0;
             for (int i = 0; i < 4; ++i) {
-                const bool use = best != 0 && fine.region[kids[i]] == best && fine.known[kids[i]] > 0;
-                sum += use ? fine.known[kids[i]] : 0.0f;
-                known += use;
+                const std::uint16_t label = fine.region[kids[i]];
+                if (label == 0) continue;
+                int count = 0;
+                for (int j = 0; j < 4; ++j) count += fine.region[kids[j]] == label;
+                if (count > best_count) best_count = count, best = label;
+            }
+        }
+        float sum = 0;
+        int known = 0;
+        for (int i = 0; i < 4; ++i) {
+            const bool use = best != 0 && fine.region[kids[i]] == best && fine.known[kids[i]] > 0;
+            sum += use ? fine.known[kids[i]] : 0.0f;
+            known += use;
+        }
+        const int c = coarse.at(X, Y);
+        coarse.region[c] = best;
+        coarse.known[c] = sum * kInverse.of[known];  // of[0] is 0: no known value
+    };
+    for (int Y = 0; Y < coarse.height; ++Y) {
+        int X = 0;
+#if CV_SIMD128
+        // 8 coarse pixels at once where all their 2x2 fine pixels agree on the region (even and odd
+        // fine columns split by a deinterleaving load); any border among them: one at a time.
+        const cv::v_uint16x8 zero16 = cv::v_setzero_u16();
+        const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f);
+        for (; X + 8 <= coarse.width; X += 8) {
+            const int f = fine.at(2 * X, 2 * Y);
+            cv::v_uint16x8 top_even, top_odd, bottom_even, bottom_odd;
+            cv::v_load_deinterleave(fine.region + f, top_even, top_odd);
+            cv::v_load_deinterleave(fine.region + f + S, bottom_even, bottom_odd);
+            if (!cv::v_check_all((top_even == top_odd) & (top_even == bottom_even) & (top_even == bottom_odd))) {
+                for (int k = 0; k < 8; ++k) one_pixel(X + k, Y);
+                continue;
             }
             const int c = coarse.at(X, Y);
-            coarse.region[c] = best;
-            coarse.known[c] = sum * kInverse.of[known];  // of[0] is 0: no known value
+            cv::v_store(coarse.region + c, top_even);
+            cv::v_int32x4 in_region[2];
+            cv::v_expand(cv::v_reinterpret_as_s16(top_even != zero16), in_region[0], in_region[1]);
+            for (int h = 0; h < 2; ++h) {
+                cv::v_float32x4 k0, k1, k2, k3;
+                cv::v_load_deinterleave(fine.known + f + 8 * h, k0, k1);
+                cv::v_load_deinterleave(fine.known + f + S + 8 * h, k2, k3);
+                const cv::v_float32x4 region_mask = cv::v_reinterpret_as_f32(in_region[h]);
+                const cv::v_float32x4 m0 = cv::v_reinterpret_as_f32(k0 > zero), m1 = cv::v_reinterpret_as_f32(k1 > zero);
+                const cv::v_float32x4 m2 = cv::v_reinterpret_as_f32(k2 > zero), m3 = cv::v_reinterpret_as_f32(k3 > zero);
+                const cv::v_float32x4 count = ((one & m0) + (one & m1) + (one & m2) + (one & m3)) & region_mask;
+                const cv::v_float32x4 sum = (k0 & m0) + (k1 & m1) + (k2 & m2) + (k3 & m3);
+                const cv::v_float32x4 has = cv::v_reinterpret_as_f32(count > zero);
+                cv::v_store(coarse.known + c + 4 * h, (sum / cv::v_select(has, count, one)) & has);
+            }
         }
+#endif
+        for (; X < coarse.width; ++X) one_pixel(X, Y);
+    }
 }
 
 void Diffusion::prolong(const Level& coarse, Level& fine) {
