@@ -309,13 +309,16 @@ void Diffusion::setup(Level& l) {
         int y = y0;
 #if CV_SIMD128
         const cv::v_float32x4 one = cv::v_setall_f32(1.0f);
-        for (; y + 4 <= y1; y += 4) {
-            const int row = l.at(0, y);
-            int x = 0;
-            for (; x + 4 <= W; x += 4) {
+        // The band's groups of 4 rows interleaved: their division chains are independent.
+        const int groups = (y1 - y) / 4;
+        cv::v_float32x4 previous[kMaxBlock / 4];  // the pivots of the column before x, per group
+        int x4 = 0;
+        for (; x4 + 4 <= W; x4 += 4)
+            for (int group = 0; group < groups; ++group) {
+                const int row = l.at(x4, y + 4 * group);
                 cv::v_float32x4 diag[4], joined[4];
                 for (int k = 0; k < 4; ++k) {
-                    const int p = row + k * S + x;
+                    const int p = row + k * S;
                     diag[k] = cv::v_load(l.g_row + p);
                     joined[k] = lanes_with(load_links4(links + p), kLeft) & lanes_with(load_links4(links + p - 1), kRight);
                 }
@@ -323,27 +326,24 @@ void Diffusion::setup(Level& l) {
                 cv::v_transpose4x4(diag[0], diag[1], diag[2], diag[3], b0, b1, b2, b3);
                 cv::v_transpose4x4(joined[0], joined[1], joined[2], joined[3], j0, j1, j2, j3);
                 const cv::v_float32x4 b[4] = {b0, b1, b2, b3}, j[4] = {j0, j1, j2, j3};
-                // The pivots of the column before x, for these 4 rows.
-                cv::v_float32x4 previous(l.g_row[row + x - 1], l.g_row[row + S + x - 1], l.g_row[row + 2 * S + x - 1],
-                                         l.g_row[row + 3 * S + x - 1]);
                 cv::v_float32x4 g[4];
                 for (int c = 0; c < 4; ++c) {
-                    const bool line_start = (x + c) % T == 0;
-                    previous = one / (line_start ? b[c] : b[c] - (previous & j[c]));
-                    g[c] = previous;
+                    const bool line_start = (x4 + c) % T == 0;
+                    previous[group] = one / (line_start ? b[c] : b[c] - (previous[group] & j[c]));
+                    g[c] = previous[group];
                 }
                 cv::v_float32x4 r0, r1, r2, r3;
                 cv::v_transpose4x4(g[0], g[1], g[2], g[3], r0, r1, r2, r3);
-                cv::v_store(l.g_row + row + x, r0), cv::v_store(l.g_row + row + S + x, r1);
-                cv::v_store(l.g_row + row + 2 * S + x, r2), cv::v_store(l.g_row + row + 3 * S + x, r3);
+                cv::v_store(l.g_row + row, r0), cv::v_store(l.g_row + row + S, r1);
+                cv::v_store(l.g_row + row + 2 * S, r2), cv::v_store(l.g_row + row + 3 * S, r3);
             }
-            for (int k = 0; k < 4; ++k)
-                for (int xt = x; xt < W; ++xt) {
-                    const int p = row + k * S + xt;
-                    const bool joined = xt % T != 0 && (links[p] & kLeft) && (links[p - 1] & kRight);
-                    l.g_row[p] = 1.0f / (joined ? l.g_row[p] - l.g_row[p - 1] : l.g_row[p]);
-                }
-        }
+        for (int yt = y; yt < y + 4 * groups; ++yt)
+            for (int xt = x4; xt < W; ++xt) {
+                const int p = l.at(xt, yt);
+                const bool joined = xt % T != 0 && (links[p] & kLeft) && (links[p - 1] & kRight);
+                l.g_row[p] = 1.0f / (joined ? l.g_row[p] - l.g_row[p - 1] : l.g_row[p]);
+            }
+        y += 4 * groups;
 #endif
         for (int x = 0; x < W; ++x) {
             const bool line_start = x % T == 0;
