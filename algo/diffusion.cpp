@@ -605,36 +605,35 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b) {
             c_row[i] = g * bit(m, kDown);
         }
     }
+    // Backward, and how far the visit moved the block and each of its border lines (which decide the
+    // neighbours' visits), against the values before it.
+    Change ch;
     for (int j = bh - 1; j >= 0; --j) {
         const int row = top + j * S;
         const float* m_row = fa + j * bw;
         const float* c_row = fc + j * bw;
         const float* below = j + 1 < bh ? value + row + S : zero_line_;
-        int i = 0;
-#if CV_SIMD128
-        for (; i + 4 <= bw; i += 4)
-            cv::v_store(value + row + i, cv::v_load(m_row + i) + cv::v_load(c_row + i) * cv::v_load(below + i));
-#endif
-        for (; i < bw; ++i) value[row + i] = m_row[i] + c_row[i] * below[i];
-    }
-    // How far the visit moved the block, and each of its border lines (which decide the neighbours' visits).
-    Change ch;
-    for (int j = 0; j < bh; ++j) {
-        const float* now = value + top + j * S;
         const float* before = block_before_ + j * bw;
         float row_change = 0;
         int i = 0;
 #if CV_SIMD128
         cv::v_float32x4 change4 = zero4;
-        for (; i + 4 <= bw; i += 4) change4 = cv::v_max(change4, cv::v_abs(cv::v_load(now + i) - cv::v_load(before + i)));
+        for (; i + 4 <= bw; i += 4) {
+            const cv::v_float32x4 v = cv::v_load(m_row + i) + cv::v_load(c_row + i) * cv::v_load(below + i);
+            change4 = cv::v_max(change4, cv::v_abs(v - cv::v_load(before + i)));
+            cv::v_store(value + row + i, v);
+        }
         row_change = cv::v_reduce_max(change4);
 #endif
-        for (; i < bw; ++i) row_change = std::max(row_change, std::abs(now[i] - before[i]));
+        for (; i < bw; ++i) {
+            value[row + i] = m_row[i] + c_row[i] * below[i];
+            row_change = std::max(row_change, std::abs(value[row + i] - before[i]));
+        }
         ch.all = std::max(ch.all, row_change);
         if (j == 0) ch.top = row_change;
         if (j == bh - 1) ch.bottom = row_change;
-        ch.left = std::max(ch.left, std::abs(now[0] - before[0]));
-        ch.right = std::max(ch.right, std::abs(now[bw - 1] - before[bw - 1]));
+        ch.left = std::max(ch.left, std::abs(value[row] - before[0]));
+        ch.right = std::max(ch.right, std::abs(value[row + bw - 1] - before[bw - 1]));
     }
     return ch;
 }
@@ -655,8 +654,8 @@ float Diffusion::residual(const Level& l, const Block& b) const {
             const cv::v_uint32x4 m = load_links4(l.links + p);
             const cv::v_float32x4 ml = lanes_with(m, kLeft), mr = lanes_with(m, kRight), mu = lanes_with(m, kUp),
                                   md = lanes_with(m, kDown);
-            const cv::v_float32x4 has_known = cv::v_reinterpret_as_f32(cv::v_load(l.known + p) > zero);
-            const cv::v_float32x4 diag = (one & ml) + (one & mr) + (one & mu) + (one & md) + (w4 & has_known);
+            cv::v_float32x4 diag = (one & ml) + (one & mr) + (one & mu) + (one & md);
+            if (cfg_.filtering) diag += w4 & cv::v_reinterpret_as_f32(cv::v_load(l.known + p) > zero);
             const cv::v_float32x4 sum = cv::v_load(l.data + p) + (cv::v_load(u + p - 1) & ml) + (cv::v_load(u + p + 1) & mr) +
                                         (cv::v_load(u + p - S) & mu) + (cv::v_load(u + p + S) & md);
             // Not free: no residual (diag stands in as 1 to divide by).
