@@ -31,6 +31,11 @@ inline cv::v_uint32x4 load_links4(const std::uint8_t* links) {
 inline cv::v_float32x4 lanes_with(const cv::v_uint32x4& links, unsigned b) {
     return cv::v_reinterpret_as_f32((links & cv::v_setall_u32(b)) != cv::v_setzero_u32());
 }
+
+// All-ones lanes where the 4 pixels have an estimate: free, or fixed to a known value (data > 0).
+inline cv::v_float32x4 estimated4(const std::uint8_t* links, const float* data) {
+    return lanes_with(load_links4(links), kFree) | cv::v_reinterpret_as_f32(cv::v_load(data) > cv::v_setzero_f32());
+}
 #endif
 
 // Union-find with the smaller index as the root, so that parent[p] <= p always holds and one pass in
@@ -930,14 +935,37 @@ DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv:
         if (k > 0) {
             // For the prolongation: the region map of this level, 0 where it has no estimate.
             Level& l = levels_[k];
-            for (int y = 0; y < l.height; ++y)
-                for (int p = l.at(0, y); p < l.at(0, y) + l.width; ++p)
+            for (int y = 0; y < l.height; ++y) {
+                const int row = l.at(0, y);
+                int x = 0;
+#if CV_SIMD128
+                for (; x + 8 <= l.width; x += 8) {
+                    const int p = row + x;
+                    const cv::v_int32x4 lo = cv::v_reinterpret_as_s32(estimated4(l.links + p, l.data + p));
+                    const cv::v_int32x4 hi = cv::v_reinterpret_as_s32(estimated4(l.links + p + 4, l.data + p + 4));
+                    cv::v_store(l.region + p, cv::v_load(l.region + p) & cv::v_reinterpret_as_u16(cv::v_pack(lo, hi)));
+                }
+#endif
+                for (int p = row + x; p < row + l.width; ++p)
                     if (!((l.links[p] & kFree) || l.data[p] > 0)) l.region[p] = 0;
+            }
         }
     }
     for (int y = 0; y < top.height; ++y) {
         auto* out = dense.ptr<float>(y);
-        for (int x = 0, p = top.at(0, y); x < top.width; ++x, ++p) {
+        const int row = top.at(0, y);
+        int x = 0;
+#if CV_SIMD128
+        cv::v_int32x4 solved = cv::v_setzero_s32();  // minus the count (a true mask is -1)
+        for (; x + 4 <= top.width; x += 4) {
+            const cv::v_float32x4 estimated = estimated4(top.links + row + x, top.data + row + x);
+            cv::v_store(out + x, cv::v_load(top.value + row + x) & estimated);
+            solved += cv::v_reinterpret_as_s32(estimated);
+        }
+        stats.solved_pixels -= cv::v_reduce_sum(solved);
+#endif
+        for (; x < top.width; ++x) {
+            const int p = row + x;
             const bool estimated = (top.links[p] & kFree) || top.data[p] > 0;
             out[x] = estimated ? top.value[p] : 0.0f;
             stats.solved_pixels += estimated;
