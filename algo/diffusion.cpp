@@ -716,8 +716,8 @@ void Diffusion::restrict_level(const Level& fine, Level& coarse) {
     for (int Y = 0; Y < coarse.height; ++Y) {
         int X = 0;
 #if CV_SIMD128
-        // 8 coarse pixels at once where all their 2x2 fine pixels agree on the region (even and odd
-        // fine columns split by a deinterleaving load); any border among them: one at a time.
+        // 8 coarse pixels at once as if all their 2x2 fine pixels agreed on the region (even and odd
+        // fine columns split by a deinterleaving load); those on a region border again one at a time.
         const cv::v_uint16x8 zero16 = cv::v_setzero_u16();
         const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f);
         for (; X + 8 <= coarse.width; X += 8) {
@@ -725,10 +725,7 @@ void Diffusion::restrict_level(const Level& fine, Level& coarse) {
             cv::v_uint16x8 top_even, top_odd, bottom_even, bottom_odd;
             cv::v_load_deinterleave(fine.region + f, top_even, top_odd);
             cv::v_load_deinterleave(fine.region + f + S, bottom_even, bottom_odd);
-            if (!cv::v_check_all((top_even == top_odd) & (top_even == bottom_even) & (top_even == bottom_odd))) {
-                for (int k = 0; k < 8; ++k) one_pixel(X + k, Y);
-                continue;
-            }
+            const int agree = cv::v_signmask((top_even == top_odd) & (top_even == bottom_even) & (top_even == bottom_odd));
             const int c = coarse.at(X, Y);
             cv::v_store(coarse.region + c, top_even);
             cv::v_int32x4 in_region[2];
@@ -745,6 +742,9 @@ void Diffusion::restrict_level(const Level& fine, Level& coarse) {
                 const cv::v_float32x4 has = cv::v_reinterpret_as_f32(count > zero);
                 cv::v_store(coarse.known + c + 4 * h, (sum / cv::v_select(has, count, one)) & has);
             }
+            if (agree != 0xFF)
+                for (int k = 0; k < 8; ++k)
+                    if (!((agree >> k) & 1)) one_pixel(X + k, Y);  // a region border: the majority
         }
 #endif
         for (; X < coarse.width; ++X) one_pixel(X, Y);
