@@ -351,6 +351,17 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                 }
             });
     }
+    // The repetitions of all rows run in random interleaved order, so that a drift in the machine's speed
+    // (frequency, a neighbour's load) reaches ours and the peers alike and the ratios stay fair.
+    static bool flags_set = false;
+    if (!flags_set) {
+        char program[] = "roomsense";
+        char interleave[] = "--benchmark_enable_random_interleaving=true";
+        char* argv[] = {program, interleave, nullptr};
+        int argc = 2;
+        benchmark::Initialize(&argc, argv);
+        flags_set = true;
+    }
     Collector collector(rows);
     benchmark::RunSpecifiedBenchmarks(&collector);
     benchmark::ClearRegisteredBenchmarks();
