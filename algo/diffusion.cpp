@@ -29,7 +29,8 @@ inline cv::v_uint32x4 load_links4(const std::uint8_t* links) {
 
 // All-ones lanes where the links have bit b (to AND a value with: the coupling is 0 or 1).
 inline cv::v_float32x4 lanes_with(const cv::v_uint32x4& links, unsigned b) {
-    return cv::v_reinterpret_as_f32((links & cv::v_setall_u32(b)) != cv::v_setzero_u32());
+    const cv::v_uint32x4 bit4 = cv::v_setall_u32(b);
+    return cv::v_reinterpret_as_f32((links & bit4) == bit4);  // b is one bit ("== b" needs no negation)
 }
 
 // All-ones lanes where the 4 pixels have an estimate: free, or fixed to a known value (data > 0).
@@ -611,8 +612,13 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b) {
         }
     }
     // Backward, and how far the visit moved the block and each of its border lines (which decide the
-    // neighbours' visits), against the values before it.
+    // neighbours' visits), against the values before it. The largest changes are kept as vectors and
+    // reduced once: the block's, its top and bottom rows', and the lanes of its left and right columns.
     Change ch;
+#if CV_SIMD128
+    cv::v_float32x4 all4 = zero4, top4 = zero4, bottom4 = zero4, left4 = zero4, right4 = zero4;
+    const bool whole_vectors = bw % 4 == 0;
+#endif
     for (int j = bh - 1; j >= 0; --j) {
         const int row = top + j * S;
         const float* m_row = fa + j * bw;
@@ -622,24 +628,42 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b) {
         float row_change = 0;
         int i = 0;
 #if CV_SIMD128
-        cv::v_float32x4 change4 = zero4;
+        cv::v_float32x4 row4 = zero4, first4 = zero4, last4 = zero4;
         for (; i + 4 <= bw; i += 4) {
             const cv::v_float32x4 v = cv::v_load(m_row + i) + cv::v_load(c_row + i) * cv::v_load(below + i);
-            change4 = cv::v_max(change4, cv::v_abs(v - cv::v_load(before + i)));
+            last4 = cv::v_abs(v - cv::v_load(before + i));
+            if (i == 0) first4 = last4;
+            row4 = cv::v_max(row4, last4);
             cv::v_store(value + row + i, v);
         }
-        row_change = cv::v_reduce_max(change4);
+        all4 = cv::v_max(all4, row4);
+        left4 = cv::v_max(left4, first4);
+        if (whole_vectors) right4 = cv::v_max(right4, last4);
+        if (j == 0) top4 = row4;
+        if (j == bh - 1) bottom4 = row4;
 #endif
         for (; i < bw; ++i) {
             value[row + i] = m_row[i] + c_row[i] * below[i];
             row_change = std::max(row_change, std::abs(value[row + i] - before[i]));
         }
         ch.all = std::max(ch.all, row_change);
-        if (j == 0) ch.top = row_change;
-        if (j == bh - 1) ch.bottom = row_change;
+        if (j == 0) ch.top = std::max(ch.top, row_change);
+        if (j == bh - 1) ch.bottom = std::max(ch.bottom, row_change);
+#if CV_SIMD128
+        if (bw < 4) ch.left = std::max(ch.left, std::abs(value[row] - before[0]));
+        if (!whole_vectors) ch.right = std::max(ch.right, std::abs(value[row + bw - 1] - before[bw - 1]));
+#else
         ch.left = std::max(ch.left, std::abs(value[row] - before[0]));
         ch.right = std::max(ch.right, std::abs(value[row + bw - 1] - before[bw - 1]));
+#endif
     }
+#if CV_SIMD128
+    ch.all = std::max(ch.all, cv::v_reduce_max(all4));
+    ch.top = std::max(ch.top, cv::v_reduce_max(top4));
+    ch.bottom = std::max(ch.bottom, cv::v_reduce_max(bottom4));
+    ch.left = std::max(ch.left, cv::v_extract_n<0>(left4));
+    if (whole_vectors) ch.right = std::max(ch.right, cv::v_extract_n<3>(right4));
+#endif
     return ch;
 }
 
