@@ -3,6 +3,7 @@
 #include <opencv2/core/hal/intrin.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -176,8 +177,26 @@ void Diffusion::setup(Level& l) {
         const int row = l.at(0, y);
         for (int x = 0; x < W;) {
             const std::uint16_t r = region[row + x];
-            int end = x + 1;
-            while (end < W && region[row + end] == r) ++end;
+            int end = x;
+            if (r == 0) {
+                while (end < W && region[row + end] == 0) ++end;
+            } else {
+                // The run ends at its first pixel without a right coupling (the frame has none), 16 at a
+                // time: the couplings are set, not yet the free bits.
+#if CV_SIMD128
+                const cv::v_uint8x16 right16 = cv::v_setall_u8(kRight), zero8 = cv::v_setzero_u8();
+                while (end + 16 <= W) {
+                    const int ends = cv::v_signmask((cv::v_load(links + row + end) & right16) == zero8);
+                    if (ends != 0) {
+                        end += std::countr_zero(static_cast<unsigned>(ends));
+                        break;
+                    }
+                    end += 16;
+                }
+#endif
+                while (end < W && (links[row + end] & kRight)) ++end;
+                ++end;  // the last pixel of the run
+            }
             if (r != 0) {
                 // Summed in 4 lanes (a single float sum would wait on itself every pixel).
                 float count = 0, sum = 0;
@@ -267,18 +286,15 @@ void Diffusion::setup(Level& l) {
             l.data[p] = estimated && has ? data_scale * known[p] : 0.0f;
             l.value[p] = fixed ? known[p] : row_start_[x];
         }
-    }
-    // The pivots of the line recurrences (they depend on the matrix only): G = 1 / (b - a c' G_prev),
-    // with b the diagonal, a the coupling to the previous pixel of the line and c' the previous pixel's
-    // coupling to this one; a line restarts at every block border (the coupling across it is a fringe
-    // term of B). Columns first, a row at a time, 4 pixels at once; the diagonal goes to g_row for the
-    // rows, which follow.
-    for (int y = 0; y < H; ++y) {
-        const int row = l.at(0, y);
+        // The pivots of the line recurrences (they depend on the matrix only): G = 1 / (b - a c' G_prev),
+        // with b the diagonal, a the coupling to the previous pixel of the line and c' the previous pixel's
+        // coupling to this one; a line restarts at every block border (the coupling across it is a fringe
+        // term of B). Columns here, each row right after its matrix row (still in the cache), 4 pixels at
+        // once; the diagonal goes to g_row for the rows, which follow.
         const bool line_start = y % T == 0;
         int i = 0;
 #if CV_SIMD128
-        const cv::v_float32x4 one = cv::v_setall_f32(1.0f), zero = cv::v_setzero_f32();
+        const cv::v_float32x4 one = cv::v_setall_f32(1.0f);
         const cv::v_float32x4 kw = cv::v_setall_f32(known_weight);
         for (; i + 4 <= W; i += 4) {
             const int p = row + i;
