@@ -75,6 +75,7 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
     if (cfg.block_px < 4 || cfg.block_px > kMaxBlock) throw std::invalid_argument("diffusion.block_px must be 4..256");
     if (!(cfg.abs_err_tol_px > 0)) throw std::invalid_argument("diffusion.abs_err_tol_px must be > 0");
     if (!(cfg.visit_change_factor > 0)) throw std::invalid_argument("diffusion.visit_change_factor must be > 0");
+    if (!(cfg.coarse_tolerance_factor >= 1)) throw std::invalid_argument("diffusion.coarse_tolerance_factor must be >= 1");
     if (cfg.filtering && !(cfg.data_weight > 0)) throw std::invalid_argument("diffusion.data_weight must be > 0");
     if (size.width < 1 || size.height < 1) throw std::invalid_argument("diffusion: empty image size");
     const int T = cfg.block_px;

@@ -5,10 +5,11 @@
 #include <Eigen/Sparse>
 #include <gtest/gtest.h>
 
-#include <cstdio>
-
 #include <algorithm>
+#include <cstdio>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 using roomsense::algo::Arena;
@@ -159,6 +160,52 @@ TEST_P(DiffusionBlocks, EqualsADirectSparseSolveOfTheSameSystem) {
 }
 
 INSTANTIATE_TEST_SUITE_P(BlockSizes, DiffusionBlocks, ::testing::Values(4, 8, 13, 16, 32, 64));  // 8, 16, 32, 64: the 4-rows-at-once path; 4, 13: the scalar one
+
+TEST(Diffusion, BadSettingsAndInputsAreRejectedByName) {
+    // Each bad value is refused at construction with the key it came from; a frame of the wrong size or
+    // type is refused by run(), not read out of bounds.
+    Arena arena(16u << 20, "test");
+    auto message = [&](DiffusionConfig cfg, cv::Size size) {
+        try {
+            Diffusion d(cfg, size, arena);
+        } catch (const std::invalid_argument& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    const cv::Size size(64, 48);
+    DiffusionConfig c;
+    c.levels = 0;
+    EXPECT_NE(message(c, size).find("diffusion.levels"), std::string::npos);
+    c = {};
+    c.max_iterations = 0;
+    EXPECT_NE(message(c, size).find("diffusion.max_iterations"), std::string::npos);
+    c = {};
+    c.block_px = 3;
+    EXPECT_NE(message(c, size).find("diffusion.block_px"), std::string::npos);
+    c = {};
+    c.abs_err_tol_px = 0;
+    EXPECT_NE(message(c, size).find("diffusion.abs_err_tol_px"), std::string::npos);
+    c = {};
+    c.visit_change_factor = 0;
+    EXPECT_NE(message(c, size).find("diffusion.visit_change_factor"), std::string::npos);
+    c = {};
+    c.coarse_tolerance_factor = 0.5;
+    EXPECT_NE(message(c, size).find("diffusion.coarse_tolerance_factor"), std::string::npos);
+    c = {};
+    c.filtering = true;
+    c.data_weight = 0;
+    EXPECT_NE(message(c, size).find("diffusion.data_weight"), std::string::npos);
+    EXPECT_NE(message(DiffusionConfig{}, cv::Size(0, 10)).find("empty image size"), std::string::npos);
+    EXPECT_TRUE(message(DiffusionConfig{}, size).empty());
+
+    Diffusion diffusion(DiffusionConfig{}, size, arena);
+    cv::Mat sparse(size, CV_32FC1, cv::Scalar(0)), regions(size, CV_16UC1, cv::Scalar(1)), dense(size, CV_32FC1);
+    cv::Mat small(cv::Size(32, 24), CV_32FC1, cv::Scalar(0)), wrong_type(size, CV_8UC1, cv::Scalar(1));
+    EXPECT_THROW(diffusion.run(small, regions, dense), std::invalid_argument);
+    EXPECT_THROW(diffusion.run(sparse, wrong_type, dense), std::invalid_argument);
+    EXPECT_NO_THROW(diffusion.run(sparse, regions, dense));
+}
 
 TEST(Diffusion, MemoryIsFixedPerPixelAndTheWorkingSetByTheBlock) {
     // Everything image-sized is an image of the level (inputs, values, the matrix); the scratch of a

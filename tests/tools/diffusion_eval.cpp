@@ -159,7 +159,7 @@ void pipeline(const app::Config& cfg, const fs::path& dir, int& wins) {
     tight.abs_err_tol_px = 1e-5;
     tight.max_iterations = 100000;
     tight.visit_change_factor = 1;
-    algo::Arena arena(std::size_t{1} << 30, "tight solve");
+    algo::Arena arena(std::size_t{64} << 20, "tight solve");  // 53 bytes per pixel: a Middlebury pair takes 9 MiB
     algo::Diffusion solver(tight, r.disparity_dense.size(), arena);
     cv::Mat sparse, exact(r.disparity_dense.size(), CV_32FC1);
     r.disparity_filtered.convertTo(sparse, CV_32F, 1.0 / 16.0);
