@@ -7,81 +7,266 @@
 namespace roomsense::algo {
 namespace {
 
-cv::Size cells_of(cv::Size size) {
-    return cv::Size((size.width + Segmenter::kCell - 1) / Segmenter::kCell, (size.height + Segmenter::kCell - 1) / Segmenter::kCell);
-}
-
-int min_cells(const SegmenterConfig& cfg, cv::Size size) {
-    return std::max(1, static_cast<int>(std::lround(cfg.min_region_fraction * size.area() / (Segmenter::kCell * Segmenter::kCell))));
+// A weight as its bin (the last bin holds everything above).
+inline std::uint16_t bin_of(float weight) {
+    return static_cast<std::uint16_t>(std::min(static_cast<float>(Segmenter::kBins - 1), weight * (1.0f / Segmenter::kBinWidth)));
 }
 
 }  // namespace
 
 Segmenter::Segmenter(const SegmenterConfig& cfg, cv::Size size, Arena& arena)
-    : cfg_(cfg), size_(size), cells_(cells_of(size)), labeller_(cells_of(size), cfg.max_regions, min_cells(cfg, size), arena),
-      filler_(size) {
-    if (!(cfg.edge_threshold > 0)) throw std::invalid_argument("segment.edge_threshold must be > 0");
-    half_ = arena.mat(cv::Size((size.width + 1) / 2, (size.height + 1) / 2), CV_32FC1, "segmentation");
-    edges_ = arena.mat(size, CV_8UC1, "segmentation");
-    cell_border_ = arena.packed_mat(cells_, CV_8UC1, "segmentation");
-    cell_gray_ = arena.mat(cells_, CV_8UC1, "segmentation");
-    cell_regions_ = arena.mat(cells_, CV_16UC1, "segmentation");
+    : cfg_(cfg), size_(size), grid_((size.width + 1) / 2, (size.height + 1) / 2) {
+    if (!(cfg.merge_scale >= 0)) throw std::invalid_argument("segment.merge_scale must be >= 0");
+    if (!(cfg.fine_merge_scale >= 0)) throw std::invalid_argument("segment.fine_merge_scale must be >= 0");
+    if (cfg.max_regions < 1 || cfg.max_regions > 65535) throw std::invalid_argument("segment.max_regions must be 1..65535");
+    if (!(cfg.chroma_weight >= 0)) throw std::invalid_argument("segment.chroma_weight must be >= 0");
+    if (!(cfg.min_width_px >= 0)) throw std::invalid_argument("segment.min_width_px must be >= 0");
+    if (!(cfg.min_region_fraction >= 0 && cfg.min_region_fraction <= 1))
+        throw std::invalid_argument("segment.min_region_fraction must be 0..1");
+    if (size.width < 4 || size.height < 4) throw std::invalid_argument("segmenter: the image must be at least 4x4");
+    const auto n = static_cast<std::size_t>(grid_.area());
+    bin_ = arena.array<std::uint16_t>(2 * n, "segmentation");
+    order_ = arena.array<std::int32_t>(2 * n, "segmentation");
+    node_ = arena.array<Node>(n, "segmentation");
+    label_ = arena.array<std::int32_t>(n, "segmentation");
+    perimeter_ = arena.array<std::int32_t>(n, "segmentation");
+    absorb_ = arena.array<std::uint8_t>(n, "segmentation");
+    cell_r_ = arena.array<float>(n, "segmentation");
+    start_node_ = arena.array<Node>(n, "segmentation");
+    cell_g_ = arena.array<float>(n, "segmentation");
 }
 
-RegionLabelStats Segmenter::run(const cv::Mat& magnitude, const cv::Mat& gray, cv::Mat& regions) {
-    if (magnitude.size() != size_ || magnitude.type() != CV_32FC1 || gray.size() != size_ || gray.type() != CV_8UC1 ||
-        regions.size() != size_ || regions.type() != CV_16UC1)
-        throw std::invalid_argument("segmenter: expected CV_32FC1 magnitude, CV_8UC1 grey, CV_16UC1 regions of the configured size");
-    const int W = size_.width, H = size_.height;
-    for (int Y = 0; Y < half_.rows; ++Y) {
-        const float* a = magnitude.ptr<float>(std::min(2 * Y, H - 1));
-        const float* b = magnitude.ptr<float>(std::min(2 * Y + 1, H - 1));
-        float* o = half_.ptr<float>(Y);
-        for (int X = 0; X < half_.cols; ++X) {
-            const int x0 = std::min(2 * X, W - 1), x1 = std::min(2 * X + 1, W - 1);
-            o[X] = 0.25f * (a[x0] + a[x1] + b[x0] + b[x1]);
-        }
+std::int32_t Segmenter::find(std::int32_t p) {
+    while (node_[p].parent != p) {
+        node_[p].parent = node_[node_[p].parent].parent;  // path halving
+        p = node_[p].parent;
     }
-    const float t0 = static_cast<float>(cfg_.edge_threshold), t1 = t0 / 2;
-    std::fill(cell_border_.ptr<std::uint8_t>(0), cell_border_.ptr<std::uint8_t>(0) + cells_.area(), std::uint8_t{0});
-    for (int y = 0; y < H; ++y) {
-        const float* m = magnitude.ptr<float>(y);
-        const float* h = half_.ptr<float>(y / 2);
-        auto* e = edges_.ptr<std::uint8_t>(y);
-        auto* cb = cell_border_.ptr<std::uint8_t>(y / kCell);
-        for (int x = 0; x < W; ++x) {
-            e[x] = (m[x] >= t0 && h[x / 2] >= t1) ? 1 : 0;
-            cb[x / kCell] |= e[x];
-        }
-    }
-    // 4x4 mean grey of the cells (for the coarse fill).
-    for (int Y = 0; Y < cells_.height; ++Y) {
-        auto* cg = cell_gray_.ptr<std::uint8_t>(Y);
-        for (int X = 0; X < cells_.width; ++X) {
-            int sum = 0, n = 0;
-            for (int y = Y * kCell; y < std::min(H, (Y + 1) * kCell); ++y) {
-                const auto* g = gray.ptr<std::uint8_t>(y);
-                for (int x = X * kCell; x < std::min(W, (X + 1) * kCell); ++x) sum += g[x], ++n;
+    return p;
+}
+
+std::int32_t Segmenter::unite(std::int32_t a, std::int32_t b, float weight) {
+    if (node_[a].area < node_[b].area) std::swap(a, b);
+    node_[b].parent = a;
+    node_[a].area += node_[b].area;
+    --roots_;
+    node_[a].inside = std::max({node_[a].inside, node_[b].inside, weight});
+    return a;
+}
+
+int Segmenter::merge_small(int min_px) {
+    // Which regions join a neighbour: those below min_px cells, and the thin ones (narrower than
+    // min_width_px: a boundary's antialiased ramp leaves strips of its own between the two sides). A
+    // region's width is that of the rectangle of its area and perimeter (its boundaries to other
+    // regions): the smaller root of w^2 - (P / 2) w + A = 0. Thinness is judged again after each round
+    // (strips that joined each other may be a region now), for a few rounds.
+    const double min_width_cells = cfg_.min_width_px / 2.0;
+    constexpr int kRounds = 2;
+    for (int p = 0; p < grid_.area(); ++p) node_[p].parent = find(p);  // flat: each find below is a step or two
+    for (int round = 0; round < kRounds; ++round) {
+        // Perimeters in raster order over the flat union-find (each cell's parent its root).
+        if (round > 0)
+            for (int p = 0; p < grid_.area(); ++p) node_[p].parent = find(p);
+        std::fill(perimeter_, perimeter_ + grid_.area(), 0);
+        const int W = grid_.width, H = grid_.height;
+        for (int Y = 0; Y < H; ++Y) {
+            const Node* row = node_ + Y * W;
+            const Node* below = Y + 1 < H ? row + W : row;
+            for (int X = 0; X < W; ++X) {
+                const std::int32_t a = row[X].parent, right = row[std::min(X + 1, W - 1)].parent, down = below[X].parent;
+                const int across = a != right, under = a != down;
+                perimeter_[a] += across + under, perimeter_[right] += across, perimeter_[down] += under;
             }
-            cg[X] = static_cast<std::uint8_t>(sum / std::max(n, 1));
+        }
+        bool any = false;
+        for (int p = 0; p < grid_.area(); ++p) {
+            if (node_[p].parent != p) continue;
+            const double half_perimeter = 0.5 * perimeter_[p], area = node_[p].area;
+            const double width = 0.5 * (half_perimeter - std::sqrt(std::max(0.0, half_perimeter * half_perimeter - 4.0 * area)));
+            absorb_[p] = node_[p].area < min_px || (perimeter_[p] > 0 && width < min_width_cells);
+            any |= absorb_[p] != 0;
+        }
+        if (!any) break;
+        // Weakest boundary first: such a region joins the neighbour it is least separated from. A
+        // union is absorbed further only while it is below min_px; only a union of two absorbed ones
+        // can be thin again, and only then is there another round.
+        bool again = false;
+        for (int k = 0; k < boundaries_; ++k) {
+            const int e = sorted_[k], p = e >> 1, q = (e & 1) ? p + grid_.width : p + 1;
+            // A quick look first: the parents were flat at the start of the pass, and a cell whose parent
+            // is not absorbed has no absorbed root (a root's flag after a union is its size's alone,
+            // and a region not absorbed at the start is not small), so most boundaries need no find.
+            if (!absorb_[node_[p].parent] && !absorb_[node_[q].parent]) continue;
+            const std::int32_t a = find(p), b = find(q);
+            if (a == b || !(absorb_[a] || absorb_[b])) continue;
+            again |= absorb_[a] && absorb_[b];
+            // The boundary it joins across is not a contrast inside the union (FH's internal
+            // difference stays the two sides' own): a later merging at a larger scale judges it as before.
+            const std::int32_t root = unite(a, b, 0.0f);
+            absorb_[root] = node_[root].area < min_px;
+        }
+        if (!again) break;
+    }
+    return roots_;
+}
+
+void Segmenter::merge_regions(double merge_scale, int min_px) {
+    const float k = static_cast<float>(merge_scale / 4);  // per cell: merge_scale is per pixel
+    const int W = grid_.width;
+    for (int i = 0; i < boundaries_; ++i) {
+        const int e = sorted_[i], p = e >> 1, q = (e & 1) ? p + W : p + 1;
+        const std::int32_t a = find(p), b = find(q);
+        if (a == b) continue;
+        const float w = static_cast<float>(bin_[e]) * kBinWidth;
+        if (w <= std::min(node_[a].inside + k / static_cast<float>(node_[a].area), node_[b].inside + k / static_cast<float>(node_[b].area))) unite(a, b, w);
+    }
+    int at_least = min_px;
+    for (int count = merge_small(at_least); count > cfg_.max_regions; count = merge_small(at_least)) at_least *= 2;
+}
+
+int Segmenter::write_labels(cv::Mat& regions) {
+    // Labels 1.. in raster order of the regions' first cells; each pixel takes its cell's.
+    const int W = grid_.width, H = grid_.height;
+    int next = 0;
+    std::fill(label_, label_ + grid_.area(), 0);
+    for (int c = 0; c < W * H; ++c) {
+        const std::int32_t r = find(c);
+        node_[c].parent = r;
+        if (label_[r] == 0) label_[r] = ++next;
+    }
+    for (int y = 0; y < size_.height; ++y) {
+        auto* out = regions.ptr<std::uint16_t>(y);
+        if (y % 2 == 1) {  // the same cells as the row above
+            std::copy_n(regions.ptr<std::uint16_t>(y - 1), size_.width, out);
+            continue;
+        }
+        const Node* cells = node_ + (y / 2) * W;
+        int x = 0;
+        for (int X = 0; X < W; ++X, x += 2) {
+            const auto label = static_cast<std::uint16_t>(label_[cells[X].parent]);
+            out[x] = label;
+            if (x + 1 < size_.width) out[x + 1] = label;
         }
     }
-    RegionLabelStats stats = labeller_.run(cell_border_.ptr<std::uint8_t>(0), cell_gray_, cell_regions_);
-    // Back to full scale: cells that are regions give their label; border cells fill from their
-    // neighbours by grey level, pixel by pixel.
-    for (int y = 0; y < H; ++y) {
-        const auto* cb = cell_border_.ptr<std::uint8_t>(y / kCell);
-        const auto* cr = cell_regions_.ptr<std::uint16_t>(y / kCell);
-        auto* out = regions.ptr<std::uint16_t>(y);
-        for (int x = 0; x < W; ++x) out[x] = cb[x / kCell] ? 0 : cr[x / kCell];
+    return next;
+}
+
+RegionLabelStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradient_y, const cv::Mat& chroma_r, const cv::Mat& chroma_g,
+                               cv::Mat& regions, cv::Mat* fine_regions) {
+    for (const cv::Mat* m : {&gradient_x, &gradient_y, &chroma_r, &chroma_g})
+        if (m->size() != size_ || m->type() != CV_32FC1)
+            throw std::invalid_argument("segmenter: expected CV_32FC1 gradients and chromaticities of the configured size");
+    if (regions.size() != size_ || regions.type() != CV_16UC1 ||
+        (fine_regions != nullptr && (fine_regions->size() != size_ || fine_regions->type() != CV_16UC1)))
+        throw std::invalid_argument("segmenter: expected CV_16UC1 regions of the configured size");
+    const int width = size_.width, height = size_.height;
+    const int W = grid_.width, H = grid_.height, N = W * H;
+    // The graph's nodes are 2x2 cells (half scale). Boundary weights, binned: boundary 2c to the right
+    // of cell c, 2c + 1 below it. A weight is the largest of the full-scale steps across the boundary
+    // (one per pixel line through it) and the step between the two cells' mean log intensities (half
+    // scale: a soft boundary spread over two pixels counts in full, and a one-pixel gap in a contour
+    // is bridged by the line beside it).
+    auto row_of = [&](const cv::Mat& m, int y) { return m.ptr<float>(std::min(y, height - 1)); };
+    for (int Y = 0; Y < H; ++Y) {
+        const float* r0 = row_of(chroma_r, 2 * Y);
+        const float* r1 = row_of(chroma_r, 2 * Y + 1);
+        const float* q0 = row_of(chroma_g, 2 * Y);
+        const float* q1 = row_of(chroma_g, 2 * Y + 1);
+        for (int X = 0; X < W; ++X) {
+            const int x0 = 2 * X, x1 = std::min(2 * X + 1, width - 1);
+            cell_r_[Y * W + X] = 0.25f * (r0[x0] + r0[x1] + r1[x0] + r1[x1]);
+            cell_g_[Y * W + X] = 0.25f * (q0[x0] + q0[x1] + q1[x0] + q1[x1]);
+        }
     }
-    // A small component the coarse labeller absorbed is labelled in cell_regions_ but its cells are
-    // not border cells: they came through above. Only the border cells' pixels remain.
-    stats.unlabelled = filler_.run(gray, regions);
-    stats.border_pixels = 0;
+    const float chroma_weight = static_cast<float>(cfg_.chroma_weight);
+    auto chroma_step = [&](int a, int b) { return chroma_weight * (std::abs(cell_r_[a] - cell_r_[b]) + std::abs(cell_g_[a] - cell_g_[b])); };
+    for (int Y = 0; Y < H; ++Y) {
+        const float* g0 = row_of(gradient_x, 2 * Y);
+        const float* g1 = row_of(gradient_x, 2 * Y + 1);
+        std::uint16_t* right = bin_ + 2 * Y * W;
+        for (int X = 0; X + 1 < W; ++X) {
+            const int xa = 2 * X, xb = std::min(2 * X + 1, width - 1), xc = std::min(2 * X + 2, width - 1);
+            const float cells = 0.25f * (g0[xa] + 2.0f * g0[xb] + g0[xc] + g1[xa] + 2.0f * g1[xb] + g1[xc]);
+            right[2 * X] = bin_of(std::max({std::abs(g0[xb]), std::abs(g1[xb]), std::abs(cells)}) + chroma_step(Y * W + X, Y * W + X + 1));
+        }
+        right[2 * (W - 1)] = kBins;  // past the last column
+    }
+    for (int Y = 0; Y < H; ++Y) {
+        std::uint16_t* down = bin_ + 2 * Y * W + 1;
+        if (Y + 1 == H) {
+            for (int X = 0; X < W; ++X) down[2 * X] = kBins;  // past the last row
+            break;
+        }
+        const float* ga = row_of(gradient_y, 2 * Y);
+        const float* gb = row_of(gradient_y, 2 * Y + 1);
+        const float* gc = row_of(gradient_y, 2 * Y + 2);
+        for (int X = 0; X < W; ++X) {
+            const int x0 = 2 * X, x1 = std::min(2 * X + 1, width - 1);
+            const float cells = 0.25f * (ga[x0] + 2.0f * gb[x0] + gc[x0] + ga[x1] + 2.0f * gb[x1] + gc[x1]);
+            down[2 * X] = bin_of(std::max({std::abs(gb[x0]), std::abs(gb[x1]), std::abs(cells)}) + chroma_step(Y * W + X, (Y + 1) * W + X));
+        }
+    }
+    // Boundaries of weight 0 (bin 0: no reflectance step) join their pixels whatever the sizes: first,
+    // as runs along the rows (each pixel's parent the run's first pixel), the runs joined to the runs
+    // below them once per stretch of zero boundaries. The others sorted by weight (counting sort, stable).
+    // (Branch-free where the pattern is the image's: those branches would not be predicted.)
+    std::fill(bin_count_, bin_count_ + kBins + 1, 0);
+    for (int p = 0; p < N; ++p) node_[p].area = 0, node_[p].inside = 0.0f;
+    roots_ = 0;
     for (int y = 0; y < H; ++y) {
-        const auto* e = edges_.ptr<std::uint8_t>(y);
-        for (int x = 0; x < W; ++x) stats.border_pixels += e[x];
+        int head = y * W;
+        for (int p = y * W; p < (y + 1) * W; ++p) {
+            const bool joined = p > y * W && bin_[2 * (p - 1)] == 0;
+            head = joined ? head : p;
+            roots_ += !joined;
+            node_[p].parent = head;
+            ++node_[head].area;
+            ++bin_count_[bin_[2 * p]];
+            ++bin_count_[bin_[2 * p + 1]];
+        }
+    }
+    for (int y = 0; y + 1 < H; ++y)
+        for (int p = y * W; p < (y + 1) * W; ++p) {
+            if (bin_[2 * p + 1] != 0) continue;
+            // Already joined through the pixel before when both runs go on from it.
+            if (p > y * W && bin_[2 * (p - 1) + 1] == 0 && bin_[2 * (p - 1)] == 0 && bin_[2 * (p - 1 + W)] == 0) continue;
+            const std::int32_t a = find(p), b = find(p + W);
+            if (a != b) unite(a, b, 0.0f);
+        }
+    // Every boundary gets a place (bin 0 and the past-the-edge ones too, so that the scatter needs
+    // no branch); the sorted ones are bins 1 .. kBins - 1, from first_sorted.
+    int start = 0;
+    for (int b = 0; b <= kBins; ++b) {
+        const int c = bin_count_[b];
+        bin_count_[b] = start;
+        start += c;
+    }
+    const int first_sorted = bin_count_[1];
+    boundaries_ = bin_count_[kBins] - first_sorted;
+    for (int e = 0; e < 2 * N; ++e) order_[bin_count_[bin_[e]]++] = e;
+    sorted_ = order_ + first_sorted;
+    // Felzenszwalb-Huttenlocher's criterion on the reflectance boundaries, the small and thin regions
+    // absorbed, the count bounded: for the fine map (fine_merge_scale) from the zero-weight unions,
+    // then again from those unions at merge_scale. (Not the coarse on top of the fine: the criterion's
+    // internal difference of a region is the strongest boundary it merged across while small, and
+    // judged against that, a second pass would merge everything.)
+    const int min_px = std::max(1, static_cast<int>(std::lround(cfg_.min_region_fraction * N)));
+    if (fine_regions != nullptr) {
+        std::copy_n(node_, N, start_node_);
+        const int start_roots = roots_;
+        merge_regions(cfg_.fine_merge_scale, min_px);
+        write_labels(*fine_regions);
+        std::copy_n(start_node_, N, node_);
+        roots_ = start_roots;
+    }
+    merge_regions(cfg_.merge_scale, min_px);
+    RegionLabelStats stats;
+    stats.regions = write_labels(regions);
+    for (int y = 0; y < height; ++y) {
+        const auto* row = regions.ptr<std::uint16_t>(y);
+        const auto* below = regions.ptr<std::uint16_t>(std::min(y + 1, height - 1));
+        int border = 0;
+        for (int x = 0; x + 1 < width; ++x) border += (row[x] != row[x + 1]) | (row[x] != below[x]);
+        stats.border_pixels += border + (row[width - 1] != below[width - 1]);
     }
     return stats;
 }

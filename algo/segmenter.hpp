@@ -1,13 +1,20 @@
-// Segmenter: seed 000's "2D Reflectance Gradient based Segmentation", a low-complexity multi-scale
-// edge analysis on the (reflectance) gradient magnitude:
-//   1. full scale: a pixel is an edge when its gradient reaches `edge_threshold` and the 2x2 mean at
-//      half scale keeps at least half of it (isolated noise does not persist, real boundaries do);
-//   2. quarter scale: a 4x4 cell is a border cell when it holds an edge pixel. Gaps of a pixel or two
-//      in a contour close at this scale, so regions are closed; regions are the 4-connected components
-//      of the other cells (algo/region_labels.hpp: at most `max_regions`, each at least
-//      `min_region_fraction` of the image);
-//   3. full scale again: pixels of border cells join the neighbouring region of the nearest grey
-//      level, which puts the borders back on the pixel edges.
+// Segmenter: seed 000's "2D Reflectance Gradient based Segmentation". Closed regions from the
+// reflectance gradients by merging along the pixel grid, weakest boundary first:
+//   1. the graph's nodes are the 2x2 cells of the image (half scale); the weight of the boundary between
+//      two neighbouring cells is the reflectance step across it (shading gradients are 0, so shading
+//      never separates): the largest full-scale log-intensity step across it or the step between the
+//      cells' mean log intensities (multi-scale: a soft, antialiased boundary spread over two pixels
+//      counts in full, a one-pixel gap in a contour is bridged by the line beside it), plus the
+//      change of the cells' mean chromaticity (a change of colour at equal brightness is a boundary);
+//   2. the boundaries in increasing weight (a counting sort: linear time), two regions merge across a
+//      boundary no stronger than the strongest one inside either of them plus `merge_scale` / its size
+//      (the adaptive criterion of Felzenszwalb and Huttenlocher; a small region merges more easily);
+//   3. regions below `min_region_fraction` of the image, or narrower than `min_width_px`, join the
+//      neighbour across their weakest boundary, and while there are more than `max_regions` that size
+//      doubles (bounded region count);
+//   4. steps 2 and 3 run twice: at `fine_merge_scale` (the fine map, optional: the diffusion keeps to
+//      it, its regions keep the borders of objects), and at `merge_scale` (the map the texture step
+//      judges: walls in as few regions as their reflectance allows).
 #pragma once
 
 #include "algo/arena.hpp"
@@ -15,36 +22,63 @@
 
 #include <opencv2/core.hpp>
 
+#include <cstdint>
+
 namespace roomsense::algo {
 
 struct SegmenterConfig {
-    double edge_threshold = 0.12;         // |d log I / dx| + |d log I / dy| (0.12: a 12 % step)
+    double merge_scale = 100.0;           // log intensity x pixels
+    double fine_merge_scale = 20.0;       // the fine map's (the diffusion's region map)
     int max_regions = 256;
-    double min_region_fraction = 0.001;   // of the image's pixels
+    double min_region_fraction = 0.0005;  // of the image's pixels
+    double min_width_px = 6;              // narrower regions join a neighbour
+    double chroma_weight = 1.0;           // a boundary's chromaticity step |dr| + |dg| counts this much log intensity
 };
 
 class Segmenter {
 public:
-    static constexpr int kCell = 4;  // px, the coarse scale
+    static constexpr int kBins = 1024;             // weight bins of the counting sort
+    static constexpr float kBinWidth = 1.0f / 512;  // log intensity per bin (the last bin holds the rest)
 
     Segmenter(const SegmenterConfig& cfg, cv::Size size, Arena& arena);
 
-    // magnitude: CV_32FC1 gradient magnitude; gray: CV_8UC1. regions: CV_16UC1 (1.., 0 = none).
-    RegionLabelStats run(const cv::Mat& magnitude, const cv::Mat& gray, cv::Mat& regions);
-
-    // The full-scale edge map of the last run: CV_8UC1, 1 = edge pixel.
-    const cv::Mat& edges() const { return edges_; }
+    // gradient_x, gradient_y: CV_32FC1 forward differences of log intensity (0 = shading); chroma_r,
+    // chroma_g: CV_32FC1 chromaticity; as ReflectanceGradients gives them. regions: CV_16UC1 (1..; every
+    // pixel gets a region).
+    // fine_regions (optional, CV_16UC1): the map at fine_merge_scale, whose regions keep the borders
+    // of objects that the one at merge_scale lets go.
+    RegionLabelStats run(const cv::Mat& gradient_x, const cv::Mat& gradient_y, const cv::Mat& chroma_r, const cv::Mat& chroma_g,
+                         cv::Mat& regions, cv::Mat* fine_regions = nullptr);
 
 private:
+    std::int32_t find(std::int32_t p);
+    std::int32_t unite(std::int32_t a, std::int32_t b, float weight);
+    int merge_small(int min_px);
+    void merge_regions(double merge_scale, int min_px);
+    int write_labels(cv::Mat& regions);
+
     SegmenterConfig cfg_;
-    cv::Size size_, cells_;
-    cv::Mat half_;         // CV_32FC1 2x2 means
-    cv::Mat edges_;        // CV_8UC1, full scale
-    cv::Mat cell_border_;  // CV_8UC1 packed, quarter scale
-    cv::Mat cell_gray_;    // CV_8UC1, 4x4 means
-    cv::Mat cell_regions_; // CV_16UC1
-    RegionLabeller labeller_;
-    RegionFiller filler_;
+    cv::Size size_, grid_;  // the image; its 2x2 cells
+    std::uint16_t* bin_ = nullptr;    // per boundary (2 per pixel: right, down)
+    std::int32_t* order_ = nullptr;   // boundaries sorted by weight
+    const std::int32_t* sorted_ = nullptr;  // the part of order_ in bins 1 .. kBins - 1
+    // Union-find over the cells, the three fields of a cell together (the merging visits cells in the
+    // boundaries' weight order, all over the image: one cache line per cell instead of three).
+    struct Node {
+        std::int32_t parent;
+        std::int32_t area;  // at a root: its region's cells
+        float inside;       // at a root: the strongest boundary merged across (FH's internal difference)
+    };
+    Node* node_ = nullptr;
+    std::int32_t* label_ = nullptr;   // at a root: its label
+    std::int32_t* perimeter_ = nullptr;  // at a root: its boundaries to other regions
+    std::uint8_t* absorb_ = nullptr;     // at a root: to join a neighbour
+    Node* start_node_ = nullptr;      // the unions across zero-weight boundaries, kept for the second map
+    float* cell_r_ = nullptr;            // per cell: mean chromaticity r, g
+    float* cell_g_ = nullptr;
+    std::int32_t bin_count_[kBins + 1] = {};
+    int boundaries_ = 0;
+    int roots_ = 0;  // regions in the union-find
 };
 
 }  // namespace roomsense::algo

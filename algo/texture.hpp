@@ -31,7 +31,7 @@ struct TextureConfig {
     double min_span_fraction = 1.0 / 15.0;  // of the image (seed: Iw * Ih / 15)
     double min_mean_grey = 100.0;           // of 255 (seed: 100 / 255)
     int levels = 8;                          // grey levels of the co-occurrence matrix
-    bool normalise_exposure = false;         // judge grey levels as if the image median were 128
+    bool normalise_exposure = true;          // judge grey levels as if the image median were 128
 };
 
 struct RegionTexture {

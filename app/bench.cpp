@@ -112,7 +112,7 @@ struct SizeBench {
     std::unique_ptr<algo::ReflectanceGradients> reflectance;
     std::unique_ptr<algo::Segmenter> segmenter;
     std::unique_ptr<algo::WallTexture> texture;
-    cv::Mat seg_regions, wall_mask;
+    cv::Mat seg_regions, seg_fine_regions, wall_mask;
     int seg_max_label = 0;
     cv::Mat sparse, dense, mask, fgs_values, fgs_weights;
     Eigen::SparseMatrix<double> A;
@@ -230,16 +230,17 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             sb->segmenter = std::make_unique<algo::Segmenter>(segmenter_config(cfg), size, sb->arena);
             sb->texture = std::make_unique<algo::WallTexture>(texture_config(cfg), size, sb->arena);
             sb->seg_regions = sb->arena.mat(size, CV_16UC1, "bench");
+            sb->seg_fine_regions = sb->arena.mat(size, CV_16UC1, "bench");
             sb->wall_mask = sb->arena.mat(size, CV_8UC1, "bench");
             sb->reflectance->run(sb->in.left_bgr);
-            sb->seg_max_label = sb->segmenter->run(sb->reflectance->magnitude(), sb->reflectance->smoothed_gray(), sb->seg_regions).regions;
+            sb->seg_max_label = sb->segmenter->run(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(), sb->reflectance->chroma_r(), sb->reflectance->chroma_g(), sb->seg_regions, &sb->seg_fine_regions).regions;
             if (want("reflectance"))
                 add("reflectance", "ours", size, [sb](benchmark::State& st) {
                     for (auto _ : st) sb->reflectance->run(sb->in.left_bgr);
                 });
             if (want("segment"))
                 add("segment", "ours", size, [sb](benchmark::State& st) {
-                    for (auto _ : st) sb->segmenter->run(sb->reflectance->magnitude(), sb->reflectance->smoothed_gray(), sb->seg_regions);
+                    for (auto _ : st) sb->segmenter->run(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(), sb->reflectance->chroma_r(), sb->reflectance->chroma_g(), sb->seg_regions, &sb->seg_fine_regions);
                 });
             if (want("texture"))
                 add("texture", "ours", size, [sb](benchmark::State& st) {
@@ -249,7 +250,7 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                 add("colour", "ours", size, [sb](benchmark::State& st) {
                     for (auto _ : st) {
                         sb->reflectance->run(sb->in.left_bgr);
-                        const auto r = sb->segmenter->run(sb->reflectance->magnitude(), sb->reflectance->smoothed_gray(), sb->seg_regions);
+                        const auto r = sb->segmenter->run(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(), sb->reflectance->chroma_r(), sb->reflectance->chroma_g(), sb->seg_regions, &sb->seg_fine_regions);
                         sb->texture->run(sb->reflectance->smoothed_gray(), sb->seg_regions, r.regions, sb->wall_mask);
                     }
                 });

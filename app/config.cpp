@@ -189,16 +189,28 @@ const ConfigKey kSchema[] = {
     {"segment.enabled", KeyType::Boolean, "true", 0, 0, 0, "", "",
      "Run the colour-image stages (reflectance, segment, texture): the region map and the wall-like mask.",
      [](Config& c, const ConfigValue& v) { c.segment.enabled = v.flag; }},
-    {"segment.edge_threshold", KeyType::Real, "0.12", 0.001, 10, 0, "", "log intensity",
-     "A border needs |d log I/dx| + |d log I/dy| at least this at full scale, half of it at half scale and a "
-     "quarter at quarter scale (multi-scale edge analysis).",
-     [](Config& c, const ConfigValue& v) { c.segment.edge_threshold = v.number; }},
+    {"segment.merge_scale", KeyType::Real, "100", 0, 100000, 0, "", "log intensity x px",
+     "Two regions merge across a boundary whose reflectance step is at most the strongest one inside either plus "
+     "this over its size in pixels (larger: fewer, larger regions).",
+     [](Config& c, const ConfigValue& v) { c.segment.merge_scale = v.number; }},
+    {"segment.fine_merge_scale", KeyType::Real, "20", 0, 100000, 0, "", "log intensity x px",
+     "The same for the fine map, which the diffusion keeps to: smaller, so that its regions keep the borders of "
+     "objects that the map at merge_scale (the texture step's) lets go.",
+     [](Config& c, const ConfigValue& v) { c.segment.fine_merge_scale = v.number; }},
     {"segment.max_regions", KeyType::Integer, "256", 1, 65535, 0, "", "",
-     "Most regions in the region map (the largest are kept).",
+     "Most regions in the region map (while there are more, the smallest join their neighbours).",
      [](Config& c, const ConfigValue& v) { c.segment.max_regions = static_cast<int>(v.number); }},
     {"segment.min_region_fraction", KeyType::Real, "0.0005", 0, 1, 0, "", "",
-     "Smallest region, as a share of the image; smaller components join their neighbours.",
+     "Smallest region, as a share of the image; smaller ones join the neighbour across their weakest boundary.",
      [](Config& c, const ConfigValue& v) { c.segment.min_region_fraction = v.number; }},
+    {"segment.min_width_px", KeyType::Real, "6", 0, 1000, 0, "", "px",
+     "Regions narrower than this (from their area and perimeter) join the neighbour across their weakest boundary: the "
+     "strips an antialiased or blurred boundary leaves between its two sides.",
+     [](Config& c, const ConfigValue& v) { c.segment.min_width_px = v.number; }},
+    {"segment.chroma_weight", KeyType::Real, "1", 0, 100, 0, "", "log intensity",
+     "A boundary's change of mean chromaticity |dr| + |dg| (r, g = R, G over R + G + B) counts this much "
+     "log-intensity step: a change of colour at equal brightness is a boundary too.",
+     [](Config& c, const ConfigValue& v) { c.segment.chroma_weight = v.number; }},
     {"texture.soft.homogeneity_min", KeyType::Real, "0.99", 0, 1, 0, "", "",
      "Soft threshold: a region's co-occurrence homogeneity (H) above this (seed 000).",
      [](Config& c, const ConfigValue& v) { c.texture.soft[0] = v.number; }},
@@ -268,9 +280,9 @@ const ConfigKey kSchema[] = {
     {"texture.min_mean_grey", KeyType::Real, "100", 0, 255, 0, "", "grey levels",
      "A wall-like region's mean grey level is above this (seed 000: 100 / 255).",
      [](Config& c, const ConfigValue& v) { c.texture.min_mean_grey = v.number; }},
-    {"texture.normalise_exposure", KeyType::Boolean, "false", 0, 0, 0, "", "",
-     "Judge the grey-level test as if the image's median grey were 128 (an auto-exposed camera); false = the "
-     "seed's absolute 100 / 255.",
+    {"texture.normalise_exposure", KeyType::Boolean, "true", 0, 0, 0, "", "",
+     "Judge the grey-level test as if the image's median grey were 128, as an auto-exposed camera (the seed's) "
+     "delivers it: a dimly lit room's walls are not all below 100; false = the absolute 100 / 255.",
      [](Config& c, const ConfigValue& v) { c.texture.normalise_exposure = v.flag; }},
     {"texture.levels", KeyType::Integer, "8", 2, 64, 0, "", "",
      "Grey levels of the co-occurrence matrix (8, as MATLAB's graycomatrix, which the seed's thresholds fit).",

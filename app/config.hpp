@@ -84,7 +84,10 @@ struct Config {
     } reflectance;
     struct Segment {
         bool enabled = true;
-        double edge_threshold = 0;
+        double merge_scale = 0;
+        double fine_merge_scale = 0;
+        double min_width_px = 0;
+        double chroma_weight = 0;
         int max_regions = 0;
         double min_region_fraction = 0;
     } segment;

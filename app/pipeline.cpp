@@ -96,6 +96,7 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
     result_.disparity_filtered = arena_.mat(frame_size, CV_16SC1, "filtered disparity");
     result_.depth_mm = arena_.mat(frame_size, CV_16UC1, "depth");
     result_.regions = arena_.mat(frame_size, CV_16UC1, "segmentation regions");
+    result_.fine_regions = arena_.mat(frame_size, CV_16UC1, "segmentation regions");
     result_.wall_mask = arena_.mat(frame_size, CV_8UC1, "wall mask");
     result_.diffusion_regions = arena_.mat(frame_size, CV_16UC1, "diffusion regions");
     result_.disparity_dense = arena_.mat(frame_size, CV_32FC1, "dense disparity");
@@ -150,7 +151,8 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
         }
         {
             StageTimer timer(telemetry, Stage::segment);
-            result.segment_stats = segmenter_.run(reflectance_.magnitude(), reflectance_.smoothed_gray(), result.regions);
+            result.segment_stats = segmenter_.run(reflectance_.gradient_x(), reflectance_.gradient_y(), reflectance_.chroma_r(),
+                                                  reflectance_.chroma_g(), result.regions, &result.fine_regions);
         }
         {
             StageTimer timer(telemetry, Stage::texture);
@@ -170,11 +172,11 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
     result.diffused = diffusion_enabled_;
     if (diffusion_enabled_) {
         // The diffusion's region map: the depth edges of the filtered disparity joined with the borders
-        // of the 2D segmentation (or, with segment.enabled false, with strong image edges);
+        // of the 2D segmentation's fine map (or, with segment.enabled false, with strong image edges);
         // algo/edge_regions.hpp. Its time counts to this stage.
         StageTimer timer(telemetry, Stage::diffuse);
         result.region_stats = regions_.run(result.rectified_left_gray, result.disparity_filtered, result.diffusion_regions,
-                                           segment_enabled_ ? &result.regions : nullptr);
+                                           segment_enabled_ ? &result.fine_regions : nullptr);
         for (int y = 0; y < sparse_px_.rows; ++y) {
             const auto* d = result.disparity_filtered.ptr<std::int16_t>(y);
             auto* s = sparse_px_.ptr<float>(y);

@@ -33,7 +33,8 @@ struct FrameResult {
     cv::Mat disparity_filtered;    // CV_16SC1, x16, 0 = removed (hysteresis filter output)
     cv::Mat depth_mm;              // CV_16UC1, Z of the filtered disparity, 0 = none
     bool segmented = false;        // the colour-image stages ran (segment.enabled)
-    cv::Mat regions;               // CV_16UC1, the 2D segmentation's region ids (1.., 0 = none)
+    cv::Mat regions;               // CV_16UC1, the 2D segmentation's region ids (1.., 0 = none), the texture step's
+    cv::Mat fine_regions;          // CV_16UC1, its fine map (segment.fine_merge_scale), the diffusion's
     cv::Mat wall_mask;             // CV_8UC1, 255 = wall-like (wall, floor or ceiling)
     algo::ReflectanceStats reflectance_stats;
     algo::RegionLabelStats segment_stats;

@@ -67,7 +67,10 @@ algo::ReflectanceConfig reflectance_config(const Config& cfg) {
 
 algo::SegmenterConfig segmenter_config(const Config& cfg) {
     algo::SegmenterConfig s;
-    s.edge_threshold = cfg.segment.edge_threshold;
+    s.merge_scale = cfg.segment.merge_scale;
+    s.fine_merge_scale = cfg.segment.fine_merge_scale;
+    s.min_width_px = cfg.segment.min_width_px;
+    s.chroma_weight = cfg.segment.chroma_weight;
     s.max_regions = cfg.segment.max_regions;
     s.min_region_fraction = cfg.segment.min_region_fraction;
     return s;

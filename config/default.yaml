@@ -180,15 +180,24 @@ segment:
   # Run the colour-image stages (reflectance, segment, texture): the region map and the wall-like mask.
   # true or false; default: true
   enabled: true
-  # A border needs |d log I/dx| + |d log I/dy| at least this at full scale, half of it at half scale and a quarter at quarter scale (multi-scale edge analysis).
-  # unit: log intensity; a number in 0.001..10; default: 0.12
-  edge_threshold: 0.12
-  # Most regions in the region map (the largest are kept).
+  # Two regions merge across a boundary whose reflectance step is at most the strongest one inside either plus this over its size in pixels (larger: fewer, larger regions).
+  # unit: log intensity x px; a number in 0..100000; default: 100
+  merge_scale: 100
+  # The same for the fine map, which the diffusion keeps to: smaller, so that its regions keep the borders of objects that the map at merge_scale (the texture step's) lets go.
+  # unit: log intensity x px; a number in 0..100000; default: 20
+  fine_merge_scale: 20
+  # Most regions in the region map (while there are more, the smallest join their neighbours).
   # an integer in 1..65535; default: 256
   max_regions: 256
-  # Smallest region, as a share of the image; smaller components join their neighbours.
+  # Smallest region, as a share of the image; smaller ones join the neighbour across their weakest boundary.
   # a number in 0..1; default: 0.0005
   min_region_fraction: 0.0005
+  # Regions narrower than this (from their area and perimeter) join the neighbour across their weakest boundary: the strips an antialiased or blurred boundary leaves between its two sides.
+  # unit: px; a number in 0..1000; default: 6
+  min_width_px: 6
+  # A boundary's change of mean chromaticity |dr| + |dg| (r, g = R, G over R + G + B) counts this much log-intensity step: a change of colour at equal brightness is a boundary too.
+  # unit: log intensity; a number in 0..100; default: 1
+  chroma_weight: 1
 
 texture:
   # Soft threshold: a region's co-occurrence homogeneity (H) above this (seed 000).
@@ -260,9 +269,9 @@ texture:
   # A wall-like region's mean grey level is above this (seed 000: 100 / 255).
   # unit: grey levels; a number in 0..255; default: 100
   min_mean_grey: 100
-  # Judge the grey-level test as if the image's median grey were 128 (an auto-exposed camera); false = the seed's absolute 100 / 255.
-  # true or false; default: false
-  normalise_exposure: false
+  # Judge the grey-level test as if the image's median grey were 128, as an auto-exposed camera (the seed's) delivers it: a dimly lit room's walls are not all below 100; false = the absolute 100 / 255.
+  # true or false; default: true
+  normalise_exposure: true
   # Grey levels of the co-occurrence matrix (8, as MATLAB's graycomatrix, which the seed's thresholds fit).
   # an integer in 2..64; default: 8
   levels: 8

@@ -72,28 +72,79 @@ TEST(Reflectance, GreyImagesKeepEveryGradientAndSaySo) {
     EXPECT_GT(cv::sum(r.magnitude())[0], 0.0);
 }
 
-TEST(Segmenter, ShadedWallsMakeTwoRegionsOnReflectanceGradientsOnly) {
+TEST(Segmenter, ShadowedWallsMakeTwoRegionsOnReflectanceGradientsOnly) {
+    // The two lit walls, a hard shadow (x 0.8, a step of 0.22 in log intensity at constant
+    // chromaticity) across the middle of the left one: shading, however sharp.
     const cv::Size size(160, 120);
-    const cv::Mat img = two_walls(size);
+    cv::Mat img = two_walls(size);
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 40; x < 80; ++x) {
+            auto& px = img.at<cv::Vec3b>(y, x);
+            for (int c = 0; c < 3; ++c) px[c] = cv::saturate_cast<std::uint8_t>(px[c] * 0.8);
+        }
     Arena arena(32u << 20, "test");
     ReflectanceConfig full_cfg;
     full_cfg.reflectance_only = false;
     ReflectanceGradients only(ReflectanceConfig{}, size, arena), full(full_cfg, size, arena);
-    SegmenterConfig sc;
-    sc.edge_threshold = 0.004;  // below the shading's 0.0055 per pixel: full gradients split the lit wall
-    Segmenter segmenter(sc, size, arena);
+    Segmenter segmenter(SegmenterConfig{}, size, arena);
     cv::Mat regions(size, CV_16UC1);
     only.run(img);
-    const auto a = segmenter.run(only.magnitude(), only.smoothed_gray(), regions);
+    const auto a = segmenter.run(only.gradient_x(), only.gradient_y(), only.chroma_r(), only.chroma_g(), regions);
     EXPECT_EQ(a.regions, 2);
-    EXPECT_EQ(a.unlabelled, 0);
     EXPECT_NE(regions.at<std::uint16_t>(60, 20), regions.at<std::uint16_t>(60, 140));
-    // The border lies on the colour edge, within one coarse cell (4 px; the sweep fill moves it).
-    EXPECT_EQ(regions.at<std::uint16_t>(60, 75), regions.at<std::uint16_t>(60, 20));
+    EXPECT_EQ(regions.at<std::uint16_t>(60, 20), regions.at<std::uint16_t>(60, 60)) << "across the shadow";
+    // The border on the colour edge (x = 80), within a cell and the filter's ramp.
+    EXPECT_EQ(regions.at<std::uint16_t>(60, 76), regions.at<std::uint16_t>(60, 20));
     EXPECT_EQ(regions.at<std::uint16_t>(60, 84), regions.at<std::uint16_t>(60, 140));
     full.run(img);
-    const auto b = segmenter.run(full.magnitude(), full.smoothed_gray(), regions);
-    EXPECT_NE(b.regions, 2) << "with shading gradients the same threshold cuts the walls up (or merges them)";
+    const auto b = segmenter.run(full.gradient_x(), full.gradient_y(), full.chroma_r(), full.chroma_g(), regions);
+    EXPECT_EQ(b.regions, 3) << "with every gradient the shadow's edge is a border too";
+    EXPECT_NE(regions.at<std::uint16_t>(60, 20), regions.at<std::uint16_t>(60, 60));
+}
+
+TEST(Segmenter, ColourStepsAtEqualBrightnessAreBordersAndTheRegionCountIsBounded) {
+    // A checkerboard of 8x8 px squares in 4 colours, 3 of them of equal brightness (B + G + R = 300):
+    // 300 squares.
+    const cv::Size size(160, 120);
+    cv::Mat img(size, CV_8UC3);
+    const cv::Vec3b colours[4] = {{40, 200, 60}, {200, 60, 40}, {60, 40, 200}, {200, 200, 40}};
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) img.at<cv::Vec3b>(y, x) = colours[(x / 8 + 2 * (y / 8)) % 4];
+    Arena arena(32u << 20, "test");
+    ReflectanceGradients gradients(ReflectanceConfig{}, size, arena);
+    gradients.run(img);
+    const cv::Mat &gx = gradients.gradient_x(), &gy = gradients.gradient_y(), &r = gradients.chroma_r(), &g = gradients.chroma_g();
+    cv::Mat regions(size, CV_16UC1);
+    SegmenterConfig free_cfg;
+    free_cfg.merge_scale = 1;
+    free_cfg.min_region_fraction = 0;
+    free_cfg.max_regions = 65535;
+    Segmenter free_segmenter(free_cfg, size, arena);
+    const int squares = free_segmenter.run(gx, gy, r, g, regions).regions;
+    EXPECT_GE(squares, 290);
+    EXPECT_LE(squares, 310);
+    SegmenterConfig brightness_only = free_cfg;
+    brightness_only.chroma_weight = 0;
+    EXPECT_LT(Segmenter(brightness_only, size, arena).run(gx, gy, r, g, regions).regions, 100)
+        << "without the chromaticity the equally bright squares run together";
+    SegmenterConfig bounded = free_cfg;
+    bounded.max_regions = 20;
+    Segmenter bounded_segmenter(bounded, size, arena);
+    const auto st = bounded_segmenter.run(gx, gy, r, g, regions);
+    EXPECT_LE(st.regions, 20);
+    EXPECT_GE(st.regions, 2);
+    double lowest = 0, highest = 0;
+    cv::minMaxLoc(regions, &lowest, &highest);
+    EXPECT_EQ(lowest, 1) << "every pixel has a region";
+    EXPECT_EQ(highest, st.regions);
+    SegmenterConfig bad = free_cfg;
+    bad.max_regions = 0;
+    EXPECT_THROW(Segmenter(bad, size, arena), std::invalid_argument);
+    bad = free_cfg;
+    bad.merge_scale = -1;
+    EXPECT_THROW(Segmenter(bad, size, arena), std::invalid_argument);
+    const cv::Mat transposed = gx.t();
+    EXPECT_THROW(free_segmenter.run(gx, transposed, r, g, regions), std::invalid_argument);
 }
 
 TEST(Texture, LargeBrightPlainRegionsAreWallLikeTexturedOrDarkOnesAreNot) {
@@ -124,7 +175,7 @@ TEST(Texture, LargeBrightPlainRegionsAreWallLikeTexturedOrDarkOnesAreNot) {
 }
 
 TEST(WallsTarget, MaskMislabelsFewerPixelsThanFelzenszwalbHuttenlocher) {
-    // Issue 6 on the dev rooms (ground truth wall | floor | ceiling): today ours mislabels 0.90 of what
+    // Issue 6 on the dev rooms (ground truth wall | floor | ceiling): today ours mislabels 0.79 of what
     // FH + the same texture step does (the target is 0.50); the bounds guard what there is.
     REQUIRE_SHARED_DATA();
     const auto cfg = roomsense::app::ConfigStore().typed();
@@ -147,7 +198,7 @@ TEST(WallsTarget, MaskMislabelsFewerPixelsThanFelzenszwalbHuttenlocher) {
             WallTexture t(roomsense::app::texture_config(cfg), bgr.size(), arena);
             cv::Mat regions(bgr.size(), CV_16UC1), mask(bgr.size(), CV_8UC1);
             r.run(bgr);
-            const auto st = s.run(r.magnitude(), r.smoothed_gray(), regions);
+            const auto st = s.run(r.gradient_x(), r.gradient_y(), r.chroma_r(), r.chroma_g(), regions);
             t.run(r.smoothed_gray(), regions, st.regions, mask);
             (only ? ours : full) += mislabelled(mask);
             if (!only) continue;
@@ -164,6 +215,6 @@ TEST(WallsTarget, MaskMislabelsFewerPixelsThanFelzenszwalbHuttenlocher) {
     }
     std::printf("[ measured ] dev mislabelled: ours %ld, full gradients %ld, FH + texture %ld (ours / FH %.2f)\n", ours, full, fh,
                 static_cast<double>(ours) / static_cast<double>(fh));
-    EXPECT_LT(ours, fh);
-    EXPECT_LE(ours, full);
+    EXPECT_LT(ours, 0.85 * static_cast<double>(fh));
+    EXPECT_LT(ours, 0.95 * static_cast<double>(full));
 }

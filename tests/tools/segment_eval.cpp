@@ -33,6 +33,7 @@ namespace {
 struct Masks {
     cv::Mat reflectance, full, fh, regions_reflectance, regions_fh, reflectance_image;
     int regions_r = 0, regions_full = 0, regions_f = 0;
+    cv::Mat regions_full_map;
 };
 
 static cv::Mat g_truth;
@@ -47,7 +48,7 @@ Masks run_all(const app::Config& cfg, const cv::Mat& bgr) {
         algo::WallTexture texture(app::texture_config(cfg), bgr.size(), arena);
         cv::Mat regions(bgr.size(), CV_16UC1), mask(bgr.size(), CV_8UC1);
         gradients.run(bgr);
-        const auto st = segmenter.run(gradients.magnitude(), gradients.smoothed_gray(), regions);
+        const auto st = segmenter.run(gradients.gradient_x(), gradients.gradient_y(), gradients.chroma_r(), gradients.chroma_g(), regions);
         const int nc = texture.run(gradients.smoothed_gray(), regions, st.regions, mask);
         if (std::getenv("RS_DEBUG"))
             for (int k = 0; k < nc; ++k) {
@@ -60,7 +61,7 @@ Masks run_all(const app::Config& cfg, const cv::Mat& bgr) {
             m.reflectance = mask, m.regions_reflectance = regions, m.regions_r = st.regions;
             app::reconstruct_reflectance(gradients.gradient_x(), gradients.gradient_y(), m.reflectance_image);
         }
-        else m.full = mask, m.regions_full = st.regions;
+        else m.full = mask, m.regions_full = st.regions, m.regions_full_map = regions;
     }
     // Felzenszwalb-Huttenlocher on the same bilateral-filtered image, then the same texture step.
     algo::ReflectanceGradients gradients(app::reflectance_config(cfg), bgr.size(), arena);
@@ -87,6 +88,22 @@ int mislabelled(const cv::Mat& mask, const cv::Mat& truth, const cv::Mat& evalua
     for (int y = 0; y < mask.rows; ++y)
         for (int x = 0; x < mask.cols; ++x)
             if (evaluated.at<std::uint8_t>(y, x)) n += (mask.at<std::uint8_t>(y, x) != 0) != (truth.at<std::uint8_t>(y, x) != 0);
+    return n;
+}
+
+// The fewest mislabelled pixels any labelling of whole regions could reach (each region labelled as
+// most of its pixels are): how well the regions themselves follow the truth, whatever the texture step.
+long best_possible(const cv::Mat& regions, const cv::Mat& truth, const cv::Mat& evaluated, double min_span = 0) {
+    std::vector<long> in(65536, 0), all(65536, 0);
+    for (int y = 0; y < regions.rows; ++y)
+        for (int x = 0; x < regions.cols; ++x) {
+            if (!evaluated.at<std::uint8_t>(y, x)) continue;
+            const auto r = regions.at<std::uint16_t>(y, x);
+            ++all[r];
+            in[r] += truth.at<std::uint8_t>(y, x) != 0;
+        }
+    long n = 0;
+    for (std::size_t r = 0; r < in.size(); ++r) n += static_cast<double>(all[r]) > min_span ? std::min(in[r], all[r] - in[r]) : in[r];
     return n;
 }
 
@@ -129,7 +146,7 @@ int main(int argc, char** argv) {
         std::printf("mislabelled pixels (wall-like mask XOR truth wall|floor|ceiling), regions in brackets\n");
         std::printf("%-8s %9s %22s %22s %22s %8s\n", "frame", "pixels", "ours reflectance-only", "ours full gradients",
                     "FH + texture", "ours/FH");
-        long total_r = 0, total_full = 0, total_fh = 0;
+        long total_r = 0, total_full = 0, total_fh = 0, best_r = 0, best_full = 0, best_fh = 0, span_r = 0, span_full = 0, span_fh = 0;
         std::vector<fs::path> scenes;
         if (fs::is_directory(data / "dev"))
             for (const auto& e : fs::directory_iterator(data / "dev")) if (e.is_directory()) scenes.push_back(e.path());
@@ -145,6 +162,10 @@ int main(int argc, char** argv) {
             const int a = mislabelled(m.reflectance, truth, evaluated), b = mislabelled(m.full, truth, evaluated),
                       c = mislabelled(m.fh, truth, evaluated);
             total_r += a, total_full += b, total_fh += c;
+            best_r += best_possible(m.regions_reflectance, truth, evaluated), best_full += best_possible(m.regions_full_map, truth, evaluated), best_fh += best_possible(m.regions_fh, truth, evaluated);
+            const double span = cfg.texture.min_span_fraction * static_cast<double>(bgr.total());
+            span_r += best_possible(m.regions_reflectance, truth, evaluated, span), span_full += best_possible(m.regions_full_map, truth, evaluated, span);
+            span_fh += best_possible(m.regions_fh, truth, evaluated, span);
             std::printf("%-8s %9zu %14d [%5d] %14d [%5d] %14d [%5d] %8.2f\n", dir.filename().string().c_str(), bgr.total(), a,
                         m.regions_r, b, m.regions_full, c, m.regions_f, static_cast<double>(a) / std::max(c, 1));
             write_look(out, dir.filename().string(), bgr, m);
@@ -154,6 +175,10 @@ int main(int argc, char** argv) {
                         "reflectance-only / full = %.2f\n",
                         total_r, total_full, total_fh, static_cast<double>(total_r) / static_cast<double>(std::max(total_fh, 1L)),
                         static_cast<double>(total_r) / static_cast<double>(std::max(total_full, 1L)));
+        if (!scenes.empty())
+            std::printf("dev total, the regions labelled by the truth (the best any texture step could do): ours %ld, full gradients %ld, FH %ld\n", best_r, best_full, best_fh);
+        if (!scenes.empty())
+            std::printf("dev total, the regions labelled by the truth, only those above the texture step's span: ours %ld, full gradients %ld, FH %ld\n", span_r, span_full, span_fh);
         const fs::path nyu = data / "rgbd" / "nyuv2_labeled_samples" / "vainf_train_idx0003";
         const cv::Mat nyu_bgr = cv::imread((nyu / "image.png").string(), cv::IMREAD_COLOR);
         const cv::Mat nyu_labels = cv::imread((nyu / "label40_ids_decoded.png").string(), cv::IMREAD_UNCHANGED);
