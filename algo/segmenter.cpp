@@ -31,8 +31,8 @@ Segmenter::Segmenter(const SegmenterConfig& cfg, cv::Size size, Arena& arena)
     label_ = arena.array<std::int32_t>(n, "segmentation");
     perimeter_ = arena.array<std::int32_t>(n, "segmentation");
     absorb_ = arena.array<std::uint8_t>(n, "segmentation");
-    cell_r_ = arena.array<float>(n, "segmentation");
     start_node_ = arena.array<Node>(n, "segmentation");
+    cell_r_ = arena.array<float>(n, "segmentation");
     cell_g_ = arena.array<float>(n, "segmentation");
 }
 
@@ -205,8 +205,8 @@ RegionLabelStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradie
             down[2 * X] = bin_of(std::max({std::abs(gb[x0]), std::abs(gb[x1]), std::abs(cells)}) + chroma_step(Y * W + X, (Y + 1) * W + X));
         }
     }
-    // Boundaries of weight 0 (bin 0: no reflectance step) join their pixels whatever the sizes: first,
-    // as runs along the rows (each pixel's parent the run's first pixel), the runs joined to the runs
+    // Boundaries of weight 0 (bin 0: no reflectance step) join their cells whatever the sizes: first,
+    // as runs along the rows (each cell's parent the run's first cell), the runs joined to the runs
     // below them once per stretch of zero boundaries. The others sorted by weight (counting sort, stable).
     // (Branch-free where the pattern is the image's: those branches would not be predicted.)
     std::fill(bin_count_, bin_count_ + kBins + 1, 0);
