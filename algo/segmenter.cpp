@@ -27,29 +27,33 @@ Segmenter::Segmenter(const SegmenterConfig& cfg, cv::Size size, Arena& arena)
     const auto n = static_cast<std::size_t>(grid_.area());
     bin_ = arena.array<std::uint16_t>(2 * n, "segmentation");
     order_ = arena.array<std::int32_t>(2 * n, "segmentation");
-    node_ = arena.array<Node>(n, "segmentation");
+    parent_ = arena.array<std::int32_t>(n, "segmentation");
+    area_ = arena.array<std::int32_t>(n, "segmentation");
+    inside_ = arena.array<float>(n, "segmentation");
     label_ = arena.array<std::int32_t>(n, "segmentation");
     perimeter_ = arena.array<std::int32_t>(n, "segmentation");
     absorb_ = arena.array<std::uint8_t>(n, "segmentation");
-    start_node_ = arena.array<Node>(n, "segmentation");
+    start_parent_ = arena.array<std::int32_t>(n, "segmentation");
+    start_area_ = arena.array<std::int32_t>(n, "segmentation");
+    threshold_ = arena.array<float>(n, "segmentation");
     cell_r_ = arena.array<float>(n, "segmentation");
     cell_g_ = arena.array<float>(n, "segmentation");
 }
 
 std::int32_t Segmenter::find(std::int32_t p) {
-    while (node_[p].parent != p) {
-        node_[p].parent = node_[node_[p].parent].parent;  // path halving
-        p = node_[p].parent;
+    while (parent_[p] != p) {
+        parent_[p] = parent_[parent_[p]];  // path halving
+        p = parent_[p];
     }
     return p;
 }
 
 std::int32_t Segmenter::unite(std::int32_t a, std::int32_t b, float weight) {
-    if (node_[a].area < node_[b].area) std::swap(a, b);
-    node_[b].parent = a;
-    node_[a].area += node_[b].area;
+    if (area_[a] < area_[b]) std::swap(a, b);
+    parent_[b] = a;
+    area_[a] += area_[b];
     --roots_;
-    node_[a].inside = std::max({node_[a].inside, node_[b].inside, weight});
+    inside_[a] = std::max({inside_[a], inside_[b], weight});
     return a;
 }
 
@@ -61,28 +65,28 @@ int Segmenter::merge_small(int min_px) {
     // (strips that joined each other may be a region now), for a few rounds.
     const double min_width_cells = cfg_.min_width_px / 2.0;
     constexpr int kRounds = 2;
-    for (int p = 0; p < grid_.area(); ++p) node_[p].parent = find(p);  // flat: each find below is a step or two
+    for (int p = 0; p < grid_.area(); ++p) parent_[p] = find(p);  // flat: each find below is a step or two
     for (int round = 0; round < kRounds; ++round) {
         // Perimeters in raster order over the flat union-find (each cell's parent its root).
         if (round > 0)
-            for (int p = 0; p < grid_.area(); ++p) node_[p].parent = find(p);
+            for (int p = 0; p < grid_.area(); ++p) parent_[p] = find(p);
         std::fill(perimeter_, perimeter_ + grid_.area(), 0);
         const int W = grid_.width, H = grid_.height;
         for (int Y = 0; Y < H; ++Y) {
-            const Node* row = node_ + Y * W;
-            const Node* below = Y + 1 < H ? row + W : row;
+            const std::int32_t* row = parent_ + Y * W;
+            const std::int32_t* below = Y + 1 < H ? row + W : row;
             for (int X = 0; X < W; ++X) {
-                const std::int32_t a = row[X].parent, right = row[std::min(X + 1, W - 1)].parent, down = below[X].parent;
+                const std::int32_t a = row[X], right = row[std::min(X + 1, W - 1)], down = below[X];
                 const int across = a != right, under = a != down;
                 perimeter_[a] += across + under, perimeter_[right] += across, perimeter_[down] += under;
             }
         }
         bool any = false;
         for (int p = 0; p < grid_.area(); ++p) {
-            if (node_[p].parent != p) continue;
-            const double half_perimeter = 0.5 * perimeter_[p], area = node_[p].area;
+            if (parent_[p] != p) continue;
+            const double half_perimeter = 0.5 * perimeter_[p], area = area_[p];
             const double width = 0.5 * (half_perimeter - std::sqrt(std::max(0.0, half_perimeter * half_perimeter - 4.0 * area)));
-            absorb_[p] = node_[p].area < min_px || (perimeter_[p] > 0 && width < min_width_cells);
+            absorb_[p] = area_[p] < min_px || (perimeter_[p] > 0 && width < min_width_cells);
             any |= absorb_[p] != 0;
         }
         if (!any) break;
@@ -92,17 +96,17 @@ int Segmenter::merge_small(int min_px) {
         bool again = false;
         for (int k = 0; k < boundaries_; ++k) {
             const int e = sorted_[k], p = e >> 1, q = (e & 1) ? p + grid_.width : p + 1;
-            // A quick look first: the parents were flat at the start of the pass, and a cell whose parent
+            // A quick look first: parent_ was flat at the start of the pass, and a cell whose parent
             // is not absorbed has no absorbed root (a root's flag after a union is its size's alone,
             // and a region not absorbed at the start is not small), so most boundaries need no find.
-            if (!absorb_[node_[p].parent] && !absorb_[node_[q].parent]) continue;
+            if (!absorb_[parent_[p]] && !absorb_[parent_[q]]) continue;
             const std::int32_t a = find(p), b = find(q);
             if (a == b || !(absorb_[a] || absorb_[b])) continue;
             again |= absorb_[a] && absorb_[b];
             // The boundary it joins across is not a contrast inside the union (FH's internal
             // difference stays the two sides' own): a later merging at a larger scale judges it as before.
             const std::int32_t root = unite(a, b, 0.0f);
-            absorb_[root] = node_[root].area < min_px;
+            absorb_[root] = area_[root] < min_px;
         }
         if (!again) break;
     }
@@ -112,12 +116,19 @@ int Segmenter::merge_small(int min_px) {
 void Segmenter::merge_regions(double merge_scale, int min_px) {
     const float k = static_cast<float>(merge_scale / 4);  // per cell: merge_scale is per pixel
     const int W = grid_.width;
+    // Each root's threshold inside + k / area, kept up to date at each union (a division per union
+    // instead of two per boundary).
+    for (int c = 0; c < grid_.area(); ++c)
+        if (parent_[c] == c) threshold_[c] = inside_[c] + k / static_cast<float>(area_[c]);
     for (int i = 0; i < boundaries_; ++i) {
         const int e = sorted_[i], p = e >> 1, q = (e & 1) ? p + W : p + 1;
         const std::int32_t a = find(p), b = find(q);
         if (a == b) continue;
         const float w = static_cast<float>(bin_[e]) * kBinWidth;
-        if (w <= std::min(node_[a].inside + k / static_cast<float>(node_[a].area), node_[b].inside + k / static_cast<float>(node_[b].area))) unite(a, b, w);
+        if (w <= std::min(threshold_[a], threshold_[b])) {
+            const std::int32_t root = unite(a, b, w);
+            threshold_[root] = inside_[root] + k / static_cast<float>(area_[root]);
+        }
     }
     int at_least = min_px;
     for (int count = merge_small(at_least); count > cfg_.max_regions; count = merge_small(at_least)) at_least *= 2;
@@ -130,7 +141,7 @@ int Segmenter::write_labels(cv::Mat& regions) {
     std::fill(label_, label_ + grid_.area(), 0);
     for (int c = 0; c < W * H; ++c) {
         const std::int32_t r = find(c);
-        node_[c].parent = r;
+        parent_[c] = r;
         if (label_[r] == 0) label_[r] = ++next;
     }
     for (int y = 0; y < size_.height; ++y) {
@@ -139,10 +150,10 @@ int Segmenter::write_labels(cv::Mat& regions) {
             std::copy_n(regions.ptr<std::uint16_t>(y - 1), size_.width, out);
             continue;
         }
-        const Node* cells = node_ + (y / 2) * W;
+        const std::int32_t* cells = parent_ + (y / 2) * W;
         int x = 0;
         for (int X = 0; X < W; ++X, x += 2) {
-            const auto label = static_cast<std::uint16_t>(label_[cells[X].parent]);
+            const auto label = static_cast<std::uint16_t>(label_[cells[X]]);
             out[x] = label;
             if (x + 1 < size_.width) out[x + 1] = label;
         }
@@ -210,7 +221,7 @@ RegionLabelStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradie
     // below them once per stretch of zero boundaries. The others sorted by weight (counting sort, stable).
     // (Branch-free where the pattern is the image's: those branches would not be predicted.)
     std::fill(bin_count_, bin_count_ + kBins + 1, 0);
-    for (int p = 0; p < N; ++p) node_[p].area = 0, node_[p].inside = 0.0f;
+    for (int p = 0; p < N; ++p) area_[p] = 0, inside_[p] = 0.0f;
     roots_ = 0;
     for (int y = 0; y < H; ++y) {
         int head = y * W;
@@ -218,8 +229,8 @@ RegionLabelStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradie
             const bool joined = p > y * W && bin_[2 * (p - 1)] == 0;
             head = joined ? head : p;
             roots_ += !joined;
-            node_[p].parent = head;
-            ++node_[head].area;
+            parent_[p] = head;
+            ++area_[head];
             ++bin_count_[bin_[2 * p]];
             ++bin_count_[bin_[2 * p + 1]];
         }
@@ -251,12 +262,15 @@ RegionLabelStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradie
     // judged against that, a second pass would merge everything.)
     const int min_px = std::max(1, static_cast<int>(std::lround(cfg_.min_region_fraction * N)));
     if (fine_regions != nullptr) {
-        std::copy_n(node_, N, start_node_);
+        std::copy_n(parent_, N, start_parent_);
+        std::copy_n(area_, N, start_area_);
         const int start_roots = roots_;
         merge_regions(cfg_.fine_merge_scale, min_px);
         write_labels(*fine_regions);
-        std::copy_n(start_node_, N, node_);
+        std::copy_n(start_parent_, N, parent_);
+        std::copy_n(start_area_, N, area_);
         roots_ = start_roots;
+        std::fill(inside_, inside_ + N, 0.0f);  // zero-weight unions only: nothing inside yet
     }
     merge_regions(cfg_.merge_scale, min_px);
     RegionLabelStats stats;

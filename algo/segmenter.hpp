@@ -62,18 +62,15 @@ private:
     std::uint16_t* bin_ = nullptr;    // per boundary (2 per pixel: right, down)
     std::int32_t* order_ = nullptr;   // boundaries sorted by weight
     const std::int32_t* sorted_ = nullptr;  // the part of order_ in bins 1 .. kBins - 1
-    // Union-find over the cells, the three fields of a cell together (the merging visits cells in the
-    // boundaries' weight order, all over the image: one cache line per cell instead of three).
-    struct Node {
-        std::int32_t parent;
-        std::int32_t area;  // at a root: its region's cells
-        float inside;       // at a root: the strongest boundary merged across (FH's internal difference)
-    };
-    Node* node_ = nullptr;
+    std::int32_t* parent_ = nullptr;  // union-find over the pixels
+    std::int32_t* area_ = nullptr;    // at a root: its region's pixels
+    float* inside_ = nullptr;         // at a root: its strongest inner boundary merged (FH's internal difference)
+    float* threshold_ = nullptr;      // at a root, while merging: inside + the scale over the area
     std::int32_t* label_ = nullptr;   // at a root: its label
     std::int32_t* perimeter_ = nullptr;  // at a root: its boundaries to other regions
     std::uint8_t* absorb_ = nullptr;     // at a root: to join a neighbour
-    Node* start_node_ = nullptr;      // the unions across zero-weight boundaries, kept for the second map
+    std::int32_t* start_parent_ = nullptr;  // the unions across zero-weight boundaries, kept for the second map
+    std::int32_t* start_area_ = nullptr;
     float* cell_r_ = nullptr;            // per cell: mean chromaticity r, g
     float* cell_g_ = nullptr;
     std::int32_t bin_count_[kBins + 1] = {};
