@@ -36,6 +36,7 @@ Segmenter::Segmenter(const SegmenterConfig& cfg, cv::Size size, Arena& arena)
     start_parent_ = arena.array<std::int32_t>(n, "segmentation");
     start_area_ = arena.array<std::int32_t>(n, "segmentation");
     threshold_ = arena.array<float>(n, "segmentation");
+    candidate_ = arena.array<std::int32_t>(2 * n, "segmentation");
     cell_r_ = arena.array<float>(n, "segmentation");
     cell_g_ = arena.array<float>(n, "segmentation");
 }
@@ -92,14 +93,37 @@ int Segmenter::merge_small(int min_px) {
         if (!any) break;
         // Weakest boundary first: such a region joins the neighbour it is least separated from. A
         // union is absorbed further only while it is below min_px; only a union of two absorbed ones
-        // can be thin again, and only then is there another round.
+        // can be thin again, and only then is there another round. Only the boundaries of regions
+        // absorbed at the start can join anything (a region not absorbed is not small, nor is any union
+        // with it), so only those are gathered, in raster order, and sorted by weight (counting sort,
+        // stable: the order of the full sort).
+        std::fill(bin_count_, bin_count_ + kBins + 1, 0);
+        auto gather = [&](auto&& take) {
+            for (int Y = 0; Y < H; ++Y)
+                for (int X = 0; X < W; ++X) {
+                    const int p = Y * W + X;
+                    const std::int32_t a = parent_[p];
+                    if (X + 1 < W) {
+                        const std::int32_t b = parent_[p + 1];
+                        if (a != b && (absorb_[a] | absorb_[b])) take(2 * p);
+                    }
+                    if (Y + 1 < H) {
+                        const std::int32_t b = parent_[p + W];
+                        if (a != b && (absorb_[a] | absorb_[b])) take(2 * p + 1);
+                    }
+                }
+        };
+        gather([&](int e) { ++bin_count_[bin_[e]]; });
+        int candidates = 0;
+        for (int b = 0; b <= kBins; ++b) {
+            const int c = bin_count_[b];
+            bin_count_[b] = candidates;
+            candidates += c;
+        }
+        gather([&](int e) { candidate_[bin_count_[bin_[e]]++] = e; });
         bool again = false;
-        for (int k = 0; k < boundaries_; ++k) {
-            const int e = sorted_[k], p = e >> 1, q = (e & 1) ? p + grid_.width : p + 1;
-            // A quick look first: parent_ was flat at the start of the pass, and a cell whose parent
-            // is not absorbed has no absorbed root (a root's flag after a union is its size's alone,
-            // and a region not absorbed at the start is not small), so most boundaries need no find.
-            if (!absorb_[parent_[p]] && !absorb_[parent_[q]]) continue;
+        for (int k = 0; k < candidates; ++k) {
+            const int e = candidate_[k], p = e >> 1, q = (e & 1) ? p + W : p + 1;
             const std::int32_t a = find(p), b = find(q);
             if (a == b || !(absorb_[a] || absorb_[b])) continue;
             again |= absorb_[a] && absorb_[b];

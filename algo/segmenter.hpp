@@ -66,6 +66,7 @@ private:
     std::int32_t* area_ = nullptr;    // at a root: its region's pixels
     float* inside_ = nullptr;         // at a root: its strongest inner boundary merged (FH's internal difference)
     float* threshold_ = nullptr;      // at a root, while merging: inside + the scale over the area
+    std::int32_t* candidate_ = nullptr;  // the boundaries of the regions to absorb, by weight
     std::int32_t* label_ = nullptr;   // at a root: its label
     std::int32_t* perimeter_ = nullptr;  // at a root: its boundaries to other regions
     std::uint8_t* absorb_ = nullptr;     // at a root: to join a neighbour
