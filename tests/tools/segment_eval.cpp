@@ -2,7 +2,10 @@
 // usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR]
 //   DATA_DIR/dev/d*: mislabelled pixels (mask XOR ground truth wall|floor|ceiling) of ours with
 //   reflectance-only gradients, ours with full gradients, and OpenCV ximgproc's Felzenszwalb-Huttenlocher
-//   segmentation followed by the same texture step (seed 000's comparison).
+//   segmentation followed by the same texture step (seed 000's comparison); then the totals if each
+//   method's regions were labelled by the truth (what any texture step could reach with them), over all
+//   regions and over those above the texture step's span only. RS_DEBUG=1 prints every candidate region's
+//   features, score and share of truth.
 //   DATA_DIR/rgbd/nyuv2_labeled_samples/vainf_train_idx0003: the same figures on a real office frame
 //   (NYU40: 1 wall, 2 floor, 22 ceiling). --out DIR writes each frame's masks and regions as PNGs to look at.
 #include "algo/arena.hpp"
