@@ -22,6 +22,7 @@ ReflectanceGradients::ReflectanceGradients(const ReflectanceConfig& cfg, cv::Siz
     pair_rows_ = arena.array<float>(8 * static_cast<std::size_t>(size.width + 2), "reflectance");
     filtered_rows_ = arena.array<float>(3 * static_cast<std::size_t>(size.width + 2), "reflectance");
     row_all_ = arena.array<float>(static_cast<std::size_t>(size.width), "reflectance");
+    row_kept_ = arena.array<float>(static_cast<std::size_t>(size.width), "reflectance");
     inverse_row_ = arena.array<float>(static_cast<std::size_t>(size.width + 2), "reflectance");
     gray_ = arena.mat(size, CV_8UC1, "reflectance");
     log_i_ = arena.mat(size, CV_32FC1, "reflectance");
@@ -29,7 +30,6 @@ ReflectanceGradients::ReflectanceGradients(const ReflectanceConfig& cfg, cv::Siz
     chroma_g_ = arena.mat(size, CV_32FC1, "reflectance");
     gx_ = arena.mat(size, CV_32FC1, "reflectance");
     gy_ = arena.mat(size, CV_32FC1, "reflectance");
-    magnitude_ = arena.mat(size, CV_32FC1, "reflectance");
     // Range kernel on the summed channel difference d (0..765), as a mean grey difference d / 3.
     const double s = cfg.bilateral_sigma_grey;
     for (int d = 0; d < 766; ++d) {
@@ -178,7 +178,7 @@ ReflectanceStats ReflectanceGradients::run(const cv::Mat& left) {
         const float* g_down = chroma_g_.ptr<float>(std::min(y + 1, H - 1));
         float* gx = gx_.ptr<float>(y);
         float* gy = gy_.ptr<float>(y);
-        float* m = magnitude_.ptr<float>(y);
+        float* m = row_kept_;
         const int y_up = std::max(y - 1, 0), y_down2 = std::min(y + 2, H - 1);
         const float* li_up = log_i_.ptr<float>(y_up);
         const float* li_down2 = log_i_.ptr<float>(y_down2);

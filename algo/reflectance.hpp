@@ -44,7 +44,6 @@ public:
     const cv::Mat& smoothed_gray() const { return gray_; }  // CV_8UC1, after the bilateral filter
     const cv::Mat& gradient_x() const { return gx_; }       // CV_32FC1, d log I / dx (forward), 0 = shading
     const cv::Mat& gradient_y() const { return gy_; }
-    const cv::Mat& magnitude() const { return magnitude_; } // CV_32FC1, |gx| + |gy|
     const cv::Mat& chroma_r() const { return chroma_r_; }   // CV_32FC1, R / (R + G + B) after the filter
     const cv::Mat& chroma_g() const { return chroma_g_; }   // CV_32FC1, G / (R + G + B)
 
@@ -59,9 +58,10 @@ private:
     float* pair_rows_ = nullptr;      // two rows of the bilateral weights of 4 pairs per pixel
     float* filtered_rows_ = nullptr;  // one row of the 3 filtered channels
     float* row_all_ = nullptr;        // one row: |gx| + |gy| before the classification
+    float* row_kept_ = nullptr;       // one row: |gx| + |gy| after it
     float* inverse_row_ = nullptr;    // one row: 1 / the sum of each pixel's bilateral weights
     cv::Mat log_i_, chroma_r_, chroma_g_;  // CV_32FC1
-    cv::Mat gx_, gy_, magnitude_;
+    cv::Mat gx_, gy_;
     float near_weight_[766] = {};      // bilateral weight of a 4-neighbour by |d(B + G + R)| (range x spatial)
     float diagonal_weight_[766] = {};  // the same for a diagonal neighbour
     float log_table_[766] = {};     // log(B + G + R + 3)

@@ -185,8 +185,8 @@ int Segmenter::write_labels(cv::Mat& regions) {
     return next;
 }
 
-RegionLabelStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradient_y, const cv::Mat& chroma_r, const cv::Mat& chroma_g,
-                               cv::Mat& regions, cv::Mat* fine_regions) {
+SegmentStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradient_y, const cv::Mat& chroma_r, const cv::Mat& chroma_g,
+                           cv::Mat& regions, cv::Mat* fine_regions) {
     for (const cv::Mat* m : {&gradient_x, &gradient_y, &chroma_r, &chroma_g})
         if (m->size() != size_ || m->type() != CV_32FC1)
             throw std::invalid_argument("segmenter: expected CV_32FC1 gradients and chromaticities of the configured size");
@@ -285,27 +285,20 @@ RegionLabelStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradie
     // internal difference of a region is the strongest boundary it merged across while small, and
     // judged against that, a second pass would merge everything.)
     const int min_px = std::max(1, static_cast<int>(std::lround(cfg_.min_region_fraction * N)));
+    SegmentStats stats;
     if (fine_regions != nullptr) {
         std::copy_n(parent_, N, start_parent_);
         std::copy_n(area_, N, start_area_);
         const int start_roots = roots_;
         merge_regions(cfg_.fine_merge_scale, min_px);
-        write_labels(*fine_regions);
+        stats.fine_regions = write_labels(*fine_regions);
         std::copy_n(start_parent_, N, parent_);
         std::copy_n(start_area_, N, area_);
         roots_ = start_roots;
         std::fill(inside_, inside_ + N, 0.0f);  // zero-weight unions only: nothing inside yet
     }
     merge_regions(cfg_.merge_scale, min_px);
-    RegionLabelStats stats;
     stats.regions = write_labels(regions);
-    for (int y = 0; y < height; ++y) {
-        const auto* row = regions.ptr<std::uint16_t>(y);
-        const auto* below = regions.ptr<std::uint16_t>(std::min(y + 1, height - 1));
-        int border = 0;
-        for (int x = 0; x + 1 < width; ++x) border += (row[x] != row[x + 1]) | (row[x] != below[x]);
-        stats.border_pixels += border + (row[width - 1] != below[width - 1]);
-    }
     return stats;
 }
 

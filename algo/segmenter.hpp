@@ -18,13 +18,17 @@
 #pragma once
 
 #include "algo/arena.hpp"
-#include "algo/region_labels.hpp"
 
 #include <opencv2/core.hpp>
 
 #include <cstdint>
 
 namespace roomsense::algo {
+
+struct SegmentStats {
+    int regions = 0;       // labels of the map (1..regions); every pixel has one
+    int fine_regions = 0;  // labels of the fine map, when asked for (else 0)
+};
 
 struct SegmenterConfig {
     double merge_scale = 100.0;           // log intensity x pixels
@@ -47,8 +51,8 @@ public:
     // pixel gets a region).
     // fine_regions (optional, CV_16UC1): the map at fine_merge_scale, whose regions keep the borders
     // of objects that the one at merge_scale lets go.
-    RegionLabelStats run(const cv::Mat& gradient_x, const cv::Mat& gradient_y, const cv::Mat& chroma_r, const cv::Mat& chroma_g,
-                         cv::Mat& regions, cv::Mat* fine_regions = nullptr);
+    SegmentStats run(const cv::Mat& gradient_x, const cv::Mat& gradient_y, const cv::Mat& chroma_r, const cv::Mat& chroma_g,
+                     cv::Mat& regions, cv::Mat* fine_regions = nullptr);
 
 private:
     std::int32_t find(std::int32_t p);

@@ -152,7 +152,8 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
         {
             StageTimer timer(telemetry, Stage::segment);
             result.segment_stats = segmenter_.run(reflectance_.gradient_x(), reflectance_.gradient_y(), reflectance_.chroma_r(),
-                                                  reflectance_.chroma_g(), result.regions, &result.fine_regions);
+                                                  reflectance_.chroma_g(), result.regions,
+                                                  diffusion_enabled_ ? &result.fine_regions : nullptr);  // the fine map is the diffusion's
         }
         {
             StageTimer timer(telemetry, Stage::texture);

@@ -37,7 +37,7 @@ struct FrameResult {
     cv::Mat fine_regions;          // CV_16UC1, its fine map (segment.fine_merge_scale), the diffusion's
     cv::Mat wall_mask;             // CV_8UC1, 255 = wall-like (wall, floor or ceiling)
     algo::ReflectanceStats reflectance_stats;
-    algo::RegionLabelStats segment_stats;
+    algo::SegmentStats segment_stats;
     int texture_candidates = 0, wall_regions = 0;
     double wall_fraction = 0;
     cv::Mat diffusion_regions;     // CV_16UC1, the region map the diffusion kept to (0 = none)

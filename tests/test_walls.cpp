@@ -41,6 +41,9 @@ cv::Mat two_walls(cv::Size size) {
 
 double sum_over(const cv::Mat& m, cv::Rect r) { return cv::sum(m(r))[0]; }
 
+// |gx| + |gy| of the classified gradients.
+cv::Mat magnitude(const ReflectanceGradients& g) { return cv::abs(g.gradient_x()) + cv::abs(g.gradient_y()); }
+
 }  // namespace
 
 TEST(Reflectance, ShadingIsNotAReflectanceChangeButAColourStepIs) {
@@ -54,9 +57,9 @@ TEST(Reflectance, ShadingIsNotAReflectanceChangeButAColourStepIs) {
     b.run(img);
     EXPECT_TRUE(sa.colour);
     const cv::Rect left_wall(5, 5, 60, 70), border(78, 5, 4, 70);
-    EXPECT_LT(sum_over(a.magnitude(), left_wall), 0.05 * sum_over(b.magnitude(), left_wall)) << "shading must be dropped";
-    EXPECT_GT(sum_over(b.magnitude(), left_wall), 1.0) << "the full gradients see the shading";
-    EXPECT_GT(sum_over(a.magnitude(), border), 0.9 * sum_over(b.magnitude(), border)) << "the colour edge must stay";
+    EXPECT_LT(sum_over(magnitude(a), left_wall), 0.05 * sum_over(magnitude(b), left_wall)) << "shading must be dropped";
+    EXPECT_GT(sum_over(magnitude(b), left_wall), 1.0) << "the full gradients see the shading";
+    EXPECT_GT(sum_over(magnitude(a), border), 0.9 * sum_over(magnitude(b), border)) << "the colour edge must stay";
 }
 
 TEST(Reflectance, GreyImagesKeepEveryGradientAndSaySo) {
@@ -69,7 +72,7 @@ TEST(Reflectance, GreyImagesKeepEveryGradientAndSaySo) {
     const auto st = r.run(grey);
     EXPECT_FALSE(st.colour);
     EXPECT_DOUBLE_EQ(st.reflectance_fraction, 1.0);
-    EXPECT_GT(cv::sum(r.magnitude())[0], 0.0);
+    EXPECT_GT(cv::sum(magnitude(r))[0], 0.0);
 }
 
 TEST(Segmenter, ShadowedWallsMakeTwoRegionsOnReflectanceGradientsOnly) {
@@ -137,6 +140,16 @@ TEST(Segmenter, ColourStepsAtEqualBrightnessAreBordersAndTheRegionCountIsBounded
     cv::minMaxLoc(regions, &lowest, &highest);
     EXPECT_EQ(lowest, 1) << "every pixel has a region";
     EXPECT_EQ(highest, st.regions);
+    // The fine map at a smaller scale: at least as many regions, and its count is its largest label.
+    SegmenterConfig two_maps = free_cfg;
+    two_maps.merge_scale = 1000;
+    two_maps.fine_merge_scale = 1;
+    cv::Mat fine(size, CV_16UC1);
+    const auto both = Segmenter(two_maps, size, arena).run(gx, gy, r, g, regions, &fine);
+    cv::minMaxLoc(fine, &lowest, &highest);
+    EXPECT_EQ(highest, both.fine_regions);
+    EXPECT_GE(both.fine_regions, 290);
+    EXPECT_LT(both.regions, both.fine_regions);
     SegmenterConfig bad = free_cfg;
     bad.max_regions = 0;
     EXPECT_THROW(Segmenter(bad, size, arena), std::invalid_argument);
