@@ -93,6 +93,7 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
         l.data = arena.array<float>(n, "diffusion matrix");
         l.g_row = arena.array<float>(n, "diffusion recurrences");
         l.g_col = arena.array<float>(n, "diffusion recurrences");
+        l.inv_diag = arena.array<float>(n, "diffusion matrix");
         // The frame stays empty for good: no region, no couplings, value 0.
         std::fill(l.known, l.known + n, 0.0f);
         std::fill(l.region, l.region + n, std::uint16_t{0});
@@ -101,6 +102,7 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
         std::fill(l.data, l.data + n, 0.0f);
         std::fill(l.g_row, l.g_row + n, 1.0f);
         std::fill(l.g_col, l.g_col + n, 1.0f);
+        std::fill(l.inv_diag, l.inv_diag + n, 1.0f);
         l.blocks_x = (w + T - 1) / T;
         l.blocks_y = (h + T - 1) / T;
         l.dirty = arena.array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
@@ -305,6 +307,7 @@ void Diffusion::setup(Level& l) {
             const cv::v_float32x4 has_known = cv::v_reinterpret_as_f32(cv::v_load(known + p) > zero);
             const cv::v_float32x4 b = cv::v_select(lanes_with(m, kFree), links_n + (kw & has_known), one);
             cv::v_store(l.g_row + p, b);
+            cv::v_store(l.inv_diag + p, one / b);
             cv::v_float32x4 pivot = b;
             if (!line_start) {
                 const cv::v_uint32x4 m_up = load_links4(links + p - S);
@@ -319,6 +322,7 @@ void Diffusion::setup(Level& l) {
             const std::uint8_t m = links[p];
             const float b = (m & kFree) ? static_cast<float>(link_count(m)) + (known[p] > 0 ? known_weight : 0.0f) : 1.0f;
             l.g_row[p] = b;
+            l.inv_diag[p] = 1.0f / b;
             const bool joined = !line_start && (m & kUp) && (links[p - S] & kDown);
             l.g_col[p] = 1.0f / (joined ? b - l.g_col[p - S] : b);
         }
@@ -382,60 +386,63 @@ void Diffusion::setup(Level& l) {
 #if CV_SIMD128
 namespace {
 
-// The row recurrences of one colour of a block, G groups of 4 rows (the lanes) with the carries in
-// registers: M = A + B' M_prev forward (in place of A), X = M + C X_next backward, X transposed back
-// into the rows. The factors are stored transposed: column i of the colour's rows at i * 4G.
-// rows_out: the colour's first row in the image; group g's rows are 8 g + 0, 2, 4, 6 image rows below.
-template <int G>
-void row_recurrences(float* ta, const float* tb, const float* tc, int bw, float* rows_out, int S) {
-    constexpr int rows = 4 * G;
-    cv::v_float32x4 carry[G];
-    for (int g = 0; g < G; ++g) carry[g] = cv::v_setzero_f32();
-    for (int i = 0; i < bw; ++i)
+// The row recurrences of one colour of a block, G groups of 4 rows (the lanes; kGroups 0: G given at
+// run time). Forward, in one pass with the factors: per 4 columns of each group of 4 rows the factors
+// A = G B, B' = G a and C = G c along the rows, transposed so that each step along the rows is one
+// vector multiply-add for 4 rows, M = A + B' M_prev at once (B' is used only here and never stored), M
+// and C stored transposed (column i of the colour's rows at i * 4G). Backward X = M + C X_next, X
+// transposed back into the rows. The couplings across the block's left and right borders (fringe terms
+// of B: the lines restart there) are the carries' start values: the neighbours' values in the column
+// before and after the block, where the coupling B' or C is G or 0.
+// top: the block's first pixel; the colour's rows are parity + 2 r, r = 4 g + k.
+template <int kGroups>
+void row_recurrences(const float* g_row, const std::uint8_t* links, const float* data, float* value, int top, int S, int bw,
+                     int parity, int runtime_groups, float* ta, float* tc) {
+    constexpr int kCap = kGroups > 0 ? kGroups : Diffusion::kMaxBlock / 8;
+    const int G = kGroups > 0 ? kGroups : runtime_groups, rows = 4 * G;
+    cv::v_float32x4 carry[kCap];
+    auto fringe = [&](int g, int dx) {
+        alignas(16) float four[4];
+        for (int k = 0; k < 4; ++k) four[k] = value[top + (parity + 2 * (4 * g + k)) * S + dx];
+        return cv::v_load(four);
+    };
+    for (int g = 0; g < G; ++g) carry[g] = fringe(g, -1);
+    for (int i = 0; i < bw; i += 4)
         for (int g = 0; g < G; ++g) {
-            const int k = i * rows + 4 * g;
-            carry[g] = cv::v_load(ta + k) + cv::v_load(tb + k) * carry[g];
-            cv::v_store(ta + k, carry[g]);
-        }
-    for (int g = 0; g < G; ++g) carry[g] = cv::v_setzero_f32();
-    for (int i = bw - 4; i >= 0; i -= 4) {
-        cv::v_float32x4 column[G][4];
-        for (int c = 3; c >= 0; --c)
-            for (int g = 0; g < G; ++g) {
-                const int k = (i + c) * rows + 4 * g;
-                carry[g] = cv::v_load(ta + k) + cv::v_load(tc + k) * carry[g];
-                column[g][c] = carry[g];
+            cv::v_float32x4 fa[4], fb[4], fc[4];
+            for (int k = 0; k < 4; ++k) {
+                const int p = top + (parity + 2 * (4 * g + k)) * S + i;
+                const cv::v_uint32x4 m = load_links4(links + p);
+                const cv::v_float32x4 gv = cv::v_load(g_row + p);
+                const cv::v_float32x4 rhs = cv::v_load(data + p) + (cv::v_load(value + p - S) & lanes_with(m, kUp)) +
+                                            (cv::v_load(value + p + S) & lanes_with(m, kDown));
+                fa[k] = gv * rhs;
+                fb[k] = gv & lanes_with(m, kLeft);
+                fc[k] = gv & lanes_with(m, kRight);
             }
+            cv::v_float32x4 a[4], bp[4], c[4];
+            cv::v_transpose4x4(fa[0], fa[1], fa[2], fa[3], a[0], a[1], a[2], a[3]);
+            cv::v_transpose4x4(fb[0], fb[1], fb[2], fb[3], bp[0], bp[1], bp[2], bp[3]);
+            cv::v_transpose4x4(fc[0], fc[1], fc[2], fc[3], c[0], c[1], c[2], c[3]);
+            for (int col = 0; col < 4; ++col) {
+                const int k = (i + col) * rows + 4 * g;
+                carry[g] = a[col] + bp[col] * carry[g];
+                cv::v_store(ta + k, carry[g]);
+                cv::v_store(tc + k, c[col]);
+            }
+        }
+    for (int g = 0; g < G; ++g) carry[g] = fringe(g, bw);
+    for (int i = bw - 4; i >= 0; i -= 4) {
         for (int g = 0; g < G; ++g) {
-            cv::v_float32x4 r0, r1, r2, r3;
-            cv::v_transpose4x4(column[g][0], column[g][1], column[g][2], column[g][3], r0, r1, r2, r3);
-            float* out = rows_out + 8 * g * S + i;
-            cv::v_store(out, r0), cv::v_store(out + 2 * S, r1), cv::v_store(out + 4 * S, r2), cv::v_store(out + 6 * S, r3);
-        }
-    }
-}
-
-// The same for any number of groups (block sizes other than 8, 16, 32, 64), a group at a time.
-void row_recurrences_any(float* ta, const float* tb, const float* tc, int bw, int groups, float* rows_out, int S) {
-    const int rows = 4 * groups;
-    for (int g = 0; g < groups; ++g) {
-        cv::v_float32x4 carry = cv::v_setzero_f32();
-        for (int i = 0; i < bw; ++i) {
-            const int k = i * rows + 4 * g;
-            carry = cv::v_load(ta + k) + cv::v_load(tb + k) * carry;
-            cv::v_store(ta + k, carry);
-        }
-        carry = cv::v_setzero_f32();
-        for (int i = bw - 4; i >= 0; i -= 4) {
             cv::v_float32x4 column[4];
-            for (int c = 3; c >= 0; --c) {
-                const int k = (i + c) * rows + 4 * g;
-                carry = cv::v_load(ta + k) + cv::v_load(tc + k) * carry;
-                column[c] = carry;
+            for (int col = 3; col >= 0; --col) {
+                const int k = (i + col) * rows + 4 * g;
+                carry[g] = cv::v_load(ta + k) + cv::v_load(tc + k) * carry[g];
+                column[col] = carry[g];
             }
             cv::v_float32x4 r0, r1, r2, r3;
             cv::v_transpose4x4(column[0], column[1], column[2], column[3], r0, r1, r2, r3);
-            float* out = rows_out + 8 * g * S + i;
+            float* out = value + top + (parity + 8 * g) * S + i;
             cv::v_store(out, r0), cv::v_store(out + 2 * S, r1), cv::v_store(out + 4 * S, r2), cv::v_store(out + 6 * S, r3);
         }
     }
@@ -509,58 +516,16 @@ void Diffusion::rows_scalar(Level& l, const Block& b) {
 
 #if CV_SIMD128
 void Diffusion::rows_simd(Level& l, const Block& b) {
-    // The rows of one colour as the 4 lanes of a vector: the factors are computed along the rows and
-    // stored transposed (column i of the colour's rows at i * rows), so that each step of the
-    // recurrences is one vector multiply-add for 4 rows; the solution is transposed back into the rows.
-    const int S = l.stride, bw = b.x1 - b.x0, bh = b.y1 - b.y0, rows = bh / 2, groups = rows / 4;
-    float* value = l.value;
-    const float* data = l.data;
-    const std::uint8_t* links = l.links;
+    // The rows of one colour as the 4 lanes of a vector (row_recurrences).
+    const int S = l.stride, bw = b.x1 - b.x0, bh = b.y1 - b.y0, groups = bh / 8;
     const int top = l.at(b.x0, b.y0);
-    float* const ta = block_a_;
-    float* const tb = block_b_;
-    float* const tc = block_c_;
     for (int parity = 0; parity < 2; ++parity) {
-        for (int g = 0; g < groups; ++g) {
-            for (int i = 0; i < bw; i += 4) {
-                cv::v_float32x4 fa[4], fb[4], fc[4];
-                for (int k = 0; k < 4; ++k) {
-                    const int p = top + (parity + 2 * (4 * g + k)) * S + i;
-                    const cv::v_uint32x4 m = load_links4(links + p);
-                    const cv::v_float32x4 gv = cv::v_load(l.g_row + p);
-                    const cv::v_float32x4 rhs = cv::v_load(data + p) + (cv::v_load(value + p - S) & lanes_with(m, kUp)) +
-                                                (cv::v_load(value + p + S) & lanes_with(m, kDown));
-                    fa[k] = gv * rhs;
-                    fb[k] = gv & lanes_with(m, kLeft);
-                    fc[k] = gv & lanes_with(m, kRight);
-                }
-                cv::v_float32x4 t0, t1, t2, t3;
-                float* at = ta + i * rows + 4 * g;
-                cv::v_transpose4x4(fa[0], fa[1], fa[2], fa[3], t0, t1, t2, t3);
-                cv::v_store(at, t0), cv::v_store(at + rows, t1), cv::v_store(at + 2 * rows, t2), cv::v_store(at + 3 * rows, t3);
-                at = tb + i * rows + 4 * g;
-                cv::v_transpose4x4(fb[0], fb[1], fb[2], fb[3], t0, t1, t2, t3);
-                cv::v_store(at, t0), cv::v_store(at + rows, t1), cv::v_store(at + 2 * rows, t2), cv::v_store(at + 3 * rows, t3);
-                at = tc + i * rows + 4 * g;
-                cv::v_transpose4x4(fc[0], fc[1], fc[2], fc[3], t0, t1, t2, t3);
-                cv::v_store(at, t0), cv::v_store(at + rows, t1), cv::v_store(at + 2 * rows, t2), cv::v_store(at + 3 * rows, t3);
-            }
-        }
-        // Across the block's left and right borders: fringe terms of B (the recurrences restart).
-        for (int r = 0; r < rows; ++r) {
-            const int row = top + (parity + 2 * r) * S, last = (bw - 1) * rows + r;
-            ta[r] += tb[r] * value[row - 1];
-            tb[r] = 0;
-            ta[last] += tc[last] * value[row + bw];
-            tc[last] = 0;
-        }
-        const int first_row = top + parity * S;
         switch (groups) {
-            case 1: row_recurrences<1>(ta, tb, tc, bw, value + first_row, S); break;
-            case 2: row_recurrences<2>(ta, tb, tc, bw, value + first_row, S); break;
-            case 4: row_recurrences<4>(ta, tb, tc, bw, value + first_row, S); break;
-            case 8: row_recurrences<8>(ta, tb, tc, bw, value + first_row, S); break;
-            default: row_recurrences_any(ta, tb, tc, bw, groups, value + first_row, S);
+            case 1: row_recurrences<1>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_); break;
+            case 2: row_recurrences<2>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_); break;
+            case 4: row_recurrences<4>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_); break;
+            case 8: row_recurrences<8>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_); break;
+            default: row_recurrences<0>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_);
         }
     }
 }
@@ -685,39 +650,31 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b) {
 }
 
 float Diffusion::residual(const Level& l, const Block& b) const {
-    // |A u - B| / diag of each free pixel (the seed's ComputeMaximumResidual), exact.
+    // |A u - B| / diag of each free pixel (the seed's ComputeMaximumResidual), exact, as |u - sum / diag|
+    // with sum the data term and the coupled neighbours. A pixel that is not free has no couplings, its
+    // value as the data term and 1 / diag = 1: its residual is exactly 0 without a test.
     const int S = l.stride;
     const float* u = l.value;
-    const float w = cfg_.filtering ? static_cast<float>(cfg_.data_weight) : 0.0f;
     float worst = 0;
     for (int y = b.y0; y < b.y1; ++y) {
         const int row = l.at(0, y);
         int p = row + b.x0;
 #if CV_SIMD128
-        const cv::v_float32x4 one = cv::v_setall_f32(1.0f), zero = cv::v_setzero_f32(), w4 = cv::v_setall_f32(w);
-        cv::v_float32x4 worst4 = zero;
+        cv::v_float32x4 worst4 = cv::v_setzero_f32();
         for (; p + 4 <= row + b.x1; p += 4) {
             const cv::v_uint32x4 m = load_links4(l.links + p);
-            const cv::v_float32x4 ml = lanes_with(m, kLeft), mr = lanes_with(m, kRight), mu = lanes_with(m, kUp),
-                                  md = lanes_with(m, kDown);
-            cv::v_float32x4 diag = (one & ml) + (one & mr) + (one & mu) + (one & md);
-            if (cfg_.filtering) diag += w4 & cv::v_reinterpret_as_f32(cv::v_load(l.known + p) > zero);
-            const cv::v_float32x4 sum = cv::v_load(l.data + p) + (cv::v_load(u + p - 1) & ml) + (cv::v_load(u + p + 1) & mr) +
-                                        (cv::v_load(u + p - S) & mu) + (cv::v_load(u + p + S) & md);
-            // Not free: no residual (diag stands in as 1 to divide by).
-            const cv::v_float32x4 free = lanes_with(m, kFree);
-            const cv::v_float32x4 r = cv::v_abs(diag * cv::v_load(u + p) - sum) / cv::v_select(free, diag, one);
-            worst4 = cv::v_max(worst4, r & free);
+            const cv::v_float32x4 sum = cv::v_load(l.data + p) + (cv::v_load(u + p - 1) & lanes_with(m, kLeft)) +
+                                        (cv::v_load(u + p + 1) & lanes_with(m, kRight)) + (cv::v_load(u + p - S) & lanes_with(m, kUp)) +
+                                        (cv::v_load(u + p + S) & lanes_with(m, kDown));
+            worst4 = cv::v_max(worst4, cv::v_abs(cv::v_load(u + p) - sum * cv::v_load(l.inv_diag + p)));
         }
         worst = std::max(worst, cv::v_reduce_max(worst4));
 #endif
         for (; p < row + b.x1; ++p) {
             const std::uint8_t m = l.links[p];
-            if (!(m & kFree)) continue;
-            const float diag = static_cast<float>(link_count(m)) + (l.known[p] > 0 ? w : 0.0f);
             const float sum = l.data[p] + bit(m, kLeft) * u[p - 1] + bit(m, kRight) * u[p + 1] + bit(m, kUp) * u[p - S] +
                               bit(m, kDown) * u[p + S];
-            worst = std::max(worst, std::abs(diag * u[p] - sum) / diag);
+            worst = std::max(worst, std::abs(u[p] - sum * l.inv_diag[p]));
         }
     }
     return worst;

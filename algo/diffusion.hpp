@@ -76,6 +76,7 @@ private:
         float* data = nullptr;           // not free: the value; free: the data term of B (w * known, filtering)
         float* g_row = nullptr;
         float* g_col = nullptr;
+        float* inv_diag = nullptr;       // free: 1 / the diagonal (for the residual); not free: 1
         int blocks_x = 0, blocks_y = 0;
         std::uint8_t* dirty = nullptr;   // per block
         int at(int x, int y) const { return (y + 1) * stride + x + 1; }
