@@ -262,9 +262,16 @@ void Diffusion::setup(Level& l) {
         }
         // Estimation: a known pixel is a fixed row (u = known, no couplings); filtering: every pixel is
         // free, a known one with the data term w * known. No branches: known pixels are scattered.
+        // With them the pivots of the line recurrences (they depend on the matrix only): G = 1 / (b - a
+        // c' G_prev), with b the diagonal, a the coupling to the previous pixel of the line and c' the
+        // previous pixel's coupling to this one; a line restarts at every block border (the coupling
+        // across it is a fringe term of B). The columns' here, from the row above; the diagonal goes to
+        // g_row for the rows' pivots, which follow, and its reciprocal to inv_diag for the residual.
+        const bool line_start = y % T == 0;
         int x = 0;
 #if CV_SIMD128
-        const cv::v_float32x4 zero = cv::v_setzero_f32(), scale4 = cv::v_setall_f32(data_scale);
+        const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f), scale4 = cv::v_setall_f32(data_scale);
+        const cv::v_float32x4 kw = cv::v_setall_f32(known_weight);
         const cv::v_float32x4 fixes = cv::v_reinterpret_as_f32(cv::v_setall_u32(cfg_.filtering ? 0u : ~0u));
         const cv::v_uint32x4 free_bit = cv::v_setall_u32(kFree);
         for (; x + 8 <= W; x += 8) {
@@ -276,7 +283,19 @@ void Diffusion::setup(Level& l) {
                 const cv::v_float32x4 fixed = has & fixes & estimated, free = estimated & ~fixed;
                 cv::v_store(l.data + p, (scale4 * k) & has & estimated);
                 cv::v_store(l.value + p, cv::v_select(fixed, k, start));
-                new_links[half] = (load_links4(links + p) | free_bit) & cv::v_reinterpret_as_u32(free);
+                const cv::v_uint32x4 m = (load_links4(links + p) | free_bit) & cv::v_reinterpret_as_u32(free);
+                new_links[half] = m;
+                const cv::v_float32x4 links_n = (one & lanes_with(m, kLeft)) + (one & lanes_with(m, kRight)) +
+                                                (one & lanes_with(m, kUp)) + (one & lanes_with(m, kDown));
+                const cv::v_float32x4 b = cv::v_select(free, links_n + (kw & has), one);
+                cv::v_store(l.g_row + p, b);
+                cv::v_store(l.inv_diag + p, one / b);
+                cv::v_float32x4 pivot = b;
+                if (!line_start) {
+                    const cv::v_float32x4 joined = lanes_with(m, kUp) & lanes_with(load_links4(links + p - S), kDown);
+                    pivot = b - (cv::v_load(l.g_col + p - S) & joined);
+                }
+                cv::v_store(l.g_col + p, one / pivot);
             }
             cv::v_pack_store(links + row + x, cv::v_pack(new_links[0], new_links[1]));
         }
@@ -285,42 +304,11 @@ void Diffusion::setup(Level& l) {
             const int p = row + x;
             const bool estimated = row_start_[x] > 0, has = known[p] > 0, fixed = estimated && has && !cfg_.filtering;
             const bool free = estimated && !fixed;
-            links[p] = free ? static_cast<std::uint8_t>(links[p] | kFree) : std::uint8_t{0};
+            const std::uint8_t m = free ? static_cast<std::uint8_t>(links[p] | kFree) : std::uint8_t{0};
+            links[p] = m;
             l.data[p] = estimated && has ? data_scale * known[p] : 0.0f;
             l.value[p] = fixed ? known[p] : row_start_[x];
-        }
-        // The pivots of the line recurrences (they depend on the matrix only): G = 1 / (b - a c' G_prev),
-        // with b the diagonal, a the coupling to the previous pixel of the line and c' the previous pixel's
-        // coupling to this one; a line restarts at every block border (the coupling across it is a fringe
-        // term of B). Columns here, each row right after its matrix row (still in the cache), 4 pixels at
-        // once; the diagonal goes to g_row for the rows, which follow.
-        const bool line_start = y % T == 0;
-        int i = 0;
-#if CV_SIMD128
-        const cv::v_float32x4 one = cv::v_setall_f32(1.0f);
-        const cv::v_float32x4 kw = cv::v_setall_f32(known_weight);
-        for (; i + 4 <= W; i += 4) {
-            const int p = row + i;
-            const cv::v_uint32x4 m = load_links4(links + p);
-            const cv::v_float32x4 links_n = (one & lanes_with(m, kLeft)) + (one & lanes_with(m, kRight)) +
-                                            (one & lanes_with(m, kUp)) + (one & lanes_with(m, kDown));
-            const cv::v_float32x4 has_known = cv::v_reinterpret_as_f32(cv::v_load(known + p) > zero);
-            const cv::v_float32x4 b = cv::v_select(lanes_with(m, kFree), links_n + (kw & has_known), one);
-            cv::v_store(l.g_row + p, b);
-            cv::v_store(l.inv_diag + p, one / b);
-            cv::v_float32x4 pivot = b;
-            if (!line_start) {
-                const cv::v_uint32x4 m_up = load_links4(links + p - S);
-                const cv::v_float32x4 joined = lanes_with(m, kUp) & lanes_with(m_up, kDown);
-                pivot = b - (cv::v_load(l.g_col + p - S) & joined);
-            }
-            cv::v_store(l.g_col + p, one / pivot);
-        }
-#endif
-        for (; i < W; ++i) {
-            const int p = row + i;
-            const std::uint8_t m = links[p];
-            const float b = (m & kFree) ? static_cast<float>(link_count(m)) + (known[p] > 0 ? known_weight : 0.0f) : 1.0f;
+            const float b = free ? static_cast<float>(link_count(m)) + (has ? known_weight : 0.0f) : 1.0f;
             l.g_row[p] = b;
             l.inv_diag[p] = 1.0f / b;
             const bool joined = !line_start && (m & kUp) && (links[p - S] & kDown);
