@@ -533,7 +533,16 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b) {
     const float* data = l.data;
     const std::uint8_t* links = l.links;
     const int top = l.at(b.x0, b.y0);
-    for (int j = 0; j < bh; ++j) std::copy_n(value + top + j * S, bw, block_before_ + j * bw);
+    // The values before the visit (a loop, not a library copy: a call per 16-pixel row cost as much).
+    for (int j = 0; j < bh; ++j) {
+        const float* from = value + top + j * S;
+        float* to = block_before_ + j * bw;
+        int i = 0;
+#if CV_SIMD128
+        for (; i + 4 <= bw; i += 4) cv::v_store(to + i, cv::v_load(from + i));
+#endif
+        for (; i < bw; ++i) to[i] = from[i];
+    }
     float* const fa = block_a_;
     float* const fc = block_c_;
 #if CV_SIMD128
