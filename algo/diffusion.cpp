@@ -106,6 +106,7 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
         l.blocks_x = (w + T - 1) / T;
         l.blocks_y = (h + T - 1) / T;
         l.dirty = arena.array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
+        l.has_free = arena.array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
         level_count_ = k + 1;
         if (w < 2 * T || h < 2 * T) break;  // the coarsest level is at least one block
         w = (w + 1) / 2;
@@ -367,6 +368,26 @@ void Diffusion::setup(Level& l) {
                 const bool joined = !line_start && (links[p] & kLeft) && (links[p - 1] & kRight);
                 l.g_row[p] = 1.0f / (joined ? l.g_row[p] - l.g_row[p - 1] : l.g_row[p]);
             }
+        }
+    }
+    // The blocks with a free pixel: the others (no estimate, or every pixel known) are never visited,
+    // their residual is 0.
+    std::fill(l.has_free, l.has_free + l.blocks_x * l.blocks_y, std::uint8_t{0});
+    for (int y = 0; y < H; ++y) {
+        const std::uint8_t* row = links + l.at(0, y);
+        std::uint8_t* flags = l.has_free + (y / T) * l.blocks_x;
+        for (int bx = 0; bx < l.blocks_x; ++bx) {
+            if (flags[bx]) continue;
+            const int x0 = bx * T, x1 = std::min(W, x0 + T);
+            int x = x0;
+            std::uint8_t any = 0;
+#if CV_SIMD128
+            cv::v_uint8x16 any16 = cv::v_setzero_u8();
+            for (; x + 16 <= x1; x += 16) any16 = any16 | cv::v_load(row + x);
+            any = static_cast<std::uint8_t>(cv::v_reduce_max(any16 & cv::v_setall_u8(kFree)));
+#endif
+            for (; x < x1; ++x) any |= row[x];
+            flags[bx] = (any & kFree) != 0;
         }
     }
 }
@@ -849,8 +870,10 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
 
 void Diffusion::solve_level(Level& l, float tol, DiffusionStats* stats) {
     const int n = l.blocks_x * l.blocks_y, BX = l.blocks_x;
-    std::fill(l.dirty, l.dirty + n, std::uint8_t{1});
-    std::fill(stale_, stale_ + n, std::uint8_t{1});
+    const std::uint8_t* has_free = l.has_free;
+    std::copy_n(has_free, n, l.dirty);
+    std::copy_n(has_free, n, stale_);
+    std::fill(block_residual_, block_residual_ + n, 0.0f);
     long long updates = 0;
     int pass = 0;
     bool converged = false;
@@ -882,10 +905,11 @@ void Diffusion::solve_level(Level& l, float tol, DiffusionStats* stats) {
             l.dirty[k] = c.all > visit_tol;
             stale_[k] = 1;
             const bool has_up = k >= BX, has_down = k + BX < n, has_left = k % BX > 0, has_right = k % BX + 1 < BX;
-            if (has_up && c.top > 0) stale_[k - BX] = 1, l.dirty[k - BX] |= c.top > visit_tol;
-            if (has_down && c.bottom > 0) stale_[k + BX] = 1, l.dirty[k + BX] |= c.bottom > visit_tol;
-            if (has_left && c.left > 0) stale_[k - 1] = 1, l.dirty[k - 1] |= c.left > visit_tol;
-            if (has_right && c.right > 0) stale_[k + 1] = 1, l.dirty[k + 1] |= c.right > visit_tol;
+            // A neighbour without a free pixel keeps residual 0 whatever its fringe does.
+            if (has_up && c.top > 0 && has_free[k - BX]) stale_[k - BX] = 1, l.dirty[k - BX] |= c.top > visit_tol;
+            if (has_down && c.bottom > 0 && has_free[k + BX]) stale_[k + BX] = 1, l.dirty[k + BX] |= c.bottom > visit_tol;
+            if (has_left && c.left > 0 && has_free[k - 1]) stale_[k - 1] = 1, l.dirty[k - 1] |= c.left > visit_tol;
+            if (has_right && c.right > 0 && has_free[k + 1]) stale_[k + 1] = 1, l.dirty[k + 1] |= c.right > visit_tol;
             any = true;
         }
         if (any) continue;

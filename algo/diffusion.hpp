@@ -79,6 +79,7 @@ private:
         float* inv_diag = nullptr;       // free: 1 / the diagonal (for the residual); not free: 1
         int blocks_x = 0, blocks_y = 0;
         std::uint8_t* dirty = nullptr;   // per block
+        std::uint8_t* has_free = nullptr;  // per block: 1 if any of its pixels is free (else never visited)
         int at(int x, int y) const { return (y + 1) * stride + x + 1; }
     };
     struct Block {
