@@ -75,6 +75,7 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
     if (cfg.block_px < 4 || cfg.block_px > kMaxBlock) throw std::invalid_argument("diffusion.block_px must be 4..256");
     if (!(cfg.abs_err_tol_px > 0)) throw std::invalid_argument("diffusion.abs_err_tol_px must be > 0");
     if (!(cfg.visit_change_factor > 0)) throw std::invalid_argument("diffusion.visit_change_factor must be > 0");
+    if (cfg.column_visits < 0 || cfg.column_visits > 16) throw std::invalid_argument("diffusion.column_visits must be 0..16");
     if (!(cfg.coarse_tolerance_factor >= 1)) throw std::invalid_argument("diffusion.coarse_tolerance_factor must be >= 1");
     if (cfg.filtering && !(cfg.data_weight > 0)) throw std::invalid_argument("diffusion.data_weight must be > 0");
     if (size.width < 1 || size.height < 1) throw std::invalid_argument("diffusion: empty image size");
@@ -123,6 +124,7 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
     run_sum_ = arena.array<float>(pixels, "diffusion components");
     const auto blocks = static_cast<std::size_t>(levels_[0].blocks_x * levels_[0].blocks_y);
     stale_ = arena.array<std::uint8_t>(blocks, "diffusion blocks");
+    visits_ = arena.array<std::uint8_t>(blocks, "diffusion blocks");
     block_residual_ = arena.array<float>(blocks, "diffusion blocks");
     const auto block_pixels = static_cast<std::size_t>(T * T);
     block_before_ = arena.array<float>(block_pixels, "diffusion block");
@@ -540,14 +542,14 @@ void Diffusion::rows_simd(Level& l, const Block& b) {
 }
 #endif
 
-Diffusion::Change Diffusion::visit(Level& l, const Block& b) {
+Diffusion::Change Diffusion::visit(Level& l, const Block& b, bool rows) {
     // One IBS iteration on a block (the seed's ForwardSubstitution, BackwardSubstitution), first along
-    // its rows, then along its columns. With the pivots G set up once, M = G (B + a M_prev) and
+    // its rows (unless `rows` is false: a columns-only visit), then along its columns. With the pivots G set up once, M = G (B + a M_prev) and
     // X = M + G c X_next (a, c: the couplings to the previous and next pixel of the line, 0 or 1); B
     // holds the data term and the couplings to the fringes (the neighbouring lines, and across the block
     // border the neighbouring blocks, with their latest values). The parts that do not wait on the
-    // previous pixel are computed first for the whole block, 4 pixels at a time, into A = G B, B' = G a
-    // and C = G c, so the recurrences themselves are one multiply-add per pixel. Pixels that are not free
+    // previous pixel are computed first for the whole block, 4 pixels at a time, into A = G B (B' = G a
+    // folded into the forward pass for the rows) and C = G c, so the recurrences themselves are one multiply-add per pixel. Pixels that are not free
     // have G = 1, no couplings and B = their value, so they come out unchanged.
     const int S = l.stride, bw = b.x1 - b.x0, bh = b.y1 - b.y0;
     float* value = l.value;
@@ -572,11 +574,13 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b) {
 
     // Rows in two colours (even rows of the block, then odd: zebra line Gauss-Seidel): the rows of one
     // colour do not depend on each other.
+    if (rows) {
 #if CV_SIMD128
-    if (bw % 4 == 0 && bh % 8 == 0) rows_simd(l, b);
-    else
+        if (bw % 4 == 0 && bh % 8 == 0) rows_simd(l, b);
+        else
 #endif
-        rows_scalar(l, b);
+            rows_scalar(l, b);
+    }
     // Columns, all of the block's at once walking down for M and up for X (contiguous memory, 4 lanes at
     // a time; the left and right fringes are the values the rows just left). The line above the block's
     // first row is a fringe term of B, inside the block it is M_prev: the same form, a different source.
@@ -874,6 +878,8 @@ void Diffusion::solve_level(Level& l, float tol, DiffusionStats* stats) {
     std::copy_n(has_free, n, l.dirty);
     std::copy_n(has_free, n, stale_);
     std::fill(block_residual_, block_residual_ + n, 0.0f);
+    std::fill(visits_, visits_ + n, std::uint8_t{0});
+    const int cycle = 1 + cfg_.column_visits;
     long long updates = 0;
     int pass = 0;
     bool converged = false;
@@ -900,7 +906,9 @@ void Diffusion::solve_level(Level& l, float tol, DiffusionStats* stats) {
             const int k = pass % 2 == 1 ? i : n - 1 - i;
             if (!l.dirty[k]) continue;
             const Block b = block(l, k);
-            const Change c = visit(l, b);
+            // Each block's first visit is full, then column_visits of its columns only, and so on.
+            const Change c = visit(l, b, visits_[k] == 0);
+            visits_[k] = static_cast<std::uint8_t>((visits_[k] + 1) % cycle);
             updates += (b.x1 - b.x0) * (b.y1 - b.y0);
             l.dirty[k] = c.all > visit_tol;
             stale_[k] = 1;

@@ -14,6 +14,11 @@
 // dirty list). When no block is dirty the exact residual of every block that moved (or whose neighbour
 // moved) since its last check is computed; a block over the tolerance is dirty again. Only the exact
 // residual decides convergence.
+//
+// A block's first visit is full (its rows, then its columns); the next column_visits visits solve its
+// columns only, with the rows' latest values as the horizontal couplings, and so on. A columns-only
+// visit costs half a full one and does nearly as much: with column_visits 2 the same residual is reached
+// in 0.8 of the time of all visits full on the bench frame, 0.92 on EuRoC (roomsense bench, replay).
 #pragma once
 
 #include "algo/arena.hpp"
@@ -37,6 +42,8 @@ struct DiffusionConfig {
     double visit_change_factor = 3.0;      // a block is due again while a visit moves it (or its neighbour's
                                            // border) by more than this times the level's tolerance; only
                                            // the exact residual check decides convergence
+    int column_visits = 2;                 // after each full visit of a block (rows, then columns) this many
+                                           // visits solve its columns only (half the work)
 };
 
 struct DiffusionStats {
@@ -90,7 +97,7 @@ private:
     };
     Block block(const Level& l, int index) const;
     void setup(Level& l);
-    Change visit(Level& l, const Block& b);
+    Change visit(Level& l, const Block& b, bool rows);
     void rows_scalar(Level& l, const Block& b);  // the row half of a visit
     void rows_simd(Level& l, const Block& b);    // the same, 4 rows at once (block sides multiples of 4 and 8)
     float residual(const Level& l, const Block& b) const;
@@ -114,6 +121,7 @@ private:
     // Per block of the level being solved: its residual needs a new check (it or a neighbour moved),
     // and its last checked residual.
     std::uint8_t* stale_ = nullptr;
+    std::uint8_t* visits_ = nullptr;  // per block: visits on the current level, modulo 1 + column_visits
     float* block_residual_ = nullptr;
     // One block's working set (block_px x block_px each): its values before the visit, and the factors
     // of the line recurrences with the fringes folded in (M = A + B M_prev, X = M + C X_next).

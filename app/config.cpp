@@ -329,6 +329,10 @@ const ConfigKey kSchema[] = {
      "A block is visited again while a visit moves it, or a neighbour's border, by more than this times "
      "the level's tolerance; convergence is still decided by the exact residual (this only orders the work).",
      [](Config& c, const ConfigValue& v) { c.diffusion.visit_change_factor = v.number; }},
+    {"diffusion.column_visits", KeyType::Integer, "2", 0, 16, 0, "", "",
+     "After each full visit of a block (its rows, then its columns) this many visits solve its columns only "
+     "(half the work; 0 = every visit full).",
+     [](Config& c, const ConfigValue& v) { c.diffusion.column_visits = static_cast<int>(v.number); }},
 
     {"link.path", KeyType::Text, "\"\"", 0, 0, 0, "", "",
      "Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link "

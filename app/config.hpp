@@ -116,6 +116,7 @@ struct Config {
         int block_px = 0;
         double coarse_tolerance_factor = 0;
         double visit_change_factor = 0;
+        int column_visits = 0;
     } diffusion;
     struct Link {
         std::string path;  // "" = no link

@@ -52,6 +52,7 @@ algo::DiffusionConfig diffusion_config(const Config& cfg) {
     d.block_px = cfg.diffusion.block_px;
     d.coarse_tolerance_factor = cfg.diffusion.coarse_tolerance_factor;
     d.visit_change_factor = cfg.diffusion.visit_change_factor;
+    d.column_visits = cfg.diffusion.column_visits;
     return d;
 }
 

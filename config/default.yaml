@@ -312,6 +312,9 @@ diffusion:
   # A block is visited again while a visit moves it, or a neighbour's border, by more than this times the level's tolerance; convergence is still decided by the exact residual (this only orders the work).
   # a number in 0.1..100; default: 3
   visit_change_factor: 3
+  # After each full visit of a block (its rows, then its columns) this many visits solve its columns only (half the work; 0 = every visit full).
+  # an integer in 0..16; default: 2
+  column_visits: 2
 
 link:
   # Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link (--link PATH overrides).

@@ -10,6 +10,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 using roomsense::algo::Arena;
@@ -97,11 +98,12 @@ TEST(Diffusion, RegionWithoutAKnownPixelGetsNoEstimate) {
     EXPECT_NEAR(dense.at<float>(25, 15), 12.0f, 1e-3);
 }
 
-class DiffusionBlocks : public ::testing::TestWithParam<int> {};
+class DiffusionBlocks : public ::testing::TestWithParam<std::tuple<int, int>> {};
 
 TEST_P(DiffusionBlocks, EqualsADirectSparseSolveOfTheSameSystem) {
     // The same steady state solved by Eigen's sparse LDLT: the iterative answer is within the tolerance,
-    // whatever the block size (blocks couple through their fringes, so the answer must not depend on it).
+    // whatever the block size (blocks couple through their fringes, so the answer must not depend on it)
+    // and whether visits between the full ones solve the columns only.
     const cv::Size size(64, 48);
     cv::Mat truth(size, CV_32FC1), regions(size, CV_16UC1);
     std::mt19937 rng(4);
@@ -115,7 +117,8 @@ TEST_P(DiffusionBlocks, EqualsADirectSparseSolveOfTheSameSystem) {
     DiffusionConfig cfg;
     cfg.abs_err_tol_px = 1e-5;
     cfg.max_iterations = 5000;
-    cfg.block_px = GetParam();
+    cfg.block_px = std::get<0>(GetParam());
+    cfg.column_visits = std::get<1>(GetParam());
     Diffusion diffusion(cfg, size, arena);
     cv::Mat dense(size, CV_32FC1);
     const auto stats = diffusion.run(sparse, regions, dense);
@@ -159,7 +162,9 @@ TEST_P(DiffusionBlocks, EqualsADirectSparseSolveOfTheSameSystem) {
     EXPECT_LT(worst, 1e-3) << "largest difference to the direct solve (px)";
 }
 
-INSTANTIATE_TEST_SUITE_P(BlockSizes, DiffusionBlocks, ::testing::Values(4, 8, 13, 16, 32, 64));  // 8, 16, 32, 64: the 4-rows-at-once path; 4, 13: the scalar one
+// Block sizes 8, 16, 32, 64: the 4-rows-at-once path; 4, 13: the scalar one. Column visits 0: every visit
+// full; 2: the default.
+INSTANTIATE_TEST_SUITE_P(BlockSizes, DiffusionBlocks, ::testing::Combine(::testing::Values(4, 8, 13, 16, 32, 64), ::testing::Values(0, 2)));
 
 TEST(Diffusion, BadSettingsAndInputsAreRejectedByName) {
     // Each bad value is refused at construction with the key it came from; a frame of the wrong size or
@@ -180,6 +185,9 @@ TEST(Diffusion, BadSettingsAndInputsAreRejectedByName) {
     c = {};
     c.max_iterations = 0;
     EXPECT_NE(message(c, size).find("diffusion.max_iterations"), std::string::npos);
+    c = {};
+    c.column_visits = 17;
+    EXPECT_NE(message(c, size).find("diffusion.column_visits"), std::string::npos);
     c = {};
     c.block_px = 3;
     EXPECT_NE(message(c, size).find("diffusion.block_px"), std::string::npos);
