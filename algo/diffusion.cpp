@@ -556,8 +556,9 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b, bool rows) {
     const float* data = l.data;
     const std::uint8_t* links = l.links;
     const int top = l.at(b.x0, b.y0);
-    // The values before the visit (a loop, not a library copy: a call per 16-pixel row cost as much).
-    for (int j = 0; j < bh; ++j) {
+    // The values before the visit, for a full one (a loop, not a library copy: a call per 16-pixel row
+    // cost as much).
+    for (int j = 0; rows && j < bh; ++j) {
         const float* from = value + top + j * S;
         float* to = block_before_ + j * bw;
         int i = 0;
@@ -617,7 +618,8 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b, bool rows) {
     }
     // Backward, and how far the visit moved the block and each of its border lines (which decide the
     // neighbours' visits), against the values before it. The largest changes are kept as vectors and
-    // reduced once: the block's, its top and bottom rows', and the lanes of its left and right columns.
+    // reduced once: the block's, its top and bottom rows', and the lanes of its left and right columns
+    // (the scalar tail adds the pixels the vectors do not reach).
     Change ch;
 #if CV_SIMD128
     cv::v_float32x4 all4 = zero4, top4 = zero4, bottom4 = zero4, left4 = zero4, right4 = zero4;
@@ -628,7 +630,9 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b, bool rows) {
         const float* m_row = fa + j * bw;
         const float* c_row = fc + j * bw;
         const float* below = j + 1 < bh ? value + row + S : zero_line_;
-        const float* before = block_before_ + j * bw;
+        // The values before the visit: saved before the rows moved them, or (columns only) still in place,
+        // each read before it is overwritten.
+        const float* before = rows ? block_before_ + j * bw : value + row;
         float row_change = 0;
         int i = 0;
 #if CV_SIMD128
@@ -647,19 +651,16 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b, bool rows) {
         if (j == bh - 1) bottom4 = row4;
 #endif
         for (; i < bw; ++i) {
-            value[row + i] = m_row[i] + c_row[i] * below[i];
-            row_change = std::max(row_change, std::abs(value[row + i] - before[i]));
+            // The change before the store: in a columns-only visit `before` is the value itself.
+            const float v = m_row[i] + c_row[i] * below[i], change = std::abs(v - before[i]);
+            value[row + i] = v;
+            row_change = std::max(row_change, change);
+            if (i == 0) ch.left = std::max(ch.left, change);  // not reached by the vectors (bw < 4)
+            if (i == bw - 1) ch.right = std::max(ch.right, change);
         }
         ch.all = std::max(ch.all, row_change);
         if (j == 0) ch.top = std::max(ch.top, row_change);
         if (j == bh - 1) ch.bottom = std::max(ch.bottom, row_change);
-#if CV_SIMD128
-        if (bw < 4) ch.left = std::max(ch.left, std::abs(value[row] - before[0]));
-        if (!whole_vectors) ch.right = std::max(ch.right, std::abs(value[row + bw - 1] - before[bw - 1]));
-#else
-        ch.left = std::max(ch.left, std::abs(value[row] - before[0]));
-        ch.right = std::max(ch.right, std::abs(value[row + bw - 1] - before[bw - 1]));
-#endif
     }
 #if CV_SIMD128
     ch.all = std::max(ch.all, cv::v_reduce_max(all4));
