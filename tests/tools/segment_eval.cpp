@@ -4,7 +4,8 @@
 //   reflectance-only gradients, ours with full gradients, and OpenCV ximgproc's Felzenszwalb-Huttenlocher
 //   segmentation followed by the same texture step (seed 000's comparison); then the totals if each
 //   method's regions were labelled by the truth (what any texture step could reach with them), over all
-//   regions and over those above the texture step's span only. RS_DEBUG=1 prints every candidate region's
+//   regions and over those above the texture step's span only; where the mislabelled pixels are, by
+//   the truth's class (ours and FH). RS_DEBUG=1 prints every candidate region's
 //   features, score and share of truth.
 //   DATA_DIR/rgbd/nyuv2_labeled_samples/vainf_train_idx0003: the same figures on a real office frame
 //   (NYU40: 1 wall, 2 floor, 22 ceiling). --out DIR writes each frame's masks and regions as PNGs to look at.
@@ -94,9 +95,22 @@ int mislabelled(const cv::Mat& mask, const cv::Mat& truth, const cv::Mat& evalua
     return n;
 }
 
+// Where a mask's mislabelled pixels are, by the truth's class: [1..3] wall, floor, ceiling missed;
+// [4..7] seen through an opening, closed door, furniture, window marked; [0] void marked.
+void add_breakdown(const cv::Mat& mask, const cv::Mat& labels, long* by_class) {
+    for (int y = 0; y < mask.rows; ++y)
+        for (int x = 0; x < mask.cols; ++x) {
+            const int c = labels.at<std::uint8_t>(y, x);
+            const bool wall_like = c >= 1 && c <= 3, marked = mask.at<std::uint8_t>(y, x) != 0;
+            if (wall_like != marked && c < 8) ++by_class[c];
+        }
+}
+
 // The fewest mislabelled pixels any labelling of whole regions could reach (each region labelled as
 // most of its pixels are): how well the regions themselves follow the truth, whatever the texture step.
-long best_possible(const cv::Mat& regions, const cv::Mat& truth, const cv::Mat& evaluated, double min_span = 0) {
+// With min_span, the truth pixels in regions at or below it (which the span rule rejects) are added to
+// *below_span.
+long best_possible(const cv::Mat& regions, const cv::Mat& truth, const cv::Mat& evaluated, double min_span = 0, long* below_span = nullptr) {
     std::vector<long> in(65536, 0), all(65536, 0);
     for (int y = 0; y < regions.rows; ++y)
         for (int x = 0; x < regions.cols; ++x) {
@@ -106,7 +120,11 @@ long best_possible(const cv::Mat& regions, const cv::Mat& truth, const cv::Mat& 
             in[r] += truth.at<std::uint8_t>(y, x) != 0;
         }
     long n = 0;
-    for (std::size_t r = 0; r < in.size(); ++r) n += static_cast<double>(all[r]) > min_span ? std::min(in[r], all[r] - in[r]) : in[r];
+    for (std::size_t r = 0; r < in.size(); ++r) {
+        const bool above = static_cast<double>(all[r]) > min_span;
+        n += above ? std::min(in[r], all[r] - in[r]) : in[r];
+        if (!above && below_span != nullptr) *below_span += in[r];
+    }
     return n;
 }
 
@@ -149,7 +167,8 @@ int main(int argc, char** argv) {
         std::printf("mislabelled pixels (wall-like mask XOR truth wall|floor|ceiling), regions in brackets\n");
         std::printf("%-8s %9s %22s %22s %22s %8s\n", "frame", "pixels", "ours reflectance-only", "ours full gradients",
                     "FH + texture", "ours/FH");
-        long total_r = 0, total_full = 0, total_fh = 0, best_r = 0, best_full = 0, best_fh = 0, span_r = 0, span_full = 0, span_fh = 0;
+        long where_r[8] = {}, where_fh[8] = {};
+        long total_r = 0, total_full = 0, total_fh = 0, best_r = 0, best_full = 0, best_fh = 0, span_r = 0, span_full = 0, span_fh = 0, small_r = 0, small_fh = 0;
         std::vector<fs::path> scenes;
         if (fs::is_directory(data / "dev"))
             for (const auto& e : fs::directory_iterator(data / "dev")) if (e.is_directory()) scenes.push_back(e.path());
@@ -165,10 +184,12 @@ int main(int argc, char** argv) {
             const int a = mislabelled(m.reflectance, truth, evaluated), b = mislabelled(m.full, truth, evaluated),
                       c = mislabelled(m.fh, truth, evaluated);
             total_r += a, total_full += b, total_fh += c;
+            add_breakdown(m.reflectance, labels, where_r);
+            add_breakdown(m.fh, labels, where_fh);
             best_r += best_possible(m.regions_reflectance, truth, evaluated), best_full += best_possible(m.regions_full_map, truth, evaluated), best_fh += best_possible(m.regions_fh, truth, evaluated);
             const double span = cfg.texture.min_span_fraction * static_cast<double>(bgr.total());
-            span_r += best_possible(m.regions_reflectance, truth, evaluated, span), span_full += best_possible(m.regions_full_map, truth, evaluated, span);
-            span_fh += best_possible(m.regions_fh, truth, evaluated, span);
+            span_r += best_possible(m.regions_reflectance, truth, evaluated, span, &small_r), span_full += best_possible(m.regions_full_map, truth, evaluated, span);
+            span_fh += best_possible(m.regions_fh, truth, evaluated, span, &small_fh);
             std::printf("%-8s %9zu %14d [%5d] %14d [%5d] %14d [%5d] %8.2f\n", dir.filename().string().c_str(), bgr.total(), a,
                         m.regions_r, b, m.regions_full, c, m.regions_f, static_cast<double>(a) / std::max(c, 1));
             write_look(out, dir.filename().string(), bgr, m);
@@ -181,7 +202,14 @@ int main(int argc, char** argv) {
         if (!scenes.empty())
             std::printf("dev total, the regions labelled by the truth (the best any texture step could do): ours %ld, full gradients %ld, FH %ld\n", best_r, best_full, best_fh);
         if (!scenes.empty())
-            std::printf("dev total, the regions labelled by the truth, only those above the texture step's span: ours %ld, full gradients %ld, FH %ld\n", span_r, span_full, span_fh);
+            std::printf("dev total, the regions labelled by the truth, only those above the texture step's span: ours %ld, full gradients %ld, FH %ld "
+                        "(of which wall, floor and ceiling pixels in regions below the span: ours %ld, FH %ld)\n",
+                        span_r, span_full, span_fh, small_r, small_fh);
+        if (!scenes.empty())
+            for (const auto& [name, w] : {std::pair{"ours", where_r}, std::pair{"FH", where_fh}})
+                std::printf("dev total, %s, where: missed wall %ld, floor %ld, ceiling %ld; marked seen-through-opening %ld, "
+                            "closed door %ld, furniture %ld, window %ld\n",
+                            name, w[1], w[2], w[3], w[4], w[5], w[6], w[7]);
         const fs::path nyu = data / "rgbd" / "nyuv2_labeled_samples" / "vainf_train_idx0003";
         const cv::Mat nyu_bgr = cv::imread((nyu / "image.png").string(), cv::IMREAD_COLOR);
         const cv::Mat nyu_labels = cv::imread((nyu / "label40_ids_decoded.png").string(), cv::IMREAD_UNCHANGED);
