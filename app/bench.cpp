@@ -342,7 +342,18 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                     cv::divide(sb->fgs_values, sb->fgs_weights, sb->dense);
                 }
             });
-            rows[order.back()].extra = "\"residual\": null";
+            // Its output measured in our system (it solves a different one, so this only says how far its
+            // answer is from the steady state ours and CG reach): the largest residual over the unknowns.
+            cv::ximgproc::fastGlobalSmootherFilter(sb->in.left, sb->sparse, sb->fgs_values, 64.0, 8.0);
+            cv::ximgproc::fastGlobalSmootherFilter(sb->in.left, sb->mask, sb->fgs_weights, 64.0, 8.0);
+            cv::divide(sb->fgs_values, sb->fgs_weights, sb->dense);
+            Eigen::VectorXd fgs_x(sb->A.rows());
+            for (int i = 0; i < size.area(); ++i) {
+                const int row = sb->unknown_index[static_cast<std::size_t>(i)];
+                if (row >= 0) fgs_x[row] = sb->dense.at<float>(i / size.width, i % size.width);
+            }
+            const double fgs_residual = max_residual(sb->A, sb->b, fgs_x);
+            rows[order.back()].extra = "\"residual\": " + (std::isfinite(fgs_residual) ? std::to_string(fgs_residual) : std::string("null"));
         }
         if (want("stereo+filter"))
             add("stereo+filter", "ours", size, [sb](benchmark::State& st) {

@@ -243,6 +243,21 @@ class Bench(unittest.TestCase):
             self.assertGreaterEqual(row["p90_ms"], row["median_ms"])
             self.assertEqual(row["runs"], 3)
 
+    def test_bench_diffusion_rows_carry_their_residuals(self):
+        # Ours, Eigen's CG to the residual ours reached, and the fast global smoother measured in the same
+        # system: every row has a number (issue: "each row carries the final residual").
+        r = roomsense("bench", "diffusion", "--size", "160x120", "--json", "--repetitions", "3", timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        rows = {row["impl"]: row for row in (json.loads(l) for l in r.stdout.splitlines() if l.startswith("{"))}
+        self.assertEqual(set(rows), {"ours", "eigen-conjugate-gradient", "opencv-fast-global-smoother"})
+        ours, cg, fgs = rows["ours"], rows["eigen-conjugate-gradient"], rows["opencv-fast-global-smoother"]
+        self.assertTrue(ours["converged"])
+        self.assertLessEqual(ours["residual"], 0.01)
+        self.assertLessEqual(cg["residual"], ours["residual"])
+        self.assertEqual(cg["unknowns"], ours["unknowns"])
+        self.assertIsInstance(fgs["residual"], float)
+        self.assertGreater(fgs["residual"], 0)
+
     def test_bench_unknown_stage_is_one_line(self):
         line = one_line_error(self, roomsense("bench", "warp"))
         self.assertIn("warp", line)
