@@ -335,18 +335,18 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                                        std::to_string(cg_iterations) + ", \"unknowns\": " + std::to_string(sb->A.rows());
             sb->mask.create(size, CV_32FC1);
             cv::threshold(sb->sparse, sb->mask, 0, 1.0, cv::THRESH_BINARY);
-            add("diffusion", "opencv-fast-global-smoother", size, [sb](benchmark::State& state) {
-                for (auto _ : state) {
-                    cv::ximgproc::fastGlobalSmootherFilter(sb->in.left, sb->sparse, sb->fgs_values, 64.0, 8.0);
-                    cv::ximgproc::fastGlobalSmootherFilter(sb->in.left, sb->mask, sb->fgs_weights, 64.0, 8.0);
-                    cv::divide(sb->fgs_values, sb->fgs_weights, sb->dense);
-                }
+            // The smoothed values over the smoothed mask: the same call timed and measured.
+            auto smooth = [sb] {
+                cv::ximgproc::fastGlobalSmootherFilter(sb->in.left, sb->sparse, sb->fgs_values, 64.0, 8.0);
+                cv::ximgproc::fastGlobalSmootherFilter(sb->in.left, sb->mask, sb->fgs_weights, 64.0, 8.0);
+                cv::divide(sb->fgs_values, sb->fgs_weights, sb->dense);
+            };
+            add("diffusion", "opencv-fast-global-smoother", size, [smooth](benchmark::State& state) {
+                for (auto _ : state) smooth();
             });
             // Its output measured in our system (it solves a different one, so this only says how far its
             // answer is from the steady state ours and CG reach): the largest residual over the unknowns.
-            cv::ximgproc::fastGlobalSmootherFilter(sb->in.left, sb->sparse, sb->fgs_values, 64.0, 8.0);
-            cv::ximgproc::fastGlobalSmootherFilter(sb->in.left, sb->mask, sb->fgs_weights, 64.0, 8.0);
-            cv::divide(sb->fgs_values, sb->fgs_weights, sb->dense);
+            smooth();
             Eigen::VectorXd fgs_x(sb->A.rows());
             for (int i = 0; i < size.area(); ++i) {
                 const int row = sb->unknown_index[static_cast<std::size_t>(i)];
