@@ -1,5 +1,5 @@
 // roomsense_segment_eval: the wall-like mask of the colour-image stages against labelled rooms.
-// usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR]
+// usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR] [--fh-k K]
 //   DATA_DIR/dev/d*: mislabelled pixels (mask XOR ground truth wall|floor|ceiling) of ours with
 //   reflectance-only gradients, ours with full gradients, and OpenCV ximgproc's Felzenszwalb-Huttenlocher
 //   segmentation followed by the same texture step (seed 000's comparison); then the totals if each
@@ -8,7 +8,8 @@
 //   the truth's class (ours and FH). RS_DEBUG=1 prints every candidate region's
 //   features, score and share of truth.
 //   DATA_DIR/rgbd/nyuv2_labeled_samples/vainf_train_idx0003: the same figures on a real office frame
-//   (NYU40: 1 wall, 2 floor, 22 ceiling). --out DIR writes each frame's masks and regions as PNGs to look at.
+//   (NYU40: 1 wall, 2 floor, 22 ceiling). --out DIR writes each frame's masks and regions as PNGs to look at,
+//   and NAME_errors.png: ours right (green), marked wrongly (red), missed (blue). --fh-k sets FH's k (300).
 #include "algo/arena.hpp"
 #include "algo/reflectance.hpp"
 #include "algo/segmenter.hpp"
@@ -26,6 +27,7 @@
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -41,7 +43,7 @@ struct Masks {
 };
 
 static cv::Mat g_truth;
-Masks run_all(const app::Config& cfg, const cv::Mat& bgr) {
+Masks run_all(const app::Config& cfg, const cv::Mat& bgr, float fh_k) {
     algo::Arena arena(256u << 20, "eval");
     Masks m;
     for (const bool reflectance_only : {true, false}) {
@@ -72,7 +74,7 @@ Masks run_all(const app::Config& cfg, const cv::Mat& bgr) {
     gradients.run(bgr);
     cv::Mat smoothed_bgr;
     cv::cvtColor(gradients.smoothed_gray(), smoothed_bgr, cv::COLOR_GRAY2BGR);
-    auto fh = cv::ximgproc::segmentation::createGraphSegmentation(0.5, 300, static_cast<int>(0.0005 * static_cast<double>(bgr.total())) + 1);
+    auto fh = cv::ximgproc::segmentation::createGraphSegmentation(0.5, fh_k, static_cast<int>(0.0005 * static_cast<double>(bgr.total())) + 1);
     cv::Mat labels32;
     fh->processImage(bgr, labels32);
     double max_label = 0;
@@ -128,7 +130,7 @@ long best_possible(const cv::Mat& regions, const cv::Mat& truth, const cv::Mat& 
     return n;
 }
 
-void write_look(const fs::path& out, const std::string& name, const cv::Mat& bgr, const Masks& m) {
+void write_look(const fs::path& out, const std::string& name, const cv::Mat& bgr, const Masks& m, const cv::Mat& truth) {
     if (out.empty()) return;
     fs::create_directories(out);
     cv::imwrite((out / (name + "_mask_reflectance.png")).string(), m.reflectance);
@@ -145,6 +147,19 @@ void write_look(const fs::path& out, const std::string& name, const cv::Mat& bgr
             else if (m.reflectance.at<std::uint8_t>(y, x)) px = cv::Vec3b(static_cast<std::uint8_t>(px[0] / 2), static_cast<std::uint8_t>(px[1] / 2 + 127), static_cast<std::uint8_t>(px[2] / 2));
         }
     cv::imwrite((out / (name + "_overlay.png")).string(), overlay);
+    // Errors of ours (reflectance-only): green = wall-like and right, red = marked but not wall, floor or
+    // ceiling, blue = wall, floor or ceiling missed; the image dimmed elsewhere.
+    if (truth.empty()) return;
+    cv::Mat errors = bgr / 3;
+    for (int y = 0; y < bgr.rows; ++y)
+        for (int x = 0; x < bgr.cols; ++x) {
+            const bool marked = m.reflectance.at<std::uint8_t>(y, x) != 0, wall = truth.at<std::uint8_t>(y, x) != 0;
+            auto& px = errors.at<cv::Vec3b>(y, x);
+            if (marked && wall) px[1] = static_cast<std::uint8_t>(px[1] + 128);
+            else if (marked) px[2] = 255;
+            else if (wall) px[0] = 255;
+        }
+    cv::imwrite((out / (name + "_errors.png")).string(), errors);
 }
 
 }  // namespace
@@ -152,15 +167,26 @@ void write_look(const fs::path& out, const std::string& name, const cv::Mat& bgr
 int main(int argc, char** argv) {
     cv::setNumThreads(0);
     if (argc < 2) {
-        std::fprintf(stderr, "usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR]\n");
+        std::fprintf(stderr, "usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR] [--fh-k K]\n");
         return 2;
     }
     try {
         app::ConfigStore store;
         fs::path out;
-        for (int i = 2; i + 1 < argc; i += 2) {
-            if (std::string(argv[i]) == "--set") store.apply_set(argv[i + 1]);
-            else if (std::string(argv[i]) == "--out") out = argv[i + 1];
+        float fh_k = 300.0f;  // OpenCV's and Felzenszwalb-Huttenlocher's usual k (colour differences x pixels)
+        for (int i = 2; i < argc; i += 2) {
+            const std::string flag = argv[i];
+            if (i + 1 >= argc || (flag != "--set" && flag != "--out" && flag != "--fh-k"))
+                throw std::invalid_argument("unknown or incomplete option '" + flag + "' (expected --set KEY=VALUE, --out DIR or --fh-k K)");
+            if (flag == "--set") store.apply_set(argv[i + 1]);
+            else if (flag == "--out") out = argv[i + 1];
+            else {
+                char* end = nullptr;
+                const double k = std::strtod(argv[i + 1], &end);
+                if (end == argv[i + 1] || *end != '\0' || !(k > 0 && k < 1e7))
+                    throw std::invalid_argument(std::string("--fh-k: value '") + argv[i + 1] + "' is not a number in (0, 1e7)");
+                fh_k = static_cast<float>(k);
+            }
         }
         const app::Config cfg = store.typed();
         const fs::path data(argv[1]);
@@ -180,7 +206,7 @@ int main(int argc, char** argv) {
             cv::Mat truth = (labels == 1) | (labels == 2) | (labels == 3);
             const cv::Mat evaluated(labels.size(), CV_8UC1, cv::Scalar(1));
             g_truth = truth;
-            const Masks m = run_all(cfg, bgr);
+            const Masks m = run_all(cfg, bgr, fh_k);
             const int a = mislabelled(m.reflectance, truth, evaluated), b = mislabelled(m.full, truth, evaluated),
                       c = mislabelled(m.fh, truth, evaluated);
             total_r += a, total_full += b, total_fh += c;
@@ -192,7 +218,7 @@ int main(int argc, char** argv) {
             span_fh += best_possible(m.regions_fh, truth, evaluated, span, &small_fh);
             std::printf("%-8s %9zu %14d [%5d] %14d [%5d] %14d [%5d] %8.2f\n", dir.filename().string().c_str(), bgr.total(), a,
                         m.regions_r, b, m.regions_full, c, m.regions_f, static_cast<double>(a) / std::max(c, 1));
-            write_look(out, dir.filename().string(), bgr, m);
+            write_look(out, dir.filename().string(), bgr, m, truth);
         }
         if (!scenes.empty())
             std::printf("dev total: ours %ld, full gradients %ld, FH %ld mislabelled: ours / FH = %.2f (target <= 0.50), "
@@ -217,7 +243,7 @@ int main(int argc, char** argv) {
             cv::Mat truth = (nyu_labels == 1) | (nyu_labels == 2) | (nyu_labels == 22);
             const cv::Mat evaluated = nyu_labels != 0;
             g_truth = truth;
-            const Masks m = run_all(cfg, nyu_bgr);
+            const Masks m = run_all(cfg, nyu_bgr, fh_k);
             const cv::Mat door = nyu_labels == 8;
             std::printf("nyu0003  %9zu %14d [%5d] %14d [%5d] %14d [%5d]   (labelled pixels only)\n", nyu_bgr.total(),
                         mislabelled(m.reflectance, truth, evaluated), m.regions_r, mislabelled(m.full, truth, evaluated),
@@ -227,7 +253,7 @@ int main(int argc, char** argv) {
                         100.0 * cv::countNonZero(m.reflectance & door) / std::max(1, cv::countNonZero(door)),
                         100.0 * cv::countNonZero(m.reflectance & evaluated & ~truth & ~door) /
                             std::max(1, cv::countNonZero(evaluated & ~truth & ~door)));
-            write_look(out, "nyu0003", nyu_bgr, m);
+            write_look(out, "nyu0003", nyu_bgr, m, truth);
         }
     } catch (const std::exception& e) {
         std::fprintf(stderr, "roomsense_segment_eval: %s\n", e.what());
