@@ -1,5 +1,5 @@
 // roomsense_segment_eval: the wall-like mask of the colour-image stages against labelled rooms.
-// usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR] [--fh-k K]
+// usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR] [--fh-k K] [--drop-class CODE ...]
 //   DATA_DIR/dev/d*: mislabelled pixels (mask XOR ground truth wall|floor|ceiling) of ours with
 //   reflectance-only gradients, ours with full gradients, and OpenCV ximgproc's Felzenszwalb-Huttenlocher
 //   segmentation followed by the same texture step (seed 000's comparison); then the totals if each
@@ -10,6 +10,8 @@
 //   DATA_DIR/rgbd/nyuv2_labeled_samples/vainf_train_idx0003: the same figures on a real office frame
 //   (NYU40: 1 wall, 2 floor, 22 ceiling). --out DIR writes each frame's masks and regions as PNGs to look at,
 //   and NAME_errors.png: ours right (green), marked wrongly (red), missed (blue). --fh-k sets FH's k (300).
+//   --drop-class CODE (4..7, repeatable) takes the dev truth's pixels of that class out of every mask
+//   before counting: what a later stage that found them (doors, openings) would buy.
 #include "algo/arena.hpp"
 #include "algo/reflectance.hpp"
 #include "algo/segmenter.hpp"
@@ -167,18 +169,26 @@ void write_look(const fs::path& out, const std::string& name, const cv::Mat& bgr
 int main(int argc, char** argv) {
     cv::setNumThreads(0);
     if (argc < 2) {
-        std::fprintf(stderr, "usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR] [--fh-k K]\n");
+        std::fprintf(stderr, "usage: roomsense_segment_eval DATA_DIR [--set KEY=VALUE ...] [--out DIR] [--fh-k K] [--drop-class CODE ...]\n");
         return 2;
     }
     try {
         app::ConfigStore store;
         fs::path out;
         float fh_k = 300.0f;  // OpenCV's and Felzenszwalb-Huttenlocher's usual k (colour differences x pixels)
+        std::vector<int> drop_classes;
         for (int i = 2; i < argc; i += 2) {
             const std::string flag = argv[i];
-            if (i + 1 >= argc || (flag != "--set" && flag != "--out" && flag != "--fh-k"))
-                throw std::invalid_argument("unknown or incomplete option '" + flag + "' (expected --set KEY=VALUE, --out DIR or --fh-k K)");
+            if (i + 1 >= argc || (flag != "--set" && flag != "--out" && flag != "--fh-k" && flag != "--drop-class"))
+                throw std::invalid_argument("unknown or incomplete option '" + flag +
+                                            "' (expected --set KEY=VALUE, --out DIR, --fh-k K or --drop-class CODE)");
             if (flag == "--set") store.apply_set(argv[i + 1]);
+            else if (flag == "--drop-class") {
+                const std::string v = argv[i + 1];
+                if (v.size() != 1 || v[0] < '4' || v[0] > '7')
+                    throw std::invalid_argument("--drop-class: value '" + v + "' is not a class code 4..7 (4 seen through an opening, 5 closed door, 6 furniture, 7 window)");
+                drop_classes.push_back(v[0] - '0');
+            }
             else if (flag == "--out") out = argv[i + 1];
             else {
                 char* end = nullptr;
@@ -206,7 +216,10 @@ int main(int argc, char** argv) {
             cv::Mat truth = (labels == 1) | (labels == 2) | (labels == 3);
             const cv::Mat evaluated(labels.size(), CV_8UC1, cv::Scalar(1));
             g_truth = truth;
-            const Masks m = run_all(cfg, bgr, fh_k);
+            Masks m = run_all(cfg, bgr, fh_k);
+            // What a later stage that found these classes would buy: their pixels taken out of every mask.
+            for (const int c : drop_classes)
+                for (cv::Mat* mask : {&m.reflectance, &m.full, &m.fh}) mask->setTo(0, labels == c);
             const int a = mislabelled(m.reflectance, truth, evaluated), b = mislabelled(m.full, truth, evaluated),
                       c = mislabelled(m.fh, truth, evaluated);
             total_r += a, total_full += b, total_fh += c;
