@@ -24,6 +24,16 @@ add_executable(roomsense_segment_eval tools/segment_eval.cpp)
 target_link_libraries(roomsense_segment_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs opencv_ximgproc roomsense_warnings)
 target_include_directories(roomsense_segment_eval PRIVATE ${PROJECT_SOURCE_DIR})
 set_target_properties(roomsense_segment_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# The evaluation refuses an unknown option or a bad value by name (before it reads any data).
+add_test(NAME segment_eval_refuses_an_unknown_option COMMAND roomsense_segment_eval ${ROOMSENSE_TEST_DATA_DIR} --bogus 1)
+set_tests_properties(segment_eval_refuses_an_unknown_option PROPERTIES
+  PASS_REGULAR_EXPRESSION "roomsense_segment_eval: unknown or incomplete option '--bogus'")
+add_test(NAME segment_eval_refuses_a_bad_class COMMAND roomsense_segment_eval ${ROOMSENSE_TEST_DATA_DIR} --drop-class 3)
+set_tests_properties(segment_eval_refuses_a_bad_class PROPERTIES
+  PASS_REGULAR_EXPRESSION "--drop-class: value '3' is not a class code 4..7")
+add_test(NAME segment_eval_refuses_a_bad_k COMMAND roomsense_segment_eval ${ROOMSENSE_TEST_DATA_DIR} --fh-k x)
+set_tests_properties(segment_eval_refuses_a_bad_k PROPERTIES
+  PASS_REGULAR_EXPRESSION "--fh-k: value 'x' is not a number")
 add_executable(roomsense_diffusion_eval tools/diffusion_eval.cpp)
 target_link_libraries(roomsense_diffusion_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs opencv_calib3d roomsense_warnings)
 target_include_directories(roomsense_diffusion_eval PRIVATE ${PROJECT_SOURCE_DIR})
