@@ -145,12 +145,15 @@ int main(int argc, char** argv) {
     std::optional<int> sim_seed;
     std::string sim_kind, sim_out;
     int sim_frames = 1;
+    bool sim_overwrite = false;
     CLI::App* simulate = cli.add_subcommand("simulate", "write a simulated capture with ground truth (CONTRACT.md)");
     simulate->add_option("--seed", sim_seed, "room seed (sim.seed)");
     simulate->add_option("--kind", sim_kind, "auto, hall, corridor, kitchen, dining, bedroom or bathroom (sim.kind)");
     simulate->add_option("--frames", sim_frames, "frames; more than 1 writes OUT/000000, OUT/000001, ...")
         ->check(CLI::Range(1, 100000));
-    simulate->add_option("--out", sim_out, "output directory")->required();
+    simulate->add_option("--out", sim_out, "output directory (new or empty)")->required();
+    simulate->add_flag("--overwrite", sim_overwrite,
+                       "replace the capture in a non-empty --out (refused if it holds anything else)");
     add_config_options(*simulate, sim_config);
 
     ConfigArgs bench_config;
@@ -206,7 +209,9 @@ int main(int argc, char** argv) {
         if (run->parsed()) return run_loop(cfg, "", run_args);
         if (simulate->parsed()) {
             const hal::sim::SimCamera camera(app::sim_options(cfg));
-            const auto report = hal::sim::write_sim_capture(camera, sim_frames, sim_out);
+            const auto report = hal::sim::write_sim_capture(
+                camera, sim_frames, sim_out,
+                sim_overwrite ? hal::sim::ExistingOutput::Overwrite : hal::sim::ExistingOutput::Refuse);
             const auto& scene = camera.scene();
             std::printf("roomsense: %s: %d frame%s of a %s (%.2f x %.2f x %.2f m, %zu openings, %s), %dx%d, "
                         "%.3f s per rendered pair\n",

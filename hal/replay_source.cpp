@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cinttypes>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -37,10 +38,11 @@ std::string trim(const std::string& s) {
 struct CsvRow {
     std::int64_t t_ns;
     std::string file;
+    int line;
 };
 
-// ASL data.csv: "#timestamp [ns],filename" then one "<ns>,<file>" row per image.
-std::vector<CsvRow> read_asl_csv(const fs::path& csv) {
+// "#timestamp [ns],<second>" then one "<ns>,<second>" row a line, in file order ('#' lines are comments).
+std::vector<CsvRow> read_csv_rows(const fs::path& csv, const char* second) {
     std::ifstream in(csv);
     if (!in) throw CaptureError(csv.string() + ": cannot open");
     std::vector<CsvRow> rows;
@@ -56,10 +58,16 @@ std::vector<CsvRow> read_asl_csv(const fs::path& csv) {
         const long long ns = std::strtoll(stamp.c_str(), &end, 10);
         if (comma == std::string::npos || end == stamp.c_str() || *end != '\0' || ns < 0 ||
             trim(t.substr(comma + 1)).empty())
-            throw CaptureError(csv.string() + ":" + std::to_string(line_no) +
-                               ": expected '<timestamp ns>,<filename>', got '" + t.substr(0, 80) + "'");
-        rows.push_back({ns, trim(t.substr(comma + 1))});
+            throw CaptureError(csv.string() + ":" + std::to_string(line_no) + ": expected '<timestamp ns>,<" + second +
+                               ">', got '" + t.substr(0, 80) + "'");
+        rows.push_back({ns, trim(t.substr(comma + 1)), line_no});
     }
+    return rows;
+}
+
+// ASL data.csv: "#timestamp [ns],filename" then one "<ns>,<file>" row per image, sorted by time.
+std::vector<CsvRow> read_asl_csv(const fs::path& csv) {
+    std::vector<CsvRow> rows = read_csv_rows(csv, "filename");
     if (rows.empty()) throw CaptureError(csv.string() + ": no image rows");
     std::stable_sort(rows.begin(), rows.end(), [](const CsvRow& a, const CsvRow& b) { return a.t_ns < b.t_ns; });
     return rows;
@@ -117,9 +125,20 @@ void ReplaySource::index_asl(const std::string& cam0_dir, const std::string& cam
         if (it != right.end()) best = &*it;
         if (it != right.begin() && (best == nullptr || e.t_ns - (it - 1)->t_ns < best->t_ns - e.t_ns)) best = &*(it - 1);
         if (best == nullptr || std::llabs(best->t_ns - e.t_ns) > max_skew_ns) {
-            char msg[160];
-            std::snprintf(msg, sizeof msg, "no cam1 image within %.3f ms of cam0 t_ns %" PRId64,
-                          static_cast<double>(max_skew_ns) / 1e6, e.t_ns);
+            char msg[200];
+            if (best == nullptr) {
+                std::snprintf(msg, sizeof msg, "no cam1 image within %.3f ms of cam0 t_ns %" PRId64,
+                              static_cast<double>(max_skew_ns) / 1e6, e.t_ns);
+            } else {
+                // Kept for the start-up error, should no cam0 image pair at all.
+                e.beyond_skew = true;
+                e.skew_ns = best->t_ns - e.t_ns;
+                std::snprintf(msg, sizeof msg,
+                              "no cam1 image within %.3f ms of cam0 t_ns %" PRId64 ": the nearest is %.3f ms away "
+                              "(replay.max_skew_ms)",
+                              static_cast<double>(max_skew_ns) / 1e6, e.t_ns,
+                              static_cast<double>(std::llabs(e.skew_ns)) / 1e6);
+            }
             e.problem = msg;
         } else {
             e.skew_ns = best->t_ns - e.t_ns;
@@ -129,14 +148,14 @@ void ReplaySource::index_asl(const std::string& cam0_dir, const std::string& cam
     }
 }
 
-void ReplaySource::index_frame_directories(const std::string& root, std::int64_t frame_period_ns) {
+bool ReplaySource::index_frame_directories(const std::string& root, std::int64_t frame_period_ns) {
     const fs::path r(root);
     if (is_file(r / "left.png") || is_file(r / "right.png")) {
         Entry e;
         e.left_path = (r / "left.png").string();
         e.right_path = (r / "right.png").string();
         entries_.push_back(std::move(e));
-        return;
+        return false;
     }
     std::map<long, fs::path> found;
     std::error_code ec;
@@ -147,6 +166,56 @@ void ReplaySource::index_frame_directories(const std::string& root, std::int64_t
     if (found.empty())
         throw CaptureError(root + ": not a capture: expected cam0/data.csv + cam1/data.csv (ASL layout), "
                                   "left.png + right.png (frame directory) or 000000/ ... (frame sequence)");
+    // DIR/timestamps.csv ("#timestamp [ns],frame", one "<ns>,<NNNNNN>" row per frame, in frame order), as
+    // `roomsense simulate` writes it: the frames are its rows. A row whose directory is gone is a missing
+    // frame; an index with neither row nor directory is a frame the recorder lost (a sequence gap).
+    const fs::path stamps = r / "timestamps.csv";
+    if (is_file(stamps)) {
+        const std::vector<CsvRow> rows = read_csv_rows(stamps, "frame directory");
+        const std::string where = stamps.string() + ":";
+        if (rows.empty())
+            throw CaptureError(stamps.string() + ": no rows: expected '<timestamp ns>,<frame directory>' per frame");
+        entries_.reserve(rows.size());
+        for (const CsvRow& row : rows) {
+            const std::string at = where + std::to_string(row.line) + ": ";
+            if (!is_frame_index(row.file))
+                throw CaptureError(at + "expected a 6-digit frame directory (000000, 000001, ...), got '" +
+                                   row.file.substr(0, 40) + "'");
+            const long index = std::stol(row.file);
+            if (!entries_.empty()) {
+                const Entry& prev = entries_.back();
+                char prev_name[24];
+                std::snprintf(prev_name, sizeof prev_name, "%06" PRIu64, prev.sequence);
+                if (static_cast<std::uint64_t>(index) <= prev.sequence)
+                    throw CaptureError(at + row.file + " comes after " + prev_name +
+                                       ": rows must be in increasing frame order");
+                if (row.t_ns <= prev.t_ns)
+                    throw CaptureError(at + "timestamp " + std::to_string(row.t_ns) + " of " + row.file +
+                                       " is not after " + prev_name + "'s (" + std::to_string(prev.t_ns) + ")");
+            }
+            Entry e;
+            e.sequence = static_cast<std::uint64_t>(index);
+            e.t_ns = row.t_ns;
+            const auto it = found.find(index);
+            if (it == found.end()) {
+                e.problem = "frame directory " + row.file + " is missing (timestamps.csv line " +
+                            std::to_string(row.line) + " names it)";
+            } else {
+                e.left_path = (it->second / "left.png").string();
+                e.right_path = (it->second / "right.png").string();
+            }
+            entries_.push_back(std::move(e));
+        }
+        for (const auto& [index, dir] : found) {
+            const auto sequence = static_cast<std::uint64_t>(index);
+            const auto row = std::lower_bound(entries_.begin(), entries_.end(), sequence,
+                                              [](const Entry& e, std::uint64_t v) { return e.sequence < v; });
+            if (row == entries_.end() || row->sequence != sequence)
+                throw CaptureError(stamps.string() + ": no row for frame directory " + dir.filename().string() +
+                                   " (every frame directory needs its timestamp)");
+        }
+        return true;
+    }
     // Every index from 0 to the last one is a frame; a missing directory is a missing frame.
     const long last = found.rbegin()->first;
     entries_.reserve(static_cast<std::size_t>(last + 1));
@@ -165,6 +234,38 @@ void ReplaySource::index_frame_directories(const std::string& root, std::int64_t
         }
         entries_.push_back(std::move(e));
     }
+    return false;
+}
+
+std::string ReplaySource::unpaired_asl_message(const std::string& path, std::int64_t max_skew_ns) const {
+    std::size_t beyond = 0;
+    std::int64_t lo = 0, hi = 0;
+    for (const auto& e : entries_) {
+        if (!e.beyond_skew) continue;
+        const std::int64_t a = std::llabs(e.skew_ns);
+        lo = beyond == 0 ? a : std::min(lo, a);
+        hi = beyond == 0 ? a : std::max(hi, a);
+        ++beyond;
+    }
+    if (beyond == 0) return path + ": no frame with both images present";
+    char range[64];
+    if (lo == hi) std::snprintf(range, sizeof range, "%.3f ms", static_cast<double>(lo) / 1e6);
+    else std::snprintf(range, sizeof range, "%.3f-%.3f ms", static_cast<double>(lo) / 1e6, static_cast<double>(hi) / 1e6);
+    // The config key's upper bound (app/config.cpp): beyond it, raising the limit is no answer.
+    constexpr double kLargestSkewMs = 1000;
+    const double needed_ms = std::floor(static_cast<double>(hi) / 1e6) + 1;
+    char msg[400];
+    if (needed_ms <= kLargestSkewMs)
+        std::snprintf(msg, sizeof msg,
+                      ": no usable pair: %zu pairs found with cam1 %s from cam0, beyond replay.max_skew_ms (%g ms): "
+                      "raise it (--set replay.max_skew_ms=%g) or check the capture's timestamps",
+                      beyond, range, static_cast<double>(max_skew_ns) / 1e6, needed_ms);
+    else
+        std::snprintf(msg, sizeof msg,
+                      ": no usable pair: %zu pairs found with cam1 %s from cam0, beyond replay.max_skew_ms (%g ms) "
+                      "and its largest setting (%g ms): check the capture's timestamps (cam1 on another clock?)",
+                      beyond, range, static_cast<double>(max_skew_ns) / 1e6, kLargestSkewMs);
+    return path + msg;
 }
 
 ReplaySource::ReplaySource(const ReplayOptions& options) : reader_(kMaxReplaySide, kMaxReplaySide) {
@@ -176,10 +277,11 @@ ReplaySource::ReplaySource(const ReplayOptions& options) : reader_(kMaxReplaySid
 
     fs::path cam0, cam1;
     const bool asl = find_asl(path, cam0, cam1);
+    bool stamped = false;
     if (asl) {
         index_asl(cam0.string(), cam1.string(), options.max_skew_ns);
     } else {
-        index_frame_directories(path, options.frame_period_ns);
+        stamped = index_frame_directories(path, options.frame_period_ns);
     }
 
     const std::vector<std::string> calib_files =
@@ -193,7 +295,9 @@ ReplaySource::ReplaySource(const ReplayOptions& options) : reader_(kMaxReplaySid
             first = &e;
             break;
         }
-    if (first == nullptr) throw CaptureError(path + ": no frame with both images present");
+    if (first == nullptr)
+        throw CaptureError(asl ? unpaired_asl_message(path, options.max_skew_ns)
+                               : path + ": no frame with both images present");
     PngInfo left_info, right_info;
     char error[320];
     if (!reader_.probe(first->left_path.c_str(), left_info, error, sizeof error) ||
@@ -214,26 +318,41 @@ ReplaySource::ReplaySource(const ReplayOptions& options) : reader_(kMaxReplaySid
     description_ = std::string(asl ? "ASL capture " : "frame-directory capture ") + path + ", " +
                    std::to_string(entries_.size()) + " frames, " + std::to_string(left_info.width) + "x" +
                    std::to_string(left_info.height) + " " + describe_image_type(left_.type());
+    if (stamped) {
+        description_ += ", timestamps from timestamps.csv";
+    } else if (!asl && entries_.size() > 1) {
+        char period[96];
+        std::snprintf(period, sizeof period, ", no timestamps.csv: one frame every %g ms (replay.frame_period_ms)",
+                      static_cast<double>(options.frame_period_ns) / 1e6);
+        description_ += period;
+    }
 }
 
 NextResult ReplaySource::next(StereoFrame& frame) {
     if (next_index_ >= entries_.size()) return NextResult::EndOfStream;
-    const Entry& e = entries_[next_index_++];
     if (realtime_) {
-        // Sleep until this frame's capture time relative to the first one; a signal cuts the wait short.
-        if (next_index_ == 1) {
+        // Frame k arrives at its capture time relative to the first frame's. A camera that delivers faster
+        // than the loop takes frames keeps only the newest: the loop gets the newest frame that has
+        // arrived, and the ones before it are lost (gaps in `sequence`). When none has arrived yet, wait
+        // for the next one; a signal cuts the wait short.
+        if (next_index_ == 0) {
             pace_origin_ns_ = monotonic_ns();
-            first_t_ns_ = e.t_ns;
+            first_t_ns_ = entries_[0].t_ns;
         } else {
-            const std::int64_t due_ns = pace_origin_ns_ + (e.t_ns - first_t_ns_);
-            timespec due{static_cast<time_t>(due_ns / 1'000'000'000), static_cast<long>(due_ns % 1'000'000'000)};
-            clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &due, nullptr);
+            const std::int64_t now_ns = monotonic_ns();
+            while (next_index_ + 1 < entries_.size() && due_ns(next_index_ + 1) <= now_ns) ++next_index_;
+            const std::int64_t due = due_ns(next_index_);
+            if (due > now_ns) {
+                const timespec at{static_cast<time_t>(due / 1'000'000'000), static_cast<long>(due % 1'000'000'000)};
+                clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, nullptr);
+            }
         }
     }
+    const Entry& e = entries_[next_index_++];
     frame.left = left_;
     frame.right = right_;
     frame.t_ns = e.t_ns;
-    frame.skew_ns = e.skew_ns;
+    frame.skew_ns = e.beyond_skew ? 0 : e.skew_ns;
     frame.sequence = e.sequence;
     frame.valid = true;
     frame.reason[0] = '\0';

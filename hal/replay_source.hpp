@@ -24,11 +24,13 @@ struct ReplayOptions {
     // Calibration files to use instead of the capture's own (one or two; empty = the capture's).
     std::vector<std::string> calibration_files;
     CalibrationOptions calibration;
-    // Frame directories carry no timestamps: frame k gets t_ns = k * frame_period_ns.
+    // A frame sequence without DIR/timestamps.csv: frame k gets t_ns = k * frame_period_ns.
     std::int64_t frame_period_ns = 50'000'000;
     // ASL layout: a cam1 image further than this from the cam0 image makes no pair.
     std::int64_t max_skew_ns = 2'000'000;
     // Deliver frames at the pace of their timestamps, as the camera did (false: as fast as possible).
+    // A caller that falls behind gets the newest frame that has arrived, as from a camera; the ones
+    // in between are lost and show as gaps in StereoFrame::sequence.
     bool realtime = false;
 };
 
@@ -58,10 +60,15 @@ private:
         std::uint64_t sequence = 0;
         std::string left_path, right_path;
         std::string problem;  // non-empty: the pair is known to be missing (reason)
+        bool beyond_skew = false;  // ASL: there is a cam1 image, but further than max_skew_ns (skew_ns says how far)
     };
 
     void index_asl(const std::string& cam0_dir, const std::string& cam1_dir, std::int64_t max_skew_ns);
-    void index_frame_directories(const std::string& root, std::int64_t frame_period_ns);
+    // Returns true when the timestamps came from the capture's timestamps.csv.
+    bool index_frame_directories(const std::string& root, std::int64_t frame_period_ns);
+    // The start-up error of an ASL capture none of whose cam0 images pairs within max_skew_ns.
+    std::string unpaired_asl_message(const std::string& path, std::int64_t max_skew_ns) const;
+    std::int64_t due_ns(std::size_t index) const { return pace_origin_ns_ + (entries_[index].t_ns - first_t_ns_); }
 
     std::vector<Entry> entries_;
     std::size_t next_index_ = 0;

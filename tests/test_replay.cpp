@@ -1,4 +1,5 @@
 // Replay of both capture formats, on real captures and on damaged copies.
+#include "hal/clock.hpp"
 #include "hal/replay_source.hpp"
 #include "tests/support/synthetic_capture.hpp"
 #include "tests/support/test_support.hpp"
@@ -7,9 +8,11 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <thread>
 
 using roomsense::hal::CaptureError;
 using roomsense::hal::NextResult;
@@ -60,6 +63,29 @@ std::string make_asl_copy(const ScratchDir& dir, int n, const std::function<void
         for (const auto& l : lines) out << l << "\n";
     }
     return dst.string();
+}
+
+// A frame sequence's timestamps.csv: the header, then the rows as given.
+void write_timestamps(const fs::path& dir, const std::vector<std::string>& rows) {
+    std::ofstream out(dir / "timestamps.csv");
+    out << "#timestamp [ns],frame\n";
+    for (const auto& r : rows) out << r << "\n";
+}
+
+std::string startup_error(const ReplayOptions& o) {
+    try {
+        ReplaySource s(o);
+    } catch (const std::exception& e) {
+        return e.what();
+    }
+    return "";
+}
+
+roomsense::testing::SyntheticRig small_rig() {
+    roomsense::testing::SyntheticRig rig;
+    rig.size = {160, 120};
+    rig.fx = rig.fy = 110;
+    return rig;
 }
 
 }  // namespace
@@ -205,4 +231,199 @@ TEST(Replay, StartupErrorsNameTheProblem) {
               std::string::npos);
     fs::remove(dir.path() / "cap" / "000000" / "calib.yaml");
     EXPECT_NE(message(options((dir.path() / "cap").string())).find("no calibration"), std::string::npos);
+}
+
+TEST(Replay, AslPairsBeyondMaxSkewAreNamedAtStartup) {
+    REQUIRE_SHARED_DATA();
+    ScratchDir dir;
+    // Every cam1 image stamped 5 ms after its cam0 image: pairs exist, but none within 1 ms.
+    const std::string path = make_asl_copy(dir, 4, [](std::vector<std::string>& lines) {
+        for (std::size_t i = 1; i < lines.size(); ++i) {
+            const auto comma = lines[i].find(',');
+            lines[i] = std::to_string(std::stoll(lines[i].substr(0, comma)) + 5'000'000) + lines[i].substr(comma);
+        }
+    });
+    ReplayOptions o = options(path);
+    o.max_skew_ns = 1'000'000;
+    const std::string message = startup_error(o);
+    EXPECT_NE(message.find("4 pairs found with cam1 5.000 ms from cam0, beyond replay.max_skew_ms (1 ms): raise it "
+                           "(--set replay.max_skew_ms=6) or check the capture's timestamps"),
+              std::string::npos)
+        << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    // The value it suggests replays the capture.
+    o.max_skew_ns = 6'000'000;
+    ReplaySource source(o);
+    const auto frames = replay_all(source);
+    ASSERT_EQ(frames.size(), 4u);
+    for (const auto& f : frames) {
+        EXPECT_TRUE(f.valid) << f.reason;
+        EXPECT_EQ(f.skew_ns, 5'000'000);
+    }
+}
+
+TEST(Replay, AslFrameBeyondMaxSkewSaysHowFarItsNearestImageIs) {
+    REQUIRE_SHARED_DATA();
+    ScratchDir dir;
+    // cam1 row 2 stamped 5 ms late: frame 1 has no cam1 image within 1 ms, the others pair.
+    const std::string path = make_asl_copy(dir, 3, [](std::vector<std::string>& lines) {
+        const auto comma = lines[2].find(',');
+        lines[2] = std::to_string(std::stoll(lines[2].substr(0, comma)) + 5'000'000) + lines[2].substr(comma);
+    });
+    ReplayOptions o = options(path);
+    o.max_skew_ns = 1'000'000;
+    ReplaySource source(o);
+    const auto frames = replay_all(source);
+    ASSERT_EQ(frames.size(), 3u);
+    EXPECT_TRUE(frames[0].valid);
+    EXPECT_FALSE(frames[1].valid);
+    EXPECT_NE(std::string(frames[1].reason).find("no cam1 image within 1.000 ms of cam0 t_ns"), std::string::npos)
+        << frames[1].reason;
+    EXPECT_NE(std::string(frames[1].reason).find("the nearest is 5.000 ms away"), std::string::npos) << frames[1].reason;
+    EXPECT_TRUE(frames[2].valid);
+}
+
+TEST(Replay, FrameSequenceTakesItsTimestampsFromTimestampsCsv) {
+    ScratchDir dir;
+    std::string error;
+    ASSERT_TRUE(roomsense::testing::write_capture(dir.str(), small_rig(), 4, error)) << error;
+    write_timestamps(dir.path(), {"5000000000,000000", "5100000000,000001", "5250000000,000002", "5300000000,000003"});
+    {
+        ReplaySource source(options(dir.str()));  // replay.frame_period_ms (50 ms) does not apply
+        EXPECT_NE(std::string(source.description()).find("timestamps.csv"), std::string::npos) << source.description();
+        const auto frames = replay_all(source);
+        ASSERT_EQ(frames.size(), 4u);
+        const std::int64_t expected[] = {5'000'000'000, 5'100'000'000, 5'250'000'000, 5'300'000'000};
+        for (std::size_t i = 0; i < 4; ++i) {
+            EXPECT_TRUE(frames[i].valid) << frames[i].reason;
+            EXPECT_EQ(frames[i].t_ns, expected[i]) << "frame " << i;
+            EXPECT_EQ(frames[i].sequence, i);
+        }
+    }
+    // A frame the recorder lost has neither a directory nor a row: a gap in the sequence, not an invalid frame.
+    fs::remove_all(dir.path() / "000001");
+    write_timestamps(dir.path(), {"5000000000,000000", "5250000000,000002", "5300000000,000003"});
+    {
+        ReplaySource source(options(dir.str()));
+        const auto frames = replay_all(source);
+        ASSERT_EQ(frames.size(), 3u);
+        EXPECT_EQ(frames[1].sequence, 2u);
+        EXPECT_EQ(frames[1].t_ns, 5'250'000'000);
+        for (const auto& f : frames) EXPECT_TRUE(f.valid) << f.reason;
+    }
+    // Without the file, frame k is stamped k periods.
+    fs::remove(dir.path() / "timestamps.csv");
+    ReplaySource source(options(dir.str()));
+    const auto frames = replay_all(source);
+    ASSERT_EQ(frames.size(), 4u);
+    EXPECT_EQ(frames[3].t_ns, 150'000'000);
+}
+
+TEST(Replay, TimestampsCsvMustCoverTheSequence) {
+    ScratchDir dir;
+    std::string error;
+    ASSERT_TRUE(roomsense::testing::write_capture(dir.str(), small_rig(), 3, error)) << error;
+    const std::string csv = (dir.path() / "timestamps.csv").string();
+    write_timestamps(dir.path(), {"0,000000", "200000000,000002"});
+    EXPECT_NE(startup_error(options(dir.str())).find(csv + ": no row for frame directory 000001"), std::string::npos)
+        << startup_error(options(dir.str()));
+    write_timestamps(dir.path(), {"0,000000", "garbage", "200000000,000002"});
+    EXPECT_NE(startup_error(options(dir.str())).find(csv + ":3: expected '<timestamp ns>,<frame directory>'"),
+              std::string::npos)
+        << startup_error(options(dir.str()));
+    write_timestamps(dir.path(), {"0,000000", "100000000,frame1", "200000000,000002"});
+    EXPECT_NE(startup_error(options(dir.str())).find(csv + ":3: expected a 6-digit frame directory"), std::string::npos)
+        << startup_error(options(dir.str()));
+    write_timestamps(dir.path(), {"0,000000", "100000000,000001", "100000000,000002"});
+    EXPECT_NE(startup_error(options(dir.str())).find(csv + ":4: timestamp 100000000 of 000002 is not after"),
+              std::string::npos)
+        << startup_error(options(dir.str()));
+    write_timestamps(dir.path(), {"0,000000", "200000000,000002", "100000000,000001"});
+    EXPECT_NE(startup_error(options(dir.str())).find(csv + ":4: 000001 comes after 000002"), std::string::npos)
+        << startup_error(options(dir.str()));
+    // A row whose directory is gone is an invalid frame, at its own time.
+    write_timestamps(dir.path(), {"0,000000", "100000000,000001", "200000000,000002", "300000000,000003"});
+    ReplaySource source(options(dir.str()));
+    const auto frames = replay_all(source);
+    ASSERT_EQ(frames.size(), 4u);
+    EXPECT_FALSE(frames[3].valid);
+    EXPECT_EQ(frames[3].t_ns, 300'000'000);
+    EXPECT_NE(std::string(frames[3].reason).find("frame directory 000003 is missing"), std::string::npos)
+        << frames[3].reason;
+}
+
+namespace {
+
+struct Delivery {
+    std::uint64_t sequence;
+    std::int64_t asked_ns, got_ns;  // monotonic, relative to the first call
+};
+
+// Replays `source` with a loop that takes `work` per frame; what came when.
+std::vector<Delivery> paced_run(ReplaySource& source, std::chrono::milliseconds work) {
+    std::vector<Delivery> out;
+    StereoFrame f;
+    const std::int64_t origin = roomsense::hal::monotonic_ns();
+    for (;;) {
+        const std::int64_t asked = roomsense::hal::monotonic_ns() - origin;
+        if (source.next(f) != NextResult::Frame) break;
+        EXPECT_TRUE(f.valid) << f.reason;
+        out.push_back({f.sequence, asked, roomsense::hal::monotonic_ns() - origin});
+        std::this_thread::sleep_for(work);
+    }
+    return out;
+}
+
+}  // namespace
+
+TEST(Replay, RealtimeReplayThatFallsBehindTakesTheNewestFrame) {
+    // 11 frames 40 ms apart (0.4 s), a loop that takes 90 ms a frame: as a camera would, the source
+    // hands over the newest frame that has arrived and the ones in between are lost (sequence gaps).
+    ScratchDir dir;
+    std::string error;
+    ASSERT_TRUE(roomsense::testing::write_capture(dir.str(), small_rig(), 11, error)) << error;
+    ReplayOptions o = options(dir.str());
+    o.frame_period_ns = 40'000'000;
+    o.realtime = true;
+    ReplaySource source(o);
+    const std::int64_t start = roomsense::hal::monotonic_ns();
+    const auto got = paced_run(source, std::chrono::milliseconds(90));
+    const double elapsed_s = static_cast<double>(roomsense::hal::monotonic_ns() - start) / 1e9;
+    ASSERT_FALSE(got.empty());
+    EXPECT_EQ(got.front().sequence, 0u);
+    EXPECT_EQ(got.back().sequence, 10u) << "the last frame is always delivered";
+    EXPECT_LE(got.size(), 7u) << "a loop at 90 ms a frame over 40 ms frames keeps about every second one";
+    const std::int64_t period = o.frame_period_ns, slack = 5'000'000;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+        const std::int64_t s = static_cast<std::int64_t>(got[i].sequence);
+        if (i > 0) {
+            EXPECT_GT(got[i].sequence, got[i - 1].sequence);
+        }
+        EXPECT_GE(got[i].got_ns + slack, s * period) << "frame " << s << " delivered before its time";
+        if (s < 10) {
+            EXPECT_GT((s + 1) * period + slack, got[i].asked_ns)
+                << "frame " << s << " delivered though frame " << s + 1 << " had arrived";
+        }
+    }
+    // 0.4 s of capture plus the last frame's work; falling behind would take 11 x 90 ms.
+    EXPECT_LT(elapsed_s, 0.8);
+    std::printf("[ measured ] realtime replay of 0.40 s at 90 ms a frame: %.3f s, %zu of 11 frames delivered\n",
+                elapsed_s, got.size());
+}
+
+TEST(Replay, RealtimeReplayThatKeepsUpDeliversEveryFrameOnTime) {
+    ScratchDir dir;
+    std::string error;
+    ASSERT_TRUE(roomsense::testing::write_capture(dir.str(), small_rig(), 6, error)) << error;
+    ReplayOptions o = options(dir.str());
+    o.frame_period_ns = 40'000'000;
+    o.realtime = true;
+    ReplaySource source(o);
+    const auto got = paced_run(source, std::chrono::milliseconds(5));
+    ASSERT_EQ(got.size(), 6u);
+    for (std::size_t i = 0; i < got.size(); ++i) {
+        EXPECT_EQ(got[i].sequence, i);
+        EXPECT_GE(got[i].got_ns + 5'000'000, static_cast<std::int64_t>(i) * o.frame_period_ns);
+    }
+    EXPECT_GE(got.back().got_ns, 5 * o.frame_period_ns - 5'000'000);
 }

@@ -13,8 +13,10 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <vector>
 
 using nlohmann::json;
+using roomsense::hal::sim::ExistingOutput;
 using roomsense::hal::sim::SimCamera;
 using roomsense::hal::sim::SimOptions;
 using roomsense::testing::ScratchDir;
@@ -36,6 +38,8 @@ Frame simulate(const ScratchDir& dir, std::uint32_t seed, const std::string& kin
     const SimCamera camera(o);
     std::string name = std::to_string(seed);
     name.insert(0, 1, 's');  // (not "s" + ...: GCC 12 warns falsely about that, -Wrestrict)
+    name += '-';
+    name += kind;  // one capture per directory: write_sim_capture refuses a non-empty one
     const std::string out = (dir.path() / name).string();
     roomsense::hal::sim::write_sim_capture(camera, 1, out);
     Frame f;
@@ -282,4 +286,108 @@ TEST(Sim, SourceFramesEqualTheCaptureFrames) {
         EXPECT_EQ(cv::norm(frame.left, left, cv::NORM_INF), 0.0) << "frame " << k;
         EXPECT_EQ(cv::norm(frame.right, right, cv::NORM_INF), 0.0) << "frame " << k;
     }
+}
+
+namespace {
+
+SimOptions small_sim() {
+    SimOptions o;
+    o.scene.seed = 3;
+    o.width = 96;
+    o.height = 72;
+    return o;
+}
+
+std::string write_error(const SimCamera& camera, int frames, const std::string& out, ExistingOutput existing) {
+    try {
+        roomsense::hal::sim::write_sim_capture(camera, frames, out, existing);
+    } catch (const std::exception& e) {
+        return e.what();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEST(Sim, SequenceReplaysAtTheSimulatedFramePeriod) {
+    // Rendered at sim.frame_period_ms; replayed at that period, not at replay.frame_period_ms.
+    ScratchDir dir;
+    SimOptions o = small_sim();
+    o.frame_period_ns = 120'000'000;
+    const SimCamera camera(o);
+    roomsense::hal::sim::write_sim_capture(camera, 3, dir.str());
+    EXPECT_TRUE(fs::is_regular_file(dir.path() / "timestamps.csv"));
+    roomsense::hal::ReplayOptions ro;
+    ro.capture_path = dir.str();
+    ro.frame_period_ns = 50'000'000;
+    roomsense::hal::ReplaySource source(ro);
+    roomsense::hal::StereoFrame frame;
+    std::vector<std::int64_t> stamps;
+    while (source.next(frame) == roomsense::hal::NextResult::Frame) {
+        EXPECT_TRUE(frame.valid) << frame.reason;
+        stamps.push_back(frame.t_ns);
+    }
+    EXPECT_EQ(stamps, (std::vector<std::int64_t>{0, 120'000'000, 240'000'000}));
+    // The same stamps as the simulated camera gives its frames.
+    roomsense::hal::sim::SimSource live(o);
+    for (std::int64_t t : stamps) {
+        ASSERT_EQ(live.next(frame), roomsense::hal::NextResult::Frame);
+        EXPECT_EQ(frame.t_ns, t);
+    }
+}
+
+TEST(Sim, CaptureRefusesANonEmptyDirectory) {
+    ScratchDir dir;
+    const SimCamera camera(small_sim());
+    const std::string out = (dir.path() / "room").string();
+    roomsense::hal::sim::write_sim_capture(camera, 1, out);
+    // A sequence over a single frame would leave left.png beside 000000/: refused, nothing written.
+    const std::string message = write_error(camera, 3, out, ExistingOutput::Refuse);
+    EXPECT_NE(message.find(out), std::string::npos) << message;
+    EXPECT_NE(message.find("is not empty"), std::string::npos) << message;
+    EXPECT_NE(message.find("--overwrite"), std::string::npos) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    EXPECT_FALSE(fs::exists(fs::path(out) / "000000"));
+    // Asked to, it replaces the capture: nothing of the old one is left.
+    roomsense::hal::sim::write_sim_capture(camera, 3, out, ExistingOutput::Overwrite);
+    for (const char* old : {"left.png", "right.png", "calib.yaml", "depth.png", "depth_right.png", "labels.png",
+                            "instances.png", "scene.json"})
+        EXPECT_FALSE(fs::exists(fs::path(out) / old)) << old;
+    {
+        roomsense::hal::ReplayOptions ro;
+        ro.capture_path = out;
+        roomsense::hal::ReplaySource source(ro);
+        EXPECT_EQ(source.frame_count(), 3u);
+    }
+    roomsense::hal::sim::write_sim_capture(camera, 2, out, ExistingOutput::Overwrite);
+    EXPECT_FALSE(fs::exists(fs::path(out) / "000002"));
+    EXPECT_TRUE(fs::exists(fs::path(out) / "000001" / "left.png"));
+    // An empty directory, or none, is fine without asking.
+    fs::create_directories(dir.path() / "empty");
+    EXPECT_EQ(write_error(camera, 1, (dir.path() / "empty").string(), ExistingOutput::Refuse), "");
+    EXPECT_EQ(write_error(camera, 1, (dir.path() / "new" / "room").string(), ExistingOutput::Refuse), "");
+}
+
+TEST(Sim, OverwriteRemovesNothingButACapture) {
+    ScratchDir dir;
+    const SimCamera camera(small_sim());
+    const std::string out = dir.str();
+    roomsense::hal::sim::write_sim_capture(camera, 2, out);
+    { std::ofstream(dir.path() / "notes.txt") << "mine\n"; }
+    std::string message = write_error(camera, 1, out, ExistingOutput::Overwrite);
+    EXPECT_NE(message.find(out), std::string::npos) << message;
+    EXPECT_NE(message.find("notes.txt"), std::string::npos) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    EXPECT_TRUE(fs::exists(dir.path() / "000000" / "left.png")) << "nothing is removed when something is refused";
+    EXPECT_TRUE(fs::exists(dir.path() / "notes.txt"));
+    fs::remove(dir.path() / "notes.txt");
+    { std::ofstream(dir.path() / "000001" / "remarks.txt") << "mine\n"; }
+    message = write_error(camera, 1, out, ExistingOutput::Overwrite);
+    EXPECT_NE(message.find("remarks.txt"), std::string::npos) << message;
+    EXPECT_TRUE(fs::exists(dir.path() / "000001" / "remarks.txt"));
+    EXPECT_TRUE(fs::exists(dir.path() / "000000" / "left.png"));
+    // A file where the directory should be.
+    { std::ofstream(dir.path() / "plain") << "x\n"; }
+    message = write_error(camera, 1, (dir.path() / "plain").string(), ExistingOutput::Overwrite);
+    EXPECT_NE(message.find("not a directory"), std::string::npos) << message;
 }

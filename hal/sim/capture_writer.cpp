@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -141,6 +142,70 @@ const char* state_of(OpeningKind k) {
 
 void write_png(const fs::path& p, const cv::Mat& m) {
     if (!cv::imwrite(p.string(), m)) throw std::runtime_error(p.string() + ": cannot write");
+}
+
+// The files a simulated frame directory consists of, and what a capture adds at its top.
+constexpr const char* kFrameFiles[] = {"left.png",        "right.png",  "calib.yaml",    "depth.png",
+                                       "depth_right.png", "labels.png", "instances.png", "scene.json"};
+constexpr const char* kTimestampsFile = "timestamps.csv";
+
+bool is_frame_file(const std::string& name) {
+    for (const char* f : kFrameFiles)
+        if (name == f) return true;
+    return false;
+}
+
+bool is_frame_index(const std::string& name) {
+    return name.size() == 6 && std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// Makes `out` an empty directory to write a capture into. An existing directory that is not empty is
+// refused, unless `existing` says to overwrite and all it holds is a capture (frame files,
+// timestamps.csv, NNNNNN/ frame directories of frame files): then that capture is removed. Nothing is
+// removed when anything is refused.
+void prepare_output(const fs::path& out, ExistingOutput existing) {
+    std::error_code ec;
+    const fs::file_status st = fs::status(out, ec);
+    if (!fs::exists(st)) {
+        fs::create_directories(out, ec);
+        if (ec) throw std::runtime_error("simulate: " + out.string() + ": cannot create directory: " + ec.message());
+        return;
+    }
+    if (!fs::is_directory(st))
+        throw std::runtime_error("simulate: --out " + out.string() +
+                                 " is not a directory: expected a directory to write the capture into");
+    std::vector<fs::path> capture;  // what --overwrite removes
+    std::string first_entry;
+    auto foreign = [&](const fs::path& p) {
+        throw std::runtime_error("simulate: --overwrite replaces only a capture, but " + out.string() + " also holds " +
+                                 p.lexically_relative(out).string() + ": move it away or choose another --out directory");
+    };
+    for (const auto& entry : fs::directory_iterator(out, ec)) {
+        const std::string name = entry.path().filename().string();
+        if (first_entry.empty()) first_entry = name;
+        if (existing == ExistingOutput::Refuse) break;
+        std::error_code type_ec;
+        if (entry.is_directory(type_ec) && !entry.is_symlink(type_ec) && is_frame_index(name)) {
+            for (const auto& inner : fs::directory_iterator(entry.path(), ec)) {
+                std::error_code inner_ec;
+                if (!inner.is_regular_file(inner_ec) || !is_frame_file(inner.path().filename().string()))
+                    foreign(inner.path());
+            }
+            if (ec) break;
+        } else if (!entry.is_regular_file(type_ec) || (!is_frame_file(name) && name != kTimestampsFile)) {
+            foreign(entry.path());
+        }
+        capture.push_back(entry.path());
+    }
+    if (ec) throw std::runtime_error("simulate: " + out.string() + ": cannot list: " + ec.message());
+    if (first_entry.empty()) return;
+    if (existing == ExistingOutput::Refuse)
+        throw std::runtime_error("simulate: --out " + out.string() + " is not empty (it holds " + first_entry +
+                                 "): add --overwrite to replace the capture in it, or choose an empty or new directory");
+    for (const fs::path& p : capture) {
+        fs::remove_all(p, ec);
+        if (ec) throw std::runtime_error("simulate: " + p.string() + ": cannot remove: " + ec.message());
+    }
 }
 
 }  // namespace
@@ -327,8 +392,24 @@ std::string scene_json(const SimCamera& cam, int k, int frames, const GroundTrut
     return j.dump(1);
 }
 
-CaptureWriteReport write_sim_capture(const SimCamera& cam, int frames, const std::string& out) {
+CaptureWriteReport write_sim_capture(const SimCamera& cam, int frames, const std::string& out, ExistingOutput existing) {
     if (frames < 1) throw std::runtime_error("simulate: --frames must be >= 1");
+    prepare_output(fs::path(out), existing);
+    if (frames > 1) {
+        // The frames' capture times (SimSource stamps frame k at k periods), so that a replay runs at
+        // the rendered pace. Written first: an interrupted run leaves its missing frames named.
+        const fs::path stamps = fs::path(out) / kTimestampsFile;
+        std::ofstream ts(stamps);
+        ts << "#timestamp [ns],frame\n";
+        const long long period_ns = cam.options().frame_period_ns;
+        for (int k = 0; k < frames; ++k) {
+            char row[48];
+            std::snprintf(row, sizeof row, "%lld,%06d\n", k * period_ns, k);
+            ts << row;
+        }
+        ts.close();
+        if (!ts) throw std::runtime_error(stamps.string() + ": cannot write");
+    }
     const Intrinsics& K = cam.intrinsics();
     cv::Mat left(K.height, K.width, CV_8UC3), right(K.height, K.width, CV_8UC3);
     GroundTruth truth;
