@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 namespace roomsense::algo {
@@ -78,6 +79,9 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
     if (cfg.column_visits < 0 || cfg.column_visits > 16) throw std::invalid_argument("diffusion.column_visits must be 0..16");
     if (!(cfg.coarse_tolerance_factor >= 1)) throw std::invalid_argument("diffusion.coarse_tolerance_factor must be >= 1");
     if (cfg.filtering && !(cfg.data_weight > 0)) throw std::invalid_argument("diffusion.data_weight must be > 0");
+    if (!(cfg.min_disparity_px >= 0)) throw std::invalid_argument("diffusion.min_disparity_px must be >= 0");
+    if (!(cfg.support_radius_px > 0)) throw std::invalid_argument("diffusion.support_radius_px must be > 0");
+    if (!(cfg.support_change_px > 0)) throw std::invalid_argument("diffusion.support_change_px must be > 0");
     if (size.width < 1 || size.height < 1) throw std::invalid_argument("diffusion: empty image size");
     const int T = cfg.block_px;
     int w = size.width, h = size.height;
@@ -939,15 +943,20 @@ void Diffusion::solve_level(Level& l, float tol, DiffusionStats* stats) {
     }
 }
 
-DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense) {
+DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense, cv::Mat* confidence) {
     Level& top = levels_[0];
     const cv::Size size(top.width, top.height);
     if (sparse.size() != size || sparse.type() != CV_32FC1 || regions.size() != size || regions.type() != CV_16UC1 ||
-        dense.size() != size || dense.type() != CV_32FC1)
-        throw std::invalid_argument("diffusion: expected CV_32FC1 sparse and dense, CV_16UC1 regions, of the configured size");
+        dense.size() != size || dense.type() != CV_32FC1 ||
+        (confidence != nullptr && (confidence->size() != size || confidence->type() != CV_8UC1)))
+        throw std::invalid_argument("diffusion: expected CV_32FC1 sparse and dense, CV_16UC1 regions, CV_8UC1 confidence, of the configured size");
     DiffusionStats stats;
+    // Samples under the search floor are unknown (so every estimate, a mean of samples, is at or above it).
+    const float floor_px = std::max(static_cast<float>(cfg_.min_disparity_px), std::numeric_limits<float>::min());
     for (int y = 0; y < top.height; ++y) {
-        std::copy_n(sparse.ptr<float>(y), top.width, top.known + top.at(0, y));
+        const float* in = sparse.ptr<float>(y);
+        float* known = top.known + top.at(0, y);
+        for (int x = 0; x < top.width; ++x) known[x] = in[x] >= floor_px ? in[x] : 0.0f;
         std::copy_n(regions.ptr<std::uint16_t>(y), top.width, top.region + top.at(0, y));
     }
     for (int k = 1; k < level_count_; ++k) restrict_level(levels_[k - 1], levels_[k]);
@@ -999,7 +1008,72 @@ DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv:
             stats.solved_pixels += estimated;
         }
     }
+    if (confidence != nullptr) stats.confident_pixels = support(*confidence);
     return stats;
+}
+
+int Diffusion::support(cv::Mat& confidence) {
+    // The distance along its region from each estimated pixel to the nearest sample: a chamfer distance
+    // (steps 1 and sqrt 2, a diagonal step only where one of the two 4-neighbour paths stays in the
+    // region), a forward and a backward raster pass. The finest level's pivots are free after the solve
+    // (setup computes them again every run): they hold the distances.
+    Level& l = levels_[0];
+    const int W = l.width, H = l.height, S = l.stride;
+    const std::uint16_t* region = l.region;
+    const float* known = l.known;
+    float* dist = l.g_row;
+    float* nearest = l.g_col;  // the value of that sample
+    constexpr float kFar = 1e30f, kDiagonal = 1.41421356f;
+    auto estimated = [&](int p) { return (l.links[p] & kFree) || l.data[p] > 0; };
+    for (int y = 0; y < H; ++y)
+        for (int p = l.at(0, y); p < l.at(W, y); ++p) {
+            const std::uint16_t r = region[p];
+            float d = estimated(p) && known[p] > 0 ? 0.0f : kFar, v = known[p];
+            auto take = [&](int q, float step) {
+                if (dist[q] + step < d) d = dist[q] + step, v = nearest[q];
+            };
+            if (r != 0 && d > 0) {
+                const bool left = region[p - 1] == r, up = region[p - S] == r, right = region[p + 1] == r;
+                if (left) take(p - 1, 1.0f);
+                if (up) take(p - S, 1.0f);
+                if (region[p - S - 1] == r && (left || up)) take(p - S - 1, kDiagonal);
+                if (region[p - S + 1] == r && (right || up)) take(p - S + 1, kDiagonal);
+            }
+            dist[p] = d;
+            nearest[p] = v;
+        }
+    const float radius = static_cast<float>(cfg_.support_radius_px);
+    const float max_change = static_cast<float>(cfg_.support_change_px);
+    int supported = 0;
+    for (int y = H - 1; y >= 0; --y) {
+        auto* out = confidence.ptr<std::uint8_t>(y);
+        for (int x = W - 1; x >= 0; --x) {
+            const int p = l.at(x, y);
+            const std::uint16_t r = region[p];
+            float d = dist[p], v = nearest[p];
+            auto take = [&](int q, float step) {
+                if (dist[q] + step < d) d = dist[q] + step, v = nearest[q];
+            };
+            if (r != 0 && d > 0) {
+                const bool right = region[p + 1] == r, down = region[p + S] == r, left = region[p - 1] == r;
+                if (right) take(p + 1, 1.0f);
+                if (down) take(p + S, 1.0f);
+                if (region[p + S + 1] == r && (right || down)) take(p + S + 1, kDiagonal);
+                if (region[p + S - 1] == r && (left || down)) take(p + S - 1, kDiagonal);
+                dist[p] = d;
+                nearest[p] = v;
+            }
+            std::uint8_t c = 0;
+            const float change = std::abs(l.value[p] - v);
+            if (!estimated(p)) c = 0;
+            else if (d == 0) c = 255;
+            else if (d <= radius && change <= max_change)
+                c = static_cast<std::uint8_t>(1.0f + 253.0f * (1.0f - d / radius) * (1.0f - change / max_change) + 0.5f);
+            out[x] = c;
+            supported += c > 0;
+        }
+    }
+    return supported;
 }
 
 }  // namespace roomsense::algo

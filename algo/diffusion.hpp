@@ -19,6 +19,12 @@
 // columns only, with the rows' latest values as the horizontal couplings, and so on. A columns-only
 // visit costs half a full one and does nearly as much: with column_visits 2 the same residual is reached
 // in 0.8 of the time of all visits full on the bench frame, 0.92 on EuRoC (roomsense bench, replay).
+//
+// Samples under the matcher's search floor (min_disparity_px) are no samples, and every estimate is a
+// mean of samples, so no dense disparity is under the floor either (no depth beyond fx * B / floor).
+// The confidence map says which estimates rest on a sample nearby and which the solve only guessed:
+// in a large region fed by the samples along its border, the middle is a blend of whatever the border
+// measured (issue 14: on the dev rooms most of the pixels off by more than 0.5 m are such blends).
 #pragma once
 
 #include "algo/arena.hpp"
@@ -44,6 +50,16 @@ struct DiffusionConfig {
                                            // the exact residual check decides convergence
     int column_visits = 2;                 // after each full visit of a block (rows, then columns) this many
                                            // visits solve its columns only (half the work)
+    double min_disparity_px = 1.0;  // samples under this are unknown (the matcher's search floor: its first
+                                    // candidate, 0, never wins, so under 1 px its sub-pixel fit leans on a
+                                    // disparity it cannot confirm; such depths lie beyond fx * B / 1 px)
+    // Confidence of the dense map. A diffused pixel is supported by the nearest sample of its region
+    // (distance along the region). It is guessed (confidence 0) when that sample is farther than
+    // support_radius_px, or when its value differs from that sample's by more than support_change_px: the
+    // solve has then carried it across a step that the region map, had both pixels been measured, would
+    // call a depth edge (regions.depth_jump_px, 1 px).
+    double support_radius_px = 32;
+    double support_change_px = 1.0;
 };
 
 struct DiffusionStats {
@@ -51,6 +67,7 @@ struct DiffusionStats {
     double sweeps = 0;           // work on the finest level: block-pixel updates / solved pixels
     double max_residual_px = 0;  // max |A u - B| / diag over the solved pixels (exact, after the solve)
     int solved_pixels = 0;       // pixels with an estimate (joined to a known one within its region)
+    int confident_pixels = 0;    // of those, measured or supported (confidence > 0; counted when it is asked for)
     bool converged = false;      // max_residual_px <= abs_err_tol_px
 };
 
@@ -60,9 +77,12 @@ public:
 
     Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena);
 
-    // sparse: CV_32FC1 disparity in px, <= 0 = unknown. regions: CV_16UC1 region ids, 0 = no region
-    // (such pixels neither receive nor pass on values). dense: CV_32FC1, 0 where no estimate.
-    DiffusionStats run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense);
+    // sparse: CV_32FC1 disparity in px, under min_disparity_px = unknown. regions: CV_16UC1 region ids,
+    // 0 = no region (such pixels neither receive nor pass on values). dense: CV_32FC1, 0 where no estimate.
+    // confidence (CV_8UC1, optional): 255 = a sample; 1..254 = diffused and supported, 1 + 253 (1 - r / R)
+    // (1 - c / C) with r the distance to the nearest sample of its region, c the difference to its value,
+    // R = support_radius_px, C = support_change_px; 0 = guessed (r > R or c > C) or no estimate.
+    DiffusionStats run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense, cv::Mat* confidence = nullptr);
 
     const DiffusionConfig& config() const { return cfg_; }
 
@@ -104,6 +124,7 @@ private:
     void restrict_level(const Level& fine, Level& coarse);
     void prolong(const Level& coarse, Level& fine);
     void solve_level(Level& l, float tol, DiffusionStats* stats);
+    int support(cv::Mat& confidence);  // after a run: the confidence map; returns its pixels > 0
 
     DiffusionConfig cfg_;
     Level levels_[8];

@@ -333,6 +333,21 @@ const ConfigKey kSchema[] = {
      "After each full visit of a block (its rows, then its columns) this many visits solve its columns only "
      "(half the work; 0 = every visit full).",
      [](Config& c, const ConfigValue& v) { c.diffusion.column_visits = static_cast<int>(v.number); }},
+    {"diffusion.min_disparity_px", KeyType::Real, "1", 0, 64, 0, "", "px",
+     "Filtered disparities under this are no sample (the matcher's search floor: disparity 0 never wins, so "
+     "under 1 px its sub-pixel fit leans on a value it cannot confirm; such depths lie beyond fx * baseline / 1 px). "
+     "Every dense value is a mean of samples, so none is under it either.",
+     [](Config& c, const ConfigValue& v) { c.diffusion.min_disparity_px = v.number; }},
+    {"diffusion.support_radius_px", KeyType::Real, "32", 1, 1000, 0, "", "px",
+     "Dense confidence (depth_confidence.png): a diffused pixel farther than this from the nearest sample of its "
+     "region (along the region) is guessed, confidence 0; nearer ones fall from 254 next to a sample to 1 at this "
+     "distance (255 = a sample).",
+     [](Config& c, const ConfigValue& v) { c.diffusion.support_radius_px = v.number; }},
+    {"diffusion.support_change_px", KeyType::Real, "1", 0.0625, 64, 0, "", "px",
+     "Dense confidence: a diffused pixel whose disparity differs from that nearest sample's by more than this "
+     "is guessed too (the solve carried it across a step the region map would call a depth edge, as "
+     "regions.depth_jump_px); smaller differences lower the confidence in proportion.",
+     [](Config& c, const ConfigValue& v) { c.diffusion.support_change_px = v.number; }},
 
     {"link.path", KeyType::Text, "\"\"", 0, 0, 0, "", "",
      "Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link "

@@ -117,6 +117,9 @@ struct Config {
         double coarse_tolerance_factor = 0;
         double visit_change_factor = 0;
         int column_visits = 0;
+        double min_disparity_px = 0;
+        double support_radius_px = 0;
+        double support_change_px = 0;
     } diffusion;
     struct Link {
         std::string path;  // "" = no link

@@ -40,6 +40,7 @@ void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& f
         if (result.diffused) {
             // The diffusion: share of the image with a dense estimate, and how far its solve got.
             line.field("dense_fraction", result.diffusion_stats.solved_pixels / pixels, 4);
+            line.field("dense_confident_fraction", result.diffusion_stats.confident_pixels / pixels, 4);
             line.field("diffusion_residual_px", result.diffusion_stats.max_residual_px, 4);
             line.field("diffusion_converged", result.diffusion_stats.converged);
             line.field("diffusion_regions", static_cast<std::int64_t>(result.region_stats.regions));
@@ -85,6 +86,7 @@ void dump_frame(hal::ImageWriter& dump, std::uint64_t index, const FrameResult& 
         !dump.write_frame_image(index, "disparity.png", raw, error) ||
         !dump.write_frame_image(index, "disparity_filtered.png", filtered, error) ||
         (result.diffused && !dump.write_frame_image(index, "depth_dense.png", result.depth_dense_mm, error)) ||
+        (result.diffused && !dump.write_frame_image(index, "depth_confidence.png", result.depth_confidence, error)) ||
         (result.segmented && !dump.write_frame_image(index, "regions.png", result.regions, error)) ||
         (result.segmented && !dump.write_frame_image(index, "wall_mask.png", result.wall_mask, error)))
         std::fprintf(stderr, "roomsense: --dump: %s\n", error.c_str());

@@ -101,6 +101,7 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
     result_.diffusion_regions = arena_.mat(frame_size, CV_16UC1, "diffusion regions");
     result_.disparity_dense = arena_.mat(frame_size, CV_32FC1, "dense disparity");
     result_.depth_dense_mm = arena_.mat(frame_size, CV_16UC1, "dense depth");
+    result_.depth_confidence = arena_.mat(frame_size, CV_8UC1, "dense confidence");
     sparse_px_ = arena_.mat(frame_size, CV_32FC1, "diffusion input");
 }
 
@@ -183,7 +184,7 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
             auto* s = sparse_px_.ptr<float>(y);
             for (int x = 0; x < sparse_px_.cols; ++x) s[x] = d[x] > 0 ? static_cast<float>(d[x]) / algo::kDisparityScale : 0.0f;
         }
-        result.diffusion_stats = diffusion_.run(sparse_px_, result.diffusion_regions, result.disparity_dense);
+        result.diffusion_stats = diffusion_.run(sparse_px_, result.diffusion_regions, result.disparity_dense, &result.depth_confidence);
         const auto& g = geometry();
         algo::disparity_px_to_depth_mm(result.disparity_dense, g.fx, g.baseline_m, result.depth_dense_mm);
     }

@@ -43,6 +43,8 @@ struct FrameResult {
     cv::Mat diffusion_regions;     // CV_16UC1, the region map the diffusion kept to (0 = none)
     cv::Mat disparity_dense;       // CV_32FC1, px, after diffusion, 0 = no estimate
     cv::Mat depth_dense_mm;        // CV_16UC1, Z of the dense disparity, 0 = no estimate
+    cv::Mat depth_confidence;      // CV_8UC1, per dense pixel: 255 = measured, 1..254 = diffused (by the distance
+                                   // to its nearest sample), 0 = guessed or no estimate (algo/diffusion.hpp)
     bool diffused = false;         // the diffuse stage ran (diffusion.enabled)
     int disparity_pixels = 0, filtered_pixels = 0;
     algo::HysteresisStats filter_stats;

@@ -53,6 +53,9 @@ algo::DiffusionConfig diffusion_config(const Config& cfg) {
     d.coarse_tolerance_factor = cfg.diffusion.coarse_tolerance_factor;
     d.visit_change_factor = cfg.diffusion.visit_change_factor;
     d.column_visits = cfg.diffusion.column_visits;
+    d.min_disparity_px = cfg.diffusion.min_disparity_px;
+    d.support_radius_px = cfg.diffusion.support_radius_px;
+    d.support_change_px = cfg.diffusion.support_change_px;
     return d;
 }
 

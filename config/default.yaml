@@ -315,6 +315,15 @@ diffusion:
   # After each full visit of a block (its rows, then its columns) this many visits solve its columns only (half the work; 0 = every visit full).
   # an integer in 0..16; default: 2
   column_visits: 2
+  # Filtered disparities under this are no sample (the matcher's search floor: disparity 0 never wins, so under 1 px its sub-pixel fit leans on a value it cannot confirm; such depths lie beyond fx * baseline / 1 px). Every dense value is a mean of samples, so none is under it either.
+  # unit: px; a number in 0..64; default: 1
+  min_disparity_px: 1
+  # Dense confidence (depth_confidence.png): a diffused pixel farther than this from the nearest sample of its region (along the region) is guessed, confidence 0; nearer ones fall from 254 next to a sample to 1 at this distance (255 = a sample).
+  # unit: px; a number in 1..1000; default: 32
+  support_radius_px: 32
+  # Dense confidence: a diffused pixel whose disparity differs from that nearest sample's by more than this is guessed too (the solve carried it across a step the region map would call a depth edge, as regions.depth_jump_px); smaller differences lower the confidence in proportion.
+  # unit: px; a number in 0.0625..64; default: 1
+  support_change_px: 1
 
 link:
   # Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link (--link PATH overrides).

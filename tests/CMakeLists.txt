@@ -38,6 +38,11 @@ add_executable(roomsense_diffusion_eval tools/diffusion_eval.cpp)
 target_link_libraries(roomsense_diffusion_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs opencv_calib3d roomsense_warnings)
 target_include_directories(roomsense_diffusion_eval PRIVATE ${PROJECT_SOURCE_DIR})
 set_target_properties(roomsense_diffusion_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# The dense depth on the rendered dev rooms (issue 14): wild values, and what the confidence trusts.
+add_executable(roomsense_dense_eval tools/dense_eval.cpp)
+target_link_libraries(roomsense_dense_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs opencv_imgproc opencv_calib3d roomsense_warnings)
+target_include_directories(roomsense_dense_eval PRIVATE ${PROJECT_SOURCE_DIR})
+set_target_properties(roomsense_dense_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 function(roomsense_test name)
   add_executable(${name} ${ARGN})

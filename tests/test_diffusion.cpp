@@ -204,6 +204,15 @@ TEST(Diffusion, BadSettingsAndInputsAreRejectedByName) {
     c.filtering = true;
     c.data_weight = 0;
     EXPECT_NE(message(c, size).find("diffusion.data_weight"), std::string::npos);
+    c = {};
+    c.min_disparity_px = -1;
+    EXPECT_NE(message(c, size).find("diffusion.min_disparity_px"), std::string::npos);
+    c = {};
+    c.support_radius_px = 0;
+    EXPECT_NE(message(c, size).find("diffusion.support_radius_px"), std::string::npos);
+    c = {};
+    c.support_change_px = 0;
+    EXPECT_NE(message(c, size).find("diffusion.support_change_px"), std::string::npos);
     EXPECT_NE(message(DiffusionConfig{}, cv::Size(0, 10)).find("empty image size"), std::string::npos);
     EXPECT_TRUE(message(DiffusionConfig{}, size).empty());
 
@@ -271,4 +280,91 @@ TEST(Diffusion, FilteringModeSmoothsTheKnownValuesToo) {
             eb += std::pow(db.at<float>(y, x) - truth.at<float>(y, x), 2);
         }
     EXPECT_LT(eb, 0.5 * ea) << "filtering mode must remove much of the noise estimation mode keeps";
+}
+
+// Issue 14: dense depth far beyond the room. A floor sampled at ~20 px with a patch of matches at
+// 0.6 px (a periodic texture matched one period off): under 1 px the matcher's sub-pixel fit leans on
+// disparity 0, which never wins, so such samples are no samples; every dense value is then a mean of
+// samples at or above the floor, and no depth lies beyond fx * B / 1 px.
+TEST(Diffusion, SamplesUnderTheSearchFloorGiveNoDepthBeyondIt) {
+    const cv::Size size(80, 60);
+    cv::Mat sparse(size, CV_32FC1, cv::Scalar(0));
+    const cv::Mat regions(size, CV_16UC1, cv::Scalar(1));
+    for (int y = 2; y < size.height; y += 8)
+        for (int x = 2; x < size.width; x += 8) sparse.at<float>(y, x) = static_cast<float>(18.0 + 0.05 * y);
+    sparse(cv::Rect(36, 26, 6, 6)).setTo(0.6);
+    Arena arena(16u << 20, "test");
+    Diffusion diffusion(DiffusionConfig{}, size, arena);
+    cv::Mat dense(size, CV_32FC1);
+    const auto stats = diffusion.run(sparse, regions, dense);
+    EXPECT_EQ(stats.solved_pixels, size.area());
+    double lowest = 0, highest = 0;
+    cv::minMaxLoc(dense, &lowest, &highest);
+    EXPECT_GE(lowest, 18.0 - 1e-3) << "no dense disparity under the region's accepted samples (the 0.6 px patch is none)";
+    EXPECT_LE(highest, 18.0 + 0.05 * 58 + 1e-3) << "nor over them";
+    EXPECT_NEAR(dense.at<float>(28, 38), 18.0 + 0.05 * 28, 0.3) << "the patch is filled from the floor around it";
+}
+
+TEST(Diffusion, ASearchFloorOfZeroTakesEveryPositiveSample) {
+    const cv::Size size(40, 30);
+    cv::Mat sparse(size, CV_32FC1, cv::Scalar(0));
+    const cv::Mat regions(size, CV_16UC1, cv::Scalar(1));
+    sparse.at<float>(5, 5) = 20.0f;
+    sparse.at<float>(20, 30) = 0.6f;
+    Arena arena(8u << 20, "test");
+    DiffusionConfig cfg;
+    cfg.min_disparity_px = 0;
+    Diffusion diffusion(cfg, size, arena);
+    cv::Mat dense(size, CV_32FC1);
+    diffusion.run(sparse, regions, dense);
+    double lowest = 0;
+    cv::minMaxLoc(dense, &lowest, nullptr);
+    EXPECT_FLOAT_EQ(static_cast<float>(lowest), 0.6f);
+}
+
+// Issue 14: the confidence map says which dense pixels rest on a sample and which the solve guessed.
+TEST(Diffusion, ConfidenceMarksSamplesSupportedAndGuessedPixels) {
+    const cv::Size size(160, 40);
+    cv::Mat sparse(size, CV_32FC1, cv::Scalar(0)), regions(size, CV_16UC1, cv::Scalar(1));
+    regions(cv::Rect(60, 0, 50, 40)).setTo(2);
+    regions(cv::Rect(110, 0, 50, 40)).setTo(3);
+    // Region 1 (x 0..59): samples of 10 px in its first 3 columns only; far from them the region is filled
+    // with 10 px all the same, but nothing measured it.
+    sparse(cv::Rect(0, 0, 3, 40)).setTo(10.0);
+    // Region 2 (x 60..109): 10 px at its left border, 20 px at its right one: the middle is a blend that
+    // differs from either side by far more than a depth edge (regions.depth_jump_px, 1 px).
+    sparse(cv::Rect(60, 0, 2, 40)).setTo(10.0);
+    sparse(cv::Rect(108, 0, 2, 40)).setTo(20.0);
+    // Region 3 (x 110..159): no sample.
+    Arena arena(16u << 20, "test");
+    DiffusionConfig cfg;
+    cfg.abs_err_tol_px = 1e-5;
+    cfg.max_iterations = 20000;
+    Diffusion diffusion(cfg, size, arena);
+    cv::Mat dense(size, CV_32FC1), confidence(size, CV_8UC1, cv::Scalar(7));
+    const auto stats = diffusion.run(sparse, regions, dense, &confidence);
+    auto c = [&](int x) { return static_cast<int>(confidence.at<std::uint8_t>(20, x)); };
+    EXPECT_EQ(c(1), 255) << "a sample";
+    EXPECT_EQ(c(61), 255);
+    EXPECT_GT(c(3), c(10)) << "supported: falling with the distance to the nearest sample";
+    EXPECT_GT(c(10), c(30));
+    EXPECT_GT(c(30), 0);
+    EXPECT_LE(c(3), 254);
+    EXPECT_EQ(c(2 + 33), 0) << "33 px from the nearest sample (support_radius_px 32): guessed";
+    EXPECT_NEAR(dense.at<float>(20, 50), 10.0f, 1e-3) << "guessed pixels are still filled";
+    EXPECT_GT(c(62), 0) << "next to the 10 px samples";
+    EXPECT_EQ(c(85), 0) << "a blend of 10 and 20 px: guessed, though within the radius";
+    EXPECT_NEAR(dense.at<float>(20, 85), 15.0f, 0.3f);
+    EXPECT_EQ(c(130), 0) << "no estimate";
+    EXPECT_EQ(dense.at<float>(20, 130), 0.0f);
+    EXPECT_EQ(stats.confident_pixels, cv::countNonZero(confidence));
+    EXPECT_LT(stats.confident_pixels, stats.solved_pixels);
+    // Deterministic, and the same whether or not the confidence is asked for.
+    cv::Mat dense2(size, CV_32FC1), confidence2(size, CV_8UC1);
+    diffusion.run(sparse, regions, dense2);
+    diffusion.run(sparse, regions, dense2, &confidence2);
+    EXPECT_EQ(cv::norm(dense, dense2, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(confidence, confidence2, cv::NORM_INF), 0.0);
+    cv::Mat wrong(size, CV_16UC1);
+    EXPECT_THROW(diffusion.run(sparse, regions, dense, &wrong), std::invalid_argument);
 }
