@@ -1,5 +1,9 @@
 #include "app/bench.hpp"
 
+#include "app/heap_counter.hpp"
+#include "app/link/descriptor.hpp"
+#include "app/link/protocol.hpp"
+#include "app/pipeline.hpp"
 #include "app/reflectance_image.hpp"
 #include "app/stage_configs.hpp"
 
@@ -11,7 +15,9 @@
 #include "algo/segmenter.hpp"
 #include "algo/stereo_matcher.hpp"
 #include "algo/texture.hpp"
+#include "hal/clock.hpp"
 #include "hal/sim/sim_camera.hpp"
+#include "hal/sim/sim_source.hpp"
 
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
@@ -23,6 +29,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -71,7 +78,8 @@ struct BenchInput {
     double fx = 0, baseline_m = 0;
 };
 
-BenchInput make_input(cv::Size size) {
+// The simulated room every row sees: one static view of a lit hall.
+hal::sim::SimOptions bench_sim_options(cv::Size size) {
     hal::sim::SimOptions o;
     o.scene.seed = 12;
     o.scene.kind = "hall";
@@ -79,6 +87,11 @@ BenchInput make_input(cv::Size size) {
     o.width = size.width;
     o.height = size.height;
     o.trajectory = false;
+    return o;
+}
+
+BenchInput make_input(cv::Size size) {
+    const hal::sim::SimOptions o = bench_sim_options(size);
     const hal::sim::SimCamera camera(o);
     cv::Mat l(size, CV_8UC3), r(size, CV_8UC3);
     hal::sim::GroundTruth truth;
@@ -118,7 +131,34 @@ struct SizeBench {
     Eigen::SparseMatrix<double> A;
     Eigen::VectorXd b, x;
     std::vector<int> unknown_index;
+    // The whole pipeline (stage "pipeline"): the simulated camera as the product's source, its first
+    // pair, the pipeline built once, and the link's descriptor and frame buffer.
+    std::unique_ptr<hal::sim::SimSource> source;
+    hal::StereoFrame frame;
+    std::unique_ptr<Pipeline> pipeline;
+    Telemetry telemetry;
+    roomsense_v1_RoomDescriptor descriptor = roomsense_v1_RoomDescriptor_init_zero;
+    std::uint8_t link_frame[link::kFrameBufferBytes] = {};
+    std::uint64_t frames = 0;
+    cv::Mat pipeline_left, pipeline_right;  // the pipeline's rectified grey pair, StereoSGBM's input
 };
+
+// One frame of the product, pair to descriptor: Pipeline::process, then the RoomDescriptor filled and
+// framed as the link's writer does, into a buffer instead of a device. Returns the frame's length.
+std::size_t pipeline_frame(SizeBench& sb) {
+    const std::int64_t start_ns = hal::monotonic_ns();
+    sb.telemetry.begin_frame();
+    const FrameResult& result = sb.pipeline->process(sb.frame, sb.telemetry);
+    link::FrameFacts facts;
+    facts.frame = sb.frames;
+    facts.emit_ns = hal::monotonic_ns();
+    facts.total_ns = facts.emit_ns - start_ns;
+    link::fill_descriptor(sb.frame, result, facts, sb.descriptor);
+    const std::size_t n = link::encode_frame(link::MessageType::room_descriptor, static_cast<std::uint32_t>(sb.frames++),
+                                             &sb.descriptor, sb.link_frame, sizeof sb.link_frame);
+    benchmark::DoNotOptimize(sb.link_frame);
+    return n;
+}
 
 // The steady-state system of the diffusion (estimation mode) over the pixels without a known value,
 // for Eigen's solver: the same equations Diffusion solves.
@@ -165,7 +205,7 @@ double max_residual(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd&
 
 const std::vector<std::string>& bench_stages() {
     static const std::vector<std::string> stages{"rectify", "stereo", "filter", "stereo+filter", "diffusion",
-                                                 "reflectance", "segment", "texture", "colour"};
+                                                 "reflectance", "segment", "texture", "colour", "pipeline"};
     return stages;
 }
 
@@ -362,6 +402,45 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                     sb->filter->run(sb->disparity, sb->confidence, sb->filtered);
                 }
             });
+        if (want("pipeline")) {
+            // The product's own cost in one figure: the pipeline on the simulated camera's pair (the room
+            // the other rows see, from SimSource with its calibration, as a `source: sim` session takes
+            // it), descriptor filled and framed; beside StereoSGBM alone on the pipeline's rectified pair.
+            sb->source = std::make_unique<hal::sim::SimSource>(bench_sim_options(size));
+            const hal::sim::SimSource& src = *sb->source;
+            sb->pipeline = std::make_unique<Pipeline>(cfg, src.calibration(), src.frame_size(), src.left_type(),
+                                                      src.right_type());
+            sb->source->next(sb->frame);  // one pair, kept: every repetition processes the same frame
+            // Warm up past the exchanged-views check, which matches the pair a second time on the first
+            // frames until it decides (a running camera pays it once), so the rows time the steady frame.
+            for (int i = 0; i < 31; ++i) {
+                sb->telemetry.begin_frame();
+                if (sb->pipeline->process(sb->frame, sb->telemetry).pair_check.checked) break;
+            }
+            // A steady frame asks the heap for nothing (its buffers are the pipeline's arena and the link's).
+            const std::uint64_t heap_before = heap_allocation_count();
+            const std::size_t link_bytes = pipeline_frame(*sb);
+            const std::uint64_t heap_frame = heap_allocation_count() - heap_before;
+            const FrameResult& result = sb->pipeline->process(sb->frame, sb->telemetry);
+            sb->pipeline_left = result.rectified_left_gray.clone();
+            sb->pipeline_right = result.rectified_right_gray.clone();
+            const double pixels = static_cast<double>(size.area());
+            add("pipeline", "ours", size, [sb](benchmark::State& st) {
+                for (auto _ : st) pipeline_frame(*sb);
+            });
+            char extra[256];
+            std::snprintf(extra, sizeof extra,
+                          "\"valid\": %s, \"link_frame_bytes\": %zu, \"filtered_fraction\": %.4f, \"dense_fraction\": %.4f, "
+                          "\"arena_used_mb\": %.1f, \"heap_allocs\": %s",
+                          result.valid ? "true" : "false", link_bytes, result.filtered_pixels / pixels,
+                          result.diffused ? result.diffusion_stats.solved_pixels / pixels : 0.0,
+                          static_cast<double>(sb->pipeline->arena().used_bytes()) / (1 << 20),
+                          heap_counting_enabled() ? std::to_string(heap_frame).c_str() : "null");
+            rows[order.back()].extra = extra;
+            add("pipeline", "opencv-stereosgbm-3way", size, [sb](benchmark::State& st) {
+                for (auto _ : st) sb->sgbm->compute(sb->pipeline_left, sb->pipeline_right, sb->peer);
+            });
+        }
     }
     // The repetitions of all rows run in random interleaved order, so that a drift in the machine's speed
     // (frequency, a neighbour's load) reaches ours and the peers alike and the ratios stay fair.
@@ -378,11 +457,13 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
     benchmark::RunSpecifiedBenchmarks(&collector);
     benchmark::ClearRegisteredBenchmarks();
 
-    // Ratios against StereoSGBM of the same size, measured in this same run.
-    std::map<std::pair<int, int>, double> sgbm_median;
+    // Ratios against StereoSGBM of the same size, measured in this same run: the pipeline's rows against
+    // StereoSGBM on the pipeline's rectified pair, the depth stages' against it on the input pair.
+    std::map<std::pair<int, int>, double> sgbm_median, pipeline_sgbm_median;
     for (const auto& name : order) {
         const Row& r = rows[name];
-        if (r.impl == "opencv-stereosgbm-3way" && !r.ms.empty()) sgbm_median[{r.size.width, r.size.height}] = quantile(r.ms, 0.5);
+        if (r.impl == "opencv-stereosgbm-3way" && !r.ms.empty())
+            (r.stage == "pipeline" ? pipeline_sgbm_median : sgbm_median)[{r.size.width, r.size.height}] = quantile(r.ms, 0.5);
     }
     // The colour-image stages are compared with StereoBM on the same pair instead.
     std::map<std::pair<int, int>, double> bm_median;
@@ -398,7 +479,7 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
         if (r.ms.empty()) continue;
         const double median = quantile(r.ms, 0.5), p90 = quantile(r.ms, 0.9);
         const bool colour = is_colour_stage(r.stage);
-        const auto& peer = colour ? bm_median : sgbm_median;
+        const auto& peer = colour ? bm_median : r.stage == "pipeline" ? pipeline_sgbm_median : sgbm_median;
         const auto sg = peer.find({r.size.width, r.size.height});
         const double ratio = sg != peer.end() ? median / sg->second : 0;
         if (json) {

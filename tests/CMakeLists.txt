@@ -34,6 +34,16 @@ set_tests_properties(segment_eval_refuses_a_bad_class PROPERTIES
 add_test(NAME segment_eval_refuses_a_bad_k COMMAND roomsense_segment_eval ${ROOMSENSE_TEST_DATA_DIR} --fh-k x)
 set_tests_properties(segment_eval_refuses_a_bad_k PROPERTIES
   PASS_REGULAR_EXPRESSION "--fh-k: value 'x' is not a number")
+# bench pipeline (issue 15): the whole pipeline and StereoSGBM on its frames, both rows, with the ratio.
+add_test(NAME bench_pipeline_rows COMMAND ${Python3_EXECUTABLE} -c "
+import json, subprocess, sys
+out = subprocess.run(sys.argv[1:], capture_output=True, text=True, check=True).stdout
+rows = {r['impl']: r for r in (json.loads(l) for l in out.splitlines() if l.startswith('{')) if r['stage'] == 'pipeline'}
+assert set(rows) == {'ours', 'opencv-stereosgbm-3way'}, out
+assert all(r['size'] == [160, 120] and r['runs'] == 3 and 0 < r['median_ms'] <= r['p90_ms'] for r in rows.values()), out
+assert rows['ours']['valid'] and rows['ours']['ratio_to_stereosgbm'] > 0, out
+" $<TARGET_FILE:roomsense> bench pipeline --size 160x120 --repetitions 3 --json)
+set_tests_properties(bench_pipeline_rows PROPERTIES TIMEOUT 120)
 add_executable(roomsense_diffusion_eval tools/diffusion_eval.cpp)
 target_link_libraries(roomsense_diffusion_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs opencv_calib3d roomsense_warnings)
 target_include_directories(roomsense_diffusion_eval PRIVATE ${PROJECT_SOURCE_DIR})
