@@ -20,6 +20,12 @@ Arena::Arena(std::size_t capacity_bytes, std::string budget_key)
     storage_.reset(static_cast<std::byte*>(p));
 }
 
+void Arena::touch_used() {
+    constexpr std::size_t kPage = 4096;
+    volatile std::byte* bytes = storage_.get();
+    for (std::size_t i = 0; i < used_; i += kPage) bytes[i] = bytes[i];
+}
+
 void* Arena::allocate(std::size_t bytes, std::size_t alignment, const char* what) {
     const std::size_t aligned_offset = (used_ + alignment - 1) & ~(alignment - 1);
     if (aligned_offset + bytes > capacity_) {

@@ -39,6 +39,10 @@ public:
         return static_cast<T*>(allocate(sizeof(T) * count, alignof(T) < 16 ? 16 : alignof(T), what));
     }
 
+    // Writes every page of what the stages took (keeping its contents), so that the first frame does not
+    // pay the page faults of first use. Call once, after the stages are built.
+    void touch_used();
+
     std::size_t used_bytes() const { return used_; }
     std::size_t capacity_bytes() const { return capacity_; }
 

@@ -25,6 +25,7 @@ target_link_libraries(roomsense_link PUBLIC ${NANOPB_LIBRARY} ZLIB::ZLIB PRIVATE
 add_library(roomsense_app STATIC
   bench.cpp
   decode.cpp
+  dump_views.cpp
   link/descriptor.cpp
   reflectance_image.cpp
   config.cpp

@@ -100,7 +100,7 @@ const ConfigKey kSchema[] = {
      "Disparity search range of the stereo matcher, a multiple of 16.",
      [](Config& c, const ConfigValue& v) { c.stereo.num_disparities = static_cast<int>(v.number); }},
     {"stereo.block_size", KeyType::Integer, "9", 3, 21, 0, "", "px", "Matching window side (odd).",
-     [](Config& c, const ConfigValue& v) { c.stereo.block_size = static_cast<int>(v.number); }},
+     [](Config& c, const ConfigValue& v) { c.stereo.block_size = static_cast<int>(v.number); }, true},
     {"stereo.uniqueness_ratio", KeyType::Integer, "15", 0, 100, 0, "", "%",
      "Best match must beat the second best by this margin.",
      [](Config& c, const ConfigValue& v) { c.stereo.uniqueness_ratio = static_cast<int>(v.number); }},
@@ -433,8 +433,8 @@ const ConfigKey* find_key(std::string_view path) {
 std::string expected_text(const ConfigKey& k) {
     switch (k.type) {
         case KeyType::Integer:
-            return "an integer in " + format_number(k.min) + ".." + format_number(k.max) +
-                   (k.multiple_of > 0 ? ", a multiple of " + std::to_string(k.multiple_of) : "");
+            return std::string(k.odd ? "an odd integer in " : "an integer in ") + format_number(k.min) + ".." +
+                   format_number(k.max) + (k.multiple_of > 0 ? ", a multiple of " + std::to_string(k.multiple_of) : "");
         case KeyType::Real: return "a number in " + format_number(k.min) + ".." + format_number(k.max);
         case KeyType::Boolean: return "true or false";
         case KeyType::Text: return "a string";
@@ -467,6 +467,7 @@ ConfigValue parse_value(const ConfigKey& k, const std::string& text, const std::
             if (k.type == KeyType::Integer && k.multiple_of > 0 &&
                 static_cast<long long>(d) % k.multiple_of != 0)
                 bad("is not a multiple of " + std::to_string(k.multiple_of));
+            if (k.type == KeyType::Integer && k.odd && static_cast<long long>(d) % 2 == 0) bad("is not odd");
             v.number = d;
             break;
         }
@@ -498,7 +499,17 @@ std::string default_text(const ConfigKey& k) {
     return d;
 }
 
-void flatten(const YAML::Node& node, const std::string& prefix, const std::string& file,
+// Components of the deepest schema key ("texture.soft.contrast_max": 3). flatten goes no deeper: a map
+// there is a value, refused by its path, so that an alias that contains itself cannot recurse forever.
+std::size_t deepest_key() {
+    std::size_t most = 0;
+    for (const auto& k : kSchema)
+        most = std::max(most, static_cast<std::size_t>(std::count(k.path.begin(), k.path.end(), '.')) + 1);
+    return most;
+}
+
+// `depth`: the components of `prefix`.
+void flatten(const YAML::Node& node, const std::string& prefix, std::size_t depth, const std::string& file,
              std::vector<std::pair<std::string, YAML::Node>>& out) {
     for (const auto& item : node) {
         std::string key;
@@ -509,8 +520,8 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
                               " is not a string");
         }
         const std::string path = prefix.empty() ? key : prefix + "." + key;
-        if (item.second.IsMap()) {
-            flatten(item.second, path, file, out);
+        if (item.second.IsMap() && depth + 1 < deepest_key()) {
+            flatten(item.second, path, depth + 1, file, out);
         } else {
             out.emplace_back(path, item.second);
         }
@@ -559,7 +570,17 @@ void ConfigStore::load_file(const std::string& path) {
     if (root.IsNull()) return;  // an empty file changes nothing
     if (!root.IsMap()) throw ConfigError(path + ": expected a map of keys at the top level");
     std::vector<std::pair<std::string, YAML::Node>> items;
-    flatten(root, "", path, items);
+    flatten(root, "", 0, path, items);
+    // YAML forbids a key twice in one map, but yaml-cpp keeps both and the last would win silently;
+    // 'sim: {width: 1}' beside 'sim.width: 2' names one key twice too.
+    std::map<std::string, int, std::less<>> first_line;
+    for (const auto& [key_path, node] : items) {
+        const int line = node.Mark().line + 1;
+        const auto [it, inserted] = first_line.emplace(key_path, line);
+        if (!inserted)
+            throw ConfigError(path + ":" + std::to_string(line) + ": key '" + key_path + "' given twice (first at line " +
+                              std::to_string(it->second) + ")");
+    }
     for (const auto& [key_path, node] : items) {
         const ConfigKey* key = find_key(key_path);
         const std::string origin = path + ":" + std::to_string(node.Mark().line + 1);

@@ -155,6 +155,7 @@ struct ConfigKey {
     std::string_view unit;           // "ms", "m", "px", "" for none
     std::string_view doc;            // one sentence: what it does
     void (*apply)(Config&, const ConfigValue&);
+    bool odd = false;                // Integer: only odd values (a window with a centre pixel)
 };
 
 std::span<const ConfigKey> config_schema();

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,28 @@ namespace roomsense::app {
 namespace {
 
 using nlohmann::json;
+
+// An enum value by its proto name less the prefix, lower case ("STATUS_NO_ROOM" -> "no_room"); a value
+// this build does not know (a newer sender) stays its number.
+json enum_json(const char* name, const char* prefix, int value) {
+    const std::string text(name);
+    if (text == "unknown") return value;
+    std::string out = text.rfind(prefix, 0) == 0 ? text.substr(std::string(prefix).size()) : text;
+    for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return out;
+}
+
+// The status flags as the list of their names.
+json flags_json(std::uint32_t flags) {
+    json names = json::array();
+    for (int bit = 0; bit < 32; ++bit) {
+        const std::uint32_t flag = std::uint32_t{1} << bit;
+        if ((flags & flag) == 0) continue;
+        names.push_back(enum_json(roomsense_v1_StatusFlag_name(static_cast<roomsense_v1_StatusFlag>(flag)), "STATUS_",
+                                  static_cast<int>(flag)));
+    }
+    return names;
+}
 
 json plane_json(const roomsense_v1_Plane& p) {
     return {{"normal_x_e4", p.normal_x_e4}, {"normal_y_e4", p.normal_y_e4}, {"normal_z_e4", p.normal_z_e4},
@@ -30,7 +53,7 @@ json descriptor_json(const roomsense_v1_RoomDescriptor& d) {
                                                                                        : "unspecified"},
               {"emit_t_ns", d.emit_t_ns},
               {"valid", d.valid},
-              {"status_flags", d.status_flags},
+              {"status_flags", flags_json(d.status_flags)},
               {"total_us", d.total_us},
               {"dense_permille", d.dense_permille},
               {"wall_permille", d.wall_permille}};
@@ -45,11 +68,11 @@ json descriptor_json(const roomsense_v1_RoomDescriptor& d) {
     json doors = json::array();
     for (pb_size_t i = 0; i < d.doors_count; ++i) {
         const auto& o = d.doors[i];
-        doors.push_back({{"state", o.state}, {"centre_mm", {o.centre_x_mm, o.centre_y_mm, o.centre_z_mm}}, {"width_mm", o.width_mm},
+        doors.push_back({{"state", enum_json(roomsense_v1_DoorState_name(o.state), "DOOR_", o.state)}, {"centre_mm", {o.centre_x_mm, o.centre_y_mm, o.centre_z_mm}}, {"width_mm", o.width_mm},
                          {"height_mm", o.height_mm}, {"confidence_pct", o.confidence_pct}, {"wall", o.wall}});
     }
     j["doors"] = doors;
-    j["function"] = d.function;
+    j["function"] = enum_json(roomsense_v1_RoomFunction_name(d.function), "FUNCTION_", d.function);
     j["function_confidence_pct"] = d.function_confidence_pct;
     return j;
 }
@@ -57,7 +80,7 @@ json descriptor_json(const roomsense_v1_RoomDescriptor& d) {
 json status_json(const roomsense_v1_Status& s) {
     json stages = json::array();
     for (pb_size_t i = 0; i < s.stages_count; ++i)
-        stages.push_back({{"stage", s.stages[i].stage}, {"p50_us", s.stages[i].p50_us}, {"p99_us", s.stages[i].p99_us},
+        stages.push_back({{"stage", enum_json(roomsense_v1_Stage_name(s.stages[i].stage), "STAGE_", s.stages[i].stage)}, {"p50_us", s.stages[i].p50_us}, {"p99_us", s.stages[i].p99_us},
                           {"max_us", s.stages[i].max_us}});
     return {{"frames", s.frames}, {"invalid_frames", s.invalid_frames}, {"source_drops", s.source_drops},
             {"overruns", s.overruns}, {"link_drops", s.link_drops}, {"uptime_ms", s.uptime_ms},
@@ -134,6 +157,10 @@ int run_decode(const std::string& input, const std::string& payload_dir) {
     std::cout.flush();
     std::fprintf(stderr, "roomsense decode: %llu messages, %llu damaged frames\n",
                  static_cast<unsigned long long>(printer.messages), static_cast<unsigned long long>(printer.damaged_frames));
+    if (printer.messages == 0) {  // not a link stream at all, or an empty one: not a success
+        std::fprintf(stderr, "roomsense decode: %s: no valid message in the stream\n", input == "-" ? "stdin" : input.c_str());
+        return 1;
+    }
     return 0;
 }
 

@@ -20,11 +20,15 @@ struct LoopOptions {
 
 struct LoopOutputs {
     std::FILE* json = nullptr;           // per-frame JSON lines (CONTRACT.md), or none
+    const char* json_name = "";          // its name in messages
     hal::ImageWriter* dump = nullptr;    // intermediate images, or none
     link::LinkWriter* link = nullptr;    // the descriptor link, or none
+    bool progress = false;               // a progress line on stderr every few seconds (for a terminal)
+    char error[512] = {};                // set when an output could not be written: the run stopped there
 };
 
-// Runs until the source ends, max_frames, or SIGINT/SIGTERM. Counts into `telemetry`.
+// Runs until the source ends, max_frames, SIGINT/SIGTERM, or a write to --json or --dump fails (then
+// outputs.error says which and why). Counts into `telemetry`.
 void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOptions& options, LoopOutputs& outputs,
                     Telemetry& telemetry);
 

@@ -15,7 +15,12 @@
 
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -41,10 +46,56 @@ struct LoopArgs {
     std::string json;
     std::string labels;
     std::string dump;
-    std::uint64_t frames = 0;
+    long long frames = 0;
 };
 
+// The options given before the subcommand ('roomsense --config F run') apply as if given after it;
+// a config file named on both sides is refused rather than one of them silently ignored.
+ConfigArgs merge_config_args(const ConfigArgs& top, const ConfigArgs& sub) {
+    if (!top.file.empty() && !sub.file.empty() && top.file != sub.file)
+        throw std::runtime_error("--config given twice ('" + top.file + "' before the subcommand, '" + sub.file +
+                                 "' after it): give one");
+    ConfigArgs merged;
+    merged.file = sub.file.empty() ? top.file : sub.file;
+    merged.sets = top.sets;
+    merged.sets.insert(merged.sets.end(), sub.sets.begin(), sub.sets.end());
+    merged.print = top.print || sub.print;
+    return merged;
+}
+
+// An output file's folder must exist and be writable; checked before anything is set up, so a typo
+// costs no calibration and no arena.
+void check_output_file(const std::string& option, const std::string& path) {
+    namespace fs = std::filesystem;
+    if (path.empty() || path == "-") return;
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) throw std::runtime_error(option + " " + path + ": is a directory (expected a file)");
+    const fs::path parent = fs::path(path).parent_path();
+    const fs::path folder = parent.empty() ? fs::path(".") : parent;
+    if (!fs::is_directory(folder, ec))
+        throw std::runtime_error(option + " " + path + ": folder " + folder.string() + " does not exist");
+    if (::access(folder.c_str(), W_OK) != 0)
+        throw std::runtime_error(option + " " + path + ": folder " + folder.string() + " is not writable");
+}
+
 int run_loop(const app::Config& cfg, const std::string& capture, const LoopArgs& args) {
+    // Every output path is checked first, the same way: a file's folder must exist; of a folder, at
+    // most the last level is created.
+    check_output_file("--json", args.json);
+    std::optional<hal::ImageWriter> dump;
+    if (!args.dump.empty()) dump.emplace(args.dump, "--dump");
+    std::optional<hal::ImageWriter> labels;
+    if (!args.labels.empty()) labels.emplace(args.labels, "--labels");
+    std::FILE* json = nullptr;
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> json_file(nullptr, std::fclose);
+    if (args.json == "-") {
+        json = stdout;
+    } else if (!args.json.empty()) {
+        json_file.reset(std::fopen(args.json.c_str(), "w"));
+        if (!json_file)
+            throw std::runtime_error("--json " + args.json + ": cannot open for writing: " + std::strerror(errno));
+        json = json_file.get();
+    }
     app::Session session(cfg, capture);
     // The descriptor link: --link PATH, else link.path.
     std::unique_ptr<hal::ByteLink> link;
@@ -63,36 +114,39 @@ int run_loop(const app::Config& cfg, const std::string& capture, const LoopArgs&
     std::fputs(session.startup_report().c_str(), stderr);
     if (link) std::fprintf(stderr, "roomsense: link: %s\n", link->describe().c_str());
 
-    std::FILE* json = nullptr;
-    std::unique_ptr<std::FILE, int (*)(std::FILE*)> json_file(nullptr, std::fclose);
-    if (args.json == "-") {
-        json = stdout;
-    } else if (!args.json.empty()) {
-        json_file.reset(std::fopen(args.json.c_str(), "w"));
-        if (!json_file) throw std::runtime_error(args.json + ": cannot open for writing (--json)");
-        json = json_file.get();
-    }
-    std::optional<hal::ImageWriter> dump;
-    if (!args.dump.empty()) {
-        dump.emplace(args.dump);
-        std::fputs("roomsense: --dump writes PNG files, which allocates: the heap figures include it\n", stderr);
-    }
+    if (dump) std::fputs("roomsense: --dump writes PNG files, which allocates: the heap figures include it\n", stderr);
     if (!args.labels.empty())
         std::fprintf(stderr, "roomsense: --labels %s: no stage of this build labels pixels yet; nothing is written\n",
                      args.labels.c_str());
 
     app::LoopOutputs outputs;
     outputs.json = json;
+    outputs.json_name = args.json == "-" ? "stdout" : args.json.c_str();
     outputs.dump = dump ? &*dump : nullptr;
     outputs.link = link_writer.get();
+    outputs.progress = ::isatty(STDERR_FILENO) == 1;
     app::install_stop_handlers();
-    session.run(app::loop_options(cfg, args.frames), outputs);
+    session.run(app::loop_options(cfg, static_cast<std::uint64_t>(args.frames)), outputs);
     std::fputs(session.telemetry().summary(app::heap_counting_enabled()).c_str(), stderr);
     if (link) {
         const auto& st = link->stats();
-        std::fprintf(stderr, "roomsense: link: %llu messages sent, %llu dropped, %llu bytes written, %llu reopens\n",
+        // Sent means written whole; a frame still queued when the drain gave up is counted apart.
+        std::fprintf(stderr,
+                     "roomsense: link: %llu messages sent, %llu dropped, %zu unsent at exit, %llu bytes written, "
+                     "%llu reopens, %llu write errors, %llu failed opens\n",
                      static_cast<unsigned long long>(st.frames_sent), static_cast<unsigned long long>(st.frames_dropped),
-                     static_cast<unsigned long long>(st.bytes_written), static_cast<unsigned long long>(st.reopens));
+                     link->frames_in_queue(), static_cast<unsigned long long>(st.bytes_written),
+                     static_cast<unsigned long long>(st.reopens), static_cast<unsigned long long>(st.write_errors),
+                     static_cast<unsigned long long>(st.failed_opens));
+    }
+    // A closed or full output ends the run: said last, after the summary, and the exit is not 0.
+    if (outputs.error[0] != '\0') {
+        std::fprintf(stderr, "roomsense: %s\n", outputs.error);
+        return 1;
+    }
+    if (json != nullptr && (std::fflush(json) != 0 || std::ferror(json) != 0)) {
+        std::fprintf(stderr, "roomsense: --json %s: write failed: %s\n", outputs.json_name, std::strerror(errno));
+        return 1;
     }
     return 0;
 }
@@ -106,6 +160,18 @@ cv::Size parse_size(const std::string& text) {
 }
 
 }  // namespace
+
+// --frames N: a count of frames, 0 for all of them.
+const CLI::Validator kFrameCount(
+    [](std::string& text) {
+        char* end = nullptr;
+        errno = 0;
+        const long long n = std::strtoll(text.c_str(), &end, 10);
+        if (text.empty() || *end != '\0' || errno == ERANGE || n < 0)
+            return "value '" + text + "' is not a frame count (expected 0 = all, or a positive whole number)";
+        return std::string();
+    },
+    "N");
 
 int main(int argc, char** argv) {
     app::use_one_thread();
@@ -127,13 +193,13 @@ int main(int argc, char** argv) {
     replay->add_option("--json", replay_args.json, "per-frame JSON lines to FILE, '-' = stdout");
     replay->add_option("--labels", replay_args.labels, "label images to DIR/<frame>.png");
     replay->add_option("--dump", replay_args.dump, "intermediate images to DIR/<frame>/");
-    replay->add_option("--frames", replay_args.frames, "stop after N frames (0 = all)");
+    replay->add_option("--frames", replay_args.frames, "stop after N frames (0 = all)")->check(kFrameCount);
     replay->add_option("--link", replay_args.link, "descriptor link to PATH: tty, pty, FIFO or file (link.path)");
 
     CLI::App* run = cli.add_subcommand("run", "the board's entry point: source from the config");
     add_config_options(*run, run_config);
     run->add_option("--json", run_args.json, "per-frame JSON lines to FILE, '-' = stdout");
-    run->add_option("--frames", run_args.frames, "stop after N frames (0 = until stopped)");
+    run->add_option("--frames", run_args.frames, "stop after N frames (0 = until stopped)")->check(kFrameCount);
     run->add_option("--link", run_args.link, "descriptor link to PATH: tty, pty, FIFO or file (link.path)");
 
     CLI::App* decode = cli.add_subcommand("decode", "a link stream to JSON lines, one per message; damaged frames reported");
@@ -183,7 +249,8 @@ int main(int argc, char** argv) {
     try {
         cli.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return cli.exit(e);
+        // --help is a parse "error" that exits 0; every real usage error exits 2, as start-up errors do.
+        return cli.exit(e) == 0 ? 0 : 2;
     }
 
     try {
@@ -191,15 +258,21 @@ int main(int argc, char** argv) {
             std::fputs(app::version_text().c_str(), stdout);
             return 0;
         }
-        const ConfigArgs& cfg_args = replay->parsed()     ? replay_config
-                                     : run->parsed()      ? run_config
-                                     : simulate->parsed() ? sim_config
-                                     : bench->parsed()    ? bench_config
-                                                          : top_config;
+        if (decode->parsed() || calib->parsed()) {
+            // These read no config: an option meant for one would be silently lost.
+            if (!top_config.file.empty() || !top_config.sets.empty())
+                throw std::runtime_error(std::string("'") + (decode->parsed() ? "decode" : "calib") +
+                                         "' reads no config: --config and --set do not apply to it");
+        }
+        const ConfigArgs cfg_args = merge_config_args(top_config, replay->parsed()     ? replay_config
+                                                                  : run->parsed()      ? run_config
+                                                                  : simulate->parsed() ? sim_config
+                                                                  : bench->parsed()    ? bench_config
+                                                                                       : ConfigArgs{});
         app::ConfigStore store = app::load_config(cfg_args.file, cfg_args.sets);
         if (sim_seed) store.apply_set("sim.seed=" + std::to_string(*sim_seed));
         if (!sim_kind.empty()) store.apply_set("sim.kind=" + sim_kind);
-        if (cfg_args.print || top_config.print) {
+        if (cfg_args.print) {
             std::fputs(store.to_yaml().c_str(), stdout);
             return 0;
         }
@@ -230,13 +303,15 @@ int main(int argc, char** argv) {
             opt.translation_scale_to_m = calib_scale;
             opt.min_baseline_m = cfg.calibration.min_baseline_m;
             opt.max_baseline_m = cfg.calibration.max_baseline_m;
+            opt.translation_scale_hint = "give --translation-scale 0.001";
             hal::StereoCalibration c = hal::read_calibration(calib_files, opt);
             if (!calib_size.empty()) hal::check_image_size(c, parse_size(calib_size), "--size " + calib_size);
             std::printf("%s\n", hal::describe(c).c_str());
             return 0;
         }
-        std::fputs(cli.help().c_str(), stdout);
-        return 0;
+        // No subcommand: a usage error, as any other.
+        std::fputs(cli.help().c_str(), stderr);
+        return 2;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "roomsense: %s\n", e.what());
         return 2;

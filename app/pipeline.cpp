@@ -6,6 +6,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 
@@ -103,6 +104,31 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
     result_.depth_dense_mm = arena_.mat(frame_size, CV_16UC1, "dense depth");
     result_.depth_confidence = arena_.mat(frame_size, CV_8UC1, "dense confidence");
     sparse_px_ = arena_.mat(frame_size, CV_32FC1, "diffusion input");
+    swapped_disparity_ = arena_.mat(frame_size, CV_16SC1, "pair check");
+    swapped_confidence_ = arena_.mat(frame_size, CV_8UC1, "pair check");
+    arena_.touch_used();  // the first frame's page faults, taken here
+}
+
+void Pipeline::check_pair(FrameResult& result) {
+    result.pair_check = PairCheck{};
+    if (pair_checks_left_ <= 0) return;
+    // Exchanged, a swapped pair's negative disparities become the positive ones the matcher searches; a
+    // correct pair's become negative and find few matches.
+    matcher_.compute(result.rectified_right_gray, result.rectified_left_gray, swapped_disparity_, swapped_confidence_);
+    const double pixels = static_cast<double>(result.disparity.total());
+    const double as_given = count_valid(result.disparity) / pixels, exchanged = count_valid(swapped_disparity_) / pixels;
+    // Too few matches either way (a dark or blank frame) decides nothing: try the next frame.
+    constexpr double kDecisive = 0.05;
+    if (std::max(as_given, exchanged) < kDecisive) {
+        --pair_checks_left_;
+        return;
+    }
+    pair_checks_left_ = 0;
+    result.pair_check.checked = true;
+    result.pair_check.matched_fraction = as_given;
+    result.pair_check.swapped_matched_fraction = exchanged;
+    // A correct pair's exchanged matches are the few repetitive patterns; a swapped one's are most of it.
+    result.pair_check.looks_swapped = exchanged > 2.0 * as_given;
 }
 
 const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& telemetry) {
@@ -124,6 +150,7 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
     {
         StageTimer timer(telemetry, Stage::stereo);
         matcher_.compute(result.rectified_left_gray, result.rectified_right_gray, result.disparity, result.confidence);
+        check_pair(result);
     }
     {
         StageTimer timer(telemetry, Stage::filter);

@@ -21,6 +21,15 @@
 
 namespace roomsense::app {
 
+// Whether the views are the right way round: the pair is matched once more with the views exchanged.
+// A correct pair matches far better as given (exchanged, its disparities are negative, outside the
+// search). Done on the first frames until one decides.
+struct PairCheck {
+    bool checked = false;        // decided on this frame
+    bool looks_swapped = false;  // this frame matched far better exchanged
+    double matched_fraction = 0, swapped_matched_fraction = 0;
+};
+
 // What one frame produced; buffers live in the pipeline's arena and are overwritten each frame.
 struct FrameResult {
     bool valid = false;
@@ -50,6 +59,7 @@ struct FrameResult {
     algo::HysteresisStats filter_stats;
     algo::EdgeRegionsStats region_stats;
     algo::DiffusionStats diffusion_stats;
+    PairCheck pair_check;
 };
 
 algo::StereoRig to_rig(const hal::StereoCalibration& calib);
@@ -84,6 +94,10 @@ private:
     int left_type_, right_type_;
     cv::Mat right_gray_raw_;  // grey copy of a colour right image before rectification
     FrameResult result_;
+    // The exchanged-views check (PairCheck), until it has decided.
+    void check_pair(FrameResult& result);
+    int pair_checks_left_ = 30;
+    cv::Mat swapped_disparity_, swapped_confidence_;
 };
 
 }  // namespace roomsense::app

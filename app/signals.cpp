@@ -5,7 +5,7 @@
 namespace roomsense::app {
 namespace {
 volatile std::sig_atomic_t g_stop = 0;
-extern "C" void on_stop_signal(int) { g_stop = 1; }
+extern "C" void on_stop_signal(int signal_number) { g_stop = signal_number; }
 }  // namespace
 
 void install_stop_handlers() {
@@ -20,6 +20,7 @@ void install_stop_handlers() {
 }
 
 bool stop_requested() { return g_stop != 0; }
-void request_stop() { g_stop = 1; }
+void request_stop() { g_stop = SIGTERM; }
+int stop_signal() { return static_cast<int>(g_stop); }
 
 }  // namespace roomsense::app

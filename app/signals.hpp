@@ -6,5 +6,6 @@ namespace roomsense::app {
 void install_stop_handlers();
 bool stop_requested();
 void request_stop();
+int stop_signal();  // the signal that asked to stop (SIGINT, SIGTERM), 0 = none
 
 }  // namespace roomsense::app

@@ -1,6 +1,7 @@
 #include "app/telemetry.hpp"
 
 #include <bit>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -70,6 +71,16 @@ std::string Telemetry::summary(bool heap_counted) const {
                   static_cast<unsigned long long>(frames), static_cast<unsigned long long>(invalid_frames),
                   static_cast<unsigned long long>(deadline_misses));
     out += line;
+    switch (stop_reason) {
+        case StopReason::signal:
+            std::snprintf(line, sizeof line, "roomsense: stopped by %s\n", stop_signal == SIGTERM ? "SIGTERM" : "SIGINT");
+            out += line;
+            break;
+        case StopReason::output_error: out += "roomsense: stopped: an output could not be written (below)\n"; break;
+        case StopReason::end_of_stream: out += "roomsense: the source ended\n"; break;
+        case StopReason::max_frames: break;
+    }
+    if (views_looked_swapped) out += "roomsense: warning: the stereo views looked exchanged (see above)\n";
     out += "roomsense: stage        p50 ms    p99 ms    max ms   frames\n";
     for (std::size_t i = 0; i < kStageCount; ++i) {
         const auto& h = stages_[i];
@@ -77,6 +88,13 @@ std::string Telemetry::summary(bool heap_counted) const {
         std::snprintf(line, sizeof line, "roomsense: %-10s %9.3f %9.3f %9.3f %8llu\n", stage_name(static_cast<Stage>(i)),
                       static_cast<double>(h.quantile_ns(0.5)) / 1e6, static_cast<double>(h.quantile_ns(0.99)) / 1e6,
                       static_cast<double>(h.max_ns()) / 1e6, static_cast<unsigned long long>(h.count()));
+        out += line;
+    }
+    if (work_.count() > 0) {  // the budget's figure: total less the wait for the frame
+        std::snprintf(line, sizeof line, "roomsense: %-10s %9.3f %9.3f %9.3f %8llu  (total less acquire, held against budget_ms)\n",
+                      "work", static_cast<double>(work_.quantile_ns(0.5)) / 1e6,
+                      static_cast<double>(work_.quantile_ns(0.99)) / 1e6, static_cast<double>(work_.max_ns()) / 1e6,
+                      static_cast<unsigned long long>(work_.count()));
         out += line;
     }
     if (heap_counted) {

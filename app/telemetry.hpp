@@ -40,10 +40,15 @@ struct FrameTiming {
     std::array<bool, kStageCount> ran{};         // stage ran this frame
 };
 
+// Why a run ended, for its summary.
+enum class StopReason : std::uint8_t { max_frames, end_of_stream, signal, output_error };
+
 class Telemetry {
 public:
     void begin_frame() { frame_ = FrameTiming{}; }
     void record(Stage s, std::int64_t ns);
+    // The loop's own work on a frame (total less acquire): what the budget is held against.
+    void record_work(std::int64_t ns) { work_.record(ns); }
     const FrameTiming& frame() const { return frame_; }
     const LatencyHistogram& stage(Stage s) const { return stages_[static_cast<std::size_t>(s)]; }
 
@@ -53,6 +58,9 @@ public:
     std::uint64_t deadline_misses = 0;
     std::uint64_t steady_heap_allocations = 0;  // after warm-up
     std::uint64_t warmup_heap_allocations = 0;
+    StopReason stop_reason = StopReason::max_frames;
+    int stop_signal = 0;                // with StopReason::signal: SIGINT, SIGTERM
+    bool views_looked_swapped = false;  // the pair check found the views exchanged
 
     // Multi-line summary for people (allocates: call at exit only).
     std::string summary(bool heap_counted) const;
@@ -60,6 +68,7 @@ public:
 private:
     FrameTiming frame_;
     std::array<LatencyHistogram, kStageCount> stages_{};
+    LatencyHistogram work_;
 };
 
 // Threads of this process, from /proc/self/status (allocates; at exit only). -1 when unknown.

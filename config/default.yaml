@@ -91,7 +91,7 @@ stereo:
   # unit: px; an integer in 16..256, a multiple of 16; default: 64
   num_disparities: 64
   # Matching window side (odd).
-  # unit: px; an integer in 3..21; default: 9
+  # unit: px; an odd integer in 3..21; default: 9
   block_size: 9
   # Best match must beat the second best by this margin.
   # unit: %; an integer in 0..100; default: 15

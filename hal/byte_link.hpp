@@ -3,6 +3,9 @@
 // frames go into a bounded queue and leave it through non-blocking writes; a frame that does not fit
 // the queue (a slow reader, or none) is dropped whole and counted. EIO, EPIPE or a hang-up close the
 // port; it is reopened with a growing backoff, frames sent meanwhile are dropped and counted.
+// A path under /dev (or named like a serial device, tty*) is never created: a missing device is an
+// unplugged adapter, retried with the same backoff until it appears. Nothing here allocates after the
+// constructor, whatever the link does.
 #pragma once
 
 #include <cstddef>
@@ -20,11 +23,12 @@ struct ByteLinkOptions {
 };
 
 struct ByteLinkStats {
-    std::uint64_t frames_sent = 0;      // queued whole (their bytes leave as the reader takes them)
-    std::uint64_t frames_dropped = 0;   // did not fit the queue, or the link was closed
+    std::uint64_t frames_sent = 0;      // written whole: their last byte left for the reader
+    std::uint64_t frames_dropped = 0;   // did not fit the queue, the link was closed, or lost in the queue at a close
     std::uint64_t bytes_written = 0;
-    std::uint64_t reopens = 0;
-    std::uint64_t write_errors = 0;
+    std::uint64_t reopens = 0;          // opens that succeeded after a close or a failed first open
+    std::uint64_t write_errors = 0;     // writes that closed the port (EIO, EPIPE, ENOSPC, a hang-up)
+    std::uint64_t failed_opens = 0;     // open attempts that failed (no reader, device absent)
 };
 
 class ByteLink {
@@ -45,21 +49,34 @@ public:
     void drain(int timeout_ms);
 
     const ByteLinkStats& stats() const { return stats_; }
+    // Frames queued and not yet written whole (neither sent nor dropped yet).
+    std::size_t frames_in_queue() const { return ends_count_; }
     bool open() const { return fd_ >= 0; }
-    const std::string& describe() const { return description_; }
+    // For people, at start-up: the path and what it is (allocates).
+    std::string describe() const;
 
 private:
     void try_open(std::int64_t now_ns);
     void close_port(std::int64_t now_ns);
     void flush(std::int64_t now_ns);
+    void schedule_retry(std::int64_t now_ns);
 
+    enum class Kind : std::uint8_t { file, fifo, character, device_absent };
     ByteLinkOptions options_;
-    std::string description_;
+    bool device_path_ = false;  // under /dev or named tty*: never created
+    Kind kind_ = Kind::file;
     int fd_ = -1;
     bool serial_ = false;
     bool opened_once_ = false;
+    bool closed_once_ = false;
     std::unique_ptr<std::uint8_t[]> queue_;
     std::size_t head_ = 0, size_ = 0;  // ring buffer
+    // Where each queued frame ends, counted in bytes since the start (a ring of fixed capacity), and the
+    // count of bytes that left the queue: a frame is sent when the count passes its end.
+    static constexpr std::size_t kMaxQueuedFrames = 512;
+    std::unique_ptr<std::uint64_t[]> ends_;
+    std::size_t ends_head_ = 0, ends_count_ = 0;
+    std::uint64_t queued_bytes_total_ = 0, left_bytes_total_ = 0;
     std::int64_t retry_at_ns_ = 0;
     int backoff_ms_ = 0;
     int open_errno_ = 0;

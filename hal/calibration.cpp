@@ -7,8 +7,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
+#include <string_view>
 
 namespace roomsense::hal {
 namespace {
@@ -23,6 +25,71 @@ std::string fmt(const char* format, double a) {
     throw CalibrationError("calibration " + source + ": " + what);
 }
 
+// An image side given as a number; one beyond int is refused here (converting it would be undefined).
+int image_side(double v, const std::string& source, const char* key) {
+    if (!(v >= -2147483648.0 && v <= 2147483647.0))
+        fail(source, std::string(key) + " " + fmt("%g", v) + " is not an image size");
+    return static_cast<int>(v);
+}
+
+// cv::read sizes an !!opencv-matrix from rows and cols (or an n-d "sizes" list) before it counts the
+// data: a header is handed to it only when the data fills rows x cols x the channels of dt exactly, so
+// that a typo ("cols: u" reads as INT_MAX) cannot make it ask for gigabytes.
+bool matrix_header_fits(const cv::FileNode& node) {
+    const cv::FileNode rows = node["rows"], cols = node["cols"], dt = node["dt"], data = node["data"];
+    if (!rows.isInt() || !cols.isInt() || !dt.isString() || !data.isSeq()) return false;
+    const std::string type = static_cast<std::string>(dt);  // "d", "f", "3d": channels, then the element type
+    std::size_t i = 0;
+    long long channels = 0;
+    while (i < type.size() && type[i] >= '0' && type[i] <= '9' && channels <= CV_CN_MAX)
+        channels = channels * 10 + (type[i++] - '0');
+    if (i == 0) channels = 1;
+    if (channels < 1 || channels > CV_CN_MAX || i + 1 != type.size() ||
+        std::string_view("ucwsifdh").find(type[i]) == std::string_view::npos)
+        return false;
+    const long long r = static_cast<int>(rows), c = static_cast<int>(cols);
+    const auto n = static_cast<long long>(data.size());
+    return r > 0 && c > 0 && r * c <= n && r * c * channels == n;
+}
+
+// OpenCV 4.6's FileStorage parser can crash or never return on a broken file. The two ways fuzzing found
+// are refused here, before it reads the file: a NUL byte (its XML reader follows a null pointer), and in
+// YAML, more after the end of the first document (a "..." line, or a line indented less than the first)
+// that is not a new "---" document, on which it loops forever. A calibration is one document of text.
+void refuse_what_opencv_cannot_read(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::string line;
+    std::size_t number = 0, indent = std::string::npos;  // the first content's column, npos before it
+    bool yaml = false, started = false, ended = false;
+    while (std::getline(in, line)) {
+        ++number;
+        if (line.find('\0') != std::string::npos)
+            fail(path, "line " + std::to_string(number) + ": a NUL byte, not text");
+        // OpenCV reads YAML only from a file that starts with %YAML (after a byte-order mark), and skips that line.
+        if (number == 1) yaml = line.compare(line.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0, 5, "%YAML") == 0;
+        if (!yaml || number == 1) continue;
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::size_t first = line.find_first_not_of(' ');
+        if (first == std::string::npos || line[first] == '#') continue;
+        if (indent == std::string::npos) {
+            if (line[first] == '%' && !started) continue;  // another directive
+            if (line.compare(first, 3, "---") == 0 && !started) {
+                started = true;
+                first = line.find_first_not_of(' ', first + 3);
+                if (first == std::string::npos || line[first] == '#') continue;
+            }
+            indent = first;
+            continue;
+        }
+        const std::size_t rest = line.find_first_not_of(' ', first + 3);
+        if (ended || first < indent ||
+            (first == indent && line.compare(first, 3, "...") == 0 && rest != std::string::npos && line[rest] != '#'))
+            fail(path, "line " + std::to_string(number) + ": more after the end of the YAML document (a '...' line or "
+                       "one indented less than the first): a calibration file holds one document");
+        ended = first == indent && line.compare(first, 3, "...") == 0;
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Reading numbers from cv::FileStorage nodes in the three shapes real files use: an
 // !!opencv-matrix, a plain YAML sequence (thaytan's T), or a {rows, cols, data} map without a
@@ -32,6 +99,7 @@ std::optional<cv::Mat> node_matrix(const cv::FileNode& node) {
     cv::Mat m;
     if (node.isMap()) {
         if (!node["dt"].empty()) {
+            if (!matrix_header_fits(node)) return std::nullopt;
             try {
                 node >> m;  // throws on a malformed !!opencv-matrix (missing data, wrong count, ...)
             } catch (const cv::Exception&) {
@@ -72,11 +140,17 @@ public:
     explicit KeySource(const std::vector<std::string>& paths) : paths_(paths) {
         for (const auto& p : paths) {
             auto fs = std::make_unique<cv::FileStorage>();
+            bool opened = false;
             try {
-                if (!fs->open(p, cv::FileStorage::READ)) fail(p, "cannot open or not an OpenCV FileStorage file");
+                opened = fs->open(p, cv::FileStorage::READ);
             } catch (const cv::Exception& e) {
                 fail(p, std::string("not readable as OpenCV FileStorage YAML/XML (") + e.err + ")");
+            } catch (const std::exception& e) {
+                // OpenCV's parser lets others out too: std::length_error for an empty key in a flow map.
+                fail(p, std::string("not readable as OpenCV FileStorage YAML/XML (the parser failed: ") + e.what() +
+                            ")");
             }
+            if (!opened) fail(p, "cannot open or not an OpenCV FileStorage file");
             files_.push_back(std::move(fs));
         }
     }
@@ -181,7 +255,8 @@ StereoCalibration read_opencv(const KeySource& ks) {
         c.Q = cv::Matx44d(ks.require("Q", 4, 4).reshape(1, 4));
     }
     const auto w = ks.number("image_width"), h = ks.number("image_height");
-    if (w && h) c.image_size = cv::Size(static_cast<int>(*w), static_cast<int>(*h));
+    if (w && h)
+        c.image_size = cv::Size(image_side(*w, c.source, "image_width"), image_side(*h, c.source, "image_height"));
     // The same intrinsics in both files of a pair must agree.
     if (ks.size() == 2) {
         for (const char* key : {k1, k2}) {
@@ -225,7 +300,8 @@ AslCamera read_asl_camera(const KeySource& ks, std::size_t file) {
     }
     cam.T_BS = cv::Matx44d(one.require("T_BS", 4, 4).reshape(1, 4));
     const cv::Mat res = one.require("resolution", 1, 2);
-    cam.size = cv::Size(static_cast<int>(res.at<double>(0)), static_cast<int>(res.at<double>(1)));
+    cam.size =
+        cv::Size(image_side(res.at<double>(0), path, "resolution"), image_side(res.at<double>(1), path, "resolution"));
     return cam;
 }
 
@@ -263,7 +339,8 @@ StereoCalibration read_orbslam(const KeySource& ks) {
     c.source = ks.joined();
     c.format = "orbslam2";
     const auto w = ks.number("Camera.width"), h = ks.number("Camera.height");
-    if (w && h) c.image_size = cv::Size(static_cast<int>(*w), static_cast<int>(*h));
+    if (w && h)
+        c.image_size = cv::Size(image_side(*w, c.source, "Camera.width"), image_side(*h, c.source, "Camera.height"));
     if (ks.has("LEFT.K")) {
         c.M1 = mat33(ks.require("LEFT.K", 3, 3));
         c.M2 = mat33(ks.require("RIGHT.K", 3, 3));
@@ -275,7 +352,8 @@ StereoCalibration read_orbslam(const KeySource& ks) {
         c.P2 = mat34(ks.require("RIGHT.P", 3, 4));
         c.has_rectification = true;
         const auto lw = ks.number("LEFT.width"), lh = ks.number("LEFT.height");
-        if (lw && lh) c.image_size = cv::Size(static_cast<int>(*lw), static_cast<int>(*lh));
+        if (lw && lh)
+            c.image_size = cv::Size(image_side(*lw, c.source, "LEFT.width"), image_side(*lh, c.source, "LEFT.height"));
         extrinsics_from_rectification(c);
         return c;
     }
@@ -318,7 +396,8 @@ RosCamera read_ros_camera(const std::string& path) {
     try {
         root = YAML::LoadFile(path);
     } catch (const YAML::Exception& e) {
-        fail(path, std::string("not readable as YAML (") + e.what() + ")");
+        fail(path, std::string("not a calibration file: neither OpenCV FileStorage (YAML/XML) nor ROS camera_info "
+                               "YAML (") + e.what() + ")");
     }
     if (!root.IsMap() || !root["camera_matrix"] || !root["projection_matrix"])
         fail(path, "not a calibration: expected OpenCV FileStorage or ROS camera_info keys");
@@ -343,7 +422,10 @@ StereoCalibration read_ros(const std::vector<std::string>& paths) {
     StereoCalibration c;
     c.source = paths[0] + (paths.size() > 1 ? " + " + paths[1] : "");
     c.format = "ros-camera-info";
-    if (paths.size() != 2) fail(c.source, "a ROS camera_info file describes one camera: give left and right");
+    if (paths.size() != 2) {
+        read_ros_camera(paths[0]);  // a file that is no camera_info at all is told so, not taken for one
+        fail(c.source, "a ROS camera_info file describes one camera: give left and right");
+    }
     const RosCamera l = read_ros_camera(paths[0]), r = read_ros_camera(paths[1]);
     if (l.size != r.size) fail(c.source, "the two camera_info files have different image sizes");
     c.M1 = l.K;
@@ -366,6 +448,10 @@ bool is_filestorage(const std::string& path) {
         return fs.open(path, cv::FileStorage::READ);
     } catch (const cv::Exception&) {
         return false;
+    } catch (const std::exception& e) {
+        // OpenCV's parser lets others out too: std::length_error for an empty key in a flow map.
+        fail(path,
+             std::string("not readable as OpenCV FileStorage YAML/XML (the parser failed: ") + e.what() + ")");
     }
 }
 
@@ -424,6 +510,16 @@ std::vector<std::string> consistency_problems(const StereoCalibration& c) {
     if (!finite(c.T)) problems.push_back("T has non-finite entries");
     const double baseline = c.baseline_m();
     if (finite(c.T) && baseline <= 0) problems.push_back("baseline is 0 (T = [0, 0, 0])");
+    // OpenCV's T maps left-camera points into the right camera, so the right camera's centre in the left
+    // frame is -R^T T; it must lie to the right (x > 0). A flipped sign or exchanged files put it left.
+    if (finite(c.T) && finite(c.R) && baseline > 0) {
+        const cv::Vec3d right_centre = -(c.R.t() * c.T);
+        if (right_centre[0] <= 0)
+            problems.push_back("T puts the second camera " + fmt("%.6g", -right_centre[0]) +
+                               " to the LEFT of the first (T[0] = " + fmt("%.6g", c.T[0]) +
+                               ", expected < 0 for a left-right rig): the sign of T is flipped, or the left and "
+                               "right cameras are exchanged");
+    }
 
     if (c.has_rectification) {
         check_rotation(c.R1, "R1", problems);
@@ -500,7 +596,7 @@ void baseline_problems(const StereoCalibration& c, const CalibrationOptions& opt
     if (baseline > 0 && std::isfinite(baseline) &&
         (baseline < options.min_baseline_m || baseline > options.max_baseline_m)) {
         std::string hint = baseline > options.max_baseline_m && baseline / 1000.0 <= options.max_baseline_m
-                               ? " (T looks like millimetres: set calibration.translation_scale_to_m=0.001)"
+                               ? " (T looks like millimetres: " + options.translation_scale_hint + ")"
                                : "";
         problems.push_back("baseline " + fmt("%.6g", baseline) + " m is outside " + fmt("%g", options.min_baseline_m) +
                            ".." + fmt("%g", options.max_baseline_m) + " m: T must be in metres" + hint);
@@ -547,6 +643,7 @@ StereoCalibration read_any(const std::vector<std::string>& paths) {
     for (const auto& p : paths) {
         std::error_code ec;
         if (!std::filesystem::is_regular_file(p, ec)) fail(p, "no such file");
+        refuse_what_opencv_cannot_read(p);
     }
     StereoCalibration c;
     if (!is_filestorage(paths[0])) {

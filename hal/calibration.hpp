@@ -40,6 +40,8 @@ struct CalibrationOptions {
     // A baseline outside this range is taken for a unit error.
     double min_baseline_m = 0.005;
     double max_baseline_m = 1.0;
+    // How the user sets the scale where the file's T looks like millimetres: named in that message.
+    std::string translation_scale_hint = "set calibration.translation_scale_to_m=0.001";
 };
 
 // Reads and checks a stereo calibration from one file (calib.yaml, ORB-SLAM2 settings) or two

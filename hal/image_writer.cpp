@@ -2,6 +2,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
@@ -21,10 +23,20 @@ bool write_png(const fs::path& path, const cv::Mat& image, std::string& error) {
 }
 }  // namespace
 
-ImageWriter::ImageWriter(std::string root) : root_(std::move(root)) {
+ImageWriter::ImageWriter(std::string root, const std::string& option) : root_(std::move(root)) {
     std::error_code ec;
-    fs::create_directories(root_, ec);
-    if (ec || !fs::is_directory(root_)) throw std::runtime_error(root_ + ": cannot create directory: " + ec.message());
+    const std::string what = option + " " + root_ + ": ";
+    if (fs::exists(root_, ec)) {
+        if (!fs::is_directory(root_, ec)) throw std::runtime_error(what + "exists and is not a directory");
+    } else {
+        fs::path dir = fs::path(root_).lexically_normal();
+        if (!dir.has_filename()) dir = dir.parent_path();  // "out/" names out
+        const fs::path parent = dir.parent_path();
+        if (!parent.empty() && !fs::is_directory(parent, ec))
+            throw std::runtime_error(what + "folder " + parent.string() + " does not exist (only the last level is created)");
+        if (!fs::create_directory(root_, ec) && ec) throw std::runtime_error(what + "cannot create directory: " + ec.message());
+    }
+    if (::access(root_.c_str(), W_OK) != 0) throw std::runtime_error(what + "is not writable");
 }
 
 bool ImageWriter::write_frame_image(std::uint64_t frame_index, const char* name, const cv::Mat& image,

@@ -10,8 +10,10 @@ namespace roomsense::hal {
 
 class ImageWriter {
 public:
-    // Creates `root` (and parents) now; throws std::runtime_error naming it when that fails.
-    explicit ImageWriter(std::string root);
+    // Creates `root` now if it is missing, but not its parents: a mistyped path is an error, not a tree
+    // made from the root down. Throws std::runtime_error naming `option` and the path when the parent is
+    // missing, `root` is not a directory, or it cannot be written.
+    ImageWriter(std::string root, const std::string& option);
 
     // Writes root/<frame index, 6 digits>/<name>; false with `error` set when it fails.
     bool write_frame_image(std::uint64_t frame_index, const char* name, const cv::Mat& image, std::string& error);

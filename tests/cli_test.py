@@ -190,12 +190,12 @@ class Replay(unittest.TestCase):
             self.assertIn("--labels", r.stderr)
             for i in range(2):
                 for name in ("rectified_left.png", "rectified_right.png", "disparity.png", "disparity_filtered.png",
-                             "depth_dense.png", "regions.png", "wall_mask.png"):
+                             "depth_dense.png", "depth_confidence.png", "regions.png", "wall_mask.png"):
                     self.assertEqual(png_size(os.path.join(out, "%06d" % i, name)), (200, 150))
                 for name in ("disparity.png", "disparity_filtered.png", "depth_dense.png", "regions.png"):
                     self.assertEqual(png_bit_depth(os.path.join(out, "%06d" % i, name)), 16, name)
                 self.assertEqual(png_bit_depth(os.path.join(out, "%06d" % i, "wall_mask.png")), 8)
-            self.assertFalse(os.path.exists(os.path.join(d, "labels")))
+            self.assertEqual(os.listdir(os.path.join(d, "labels")), [])  # checked and made at start-up; no stage labels yet
 
     def test_frames_limits_the_run(self):
         need_data(self)
@@ -365,6 +365,217 @@ class Link(unittest.TestCase):
             self.assertIn("directory", line)
 
 
+def write_calib(path, src, t_factor=1.0):
+    """A calib.yaml with only M1 D1 M2 D2 R T of `src`, T multiplied by t_factor (a flipped sign, millimetres)."""
+    import cv2
+    fs = cv2.FileStorage(src, cv2.FILE_STORAGE_READ)
+    out = cv2.FileStorage(path, cv2.FILE_STORAGE_WRITE)
+    out.write("image_width", int(fs.getNode("image_width").real()))
+    out.write("image_height", int(fs.getNode("image_height").real()))
+    for k in ("M1", "D1", "M2", "D2", "R"):
+        out.write(k, fs.getNode(k).mat())
+    out.write("T", fs.getNode("T").mat() * t_factor)
+    out.release()
+
+
+class NewUser(unittest.TestCase):
+    """What a new user hit (each test failed on the build before the fix)."""
+
+    def test_options_before_the_subcommand_apply(self):
+        r = roomsense("--set", "stereo.num_disparities=128", "run", "--print-config")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("  num_disparities: 128\n", r.stdout)
+        with tempfile.TemporaryDirectory() as d:
+            cfg = os.path.join(d, "my.yaml")
+            with open(cfg, "w") as f:
+                f.write("source: replay\n")
+            line = one_line_error(self, roomsense("--config", cfg, "run", "--frames", "2"))
+            self.assertIn("replay.path", line)  # the file was read: it asks for the capture
+            other = os.path.join(d, "other.yaml")
+            with open(other, "w") as f:
+                f.write("budget_ms: 50\n")
+            line = one_line_error(self, roomsense("--config", cfg, "run", "--config", other))
+            self.assertIn("--config given twice", line)
+
+    def test_a_closed_stdout_ends_the_run(self):
+        proc = subprocess.Popen([ARGS.roomsense, "run", "--json", "-", "--set", "sim.width=160", "--set", "sim.height=120"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        proc.stdout.readline()
+        proc.stdout.close()  # as 'head -1' does
+        try:
+            _, err = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            self.fail("the run went on after its output was closed")
+        self.assertNotEqual(proc.returncode, 0)
+        self.assertRegex(err.decode().strip().splitlines()[-1], r"^roomsense: --json stdout: write failed")
+
+    def test_a_full_json_output_fails_after_the_summary(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "2", "--size", "160x120")
+            r = roomsense("replay", cap, "--json", "/dev/full")
+            self.assertEqual(r.returncode, 1, r.stderr)
+            lines = r.stderr.strip().splitlines()
+            self.assertIn("No space left on device", lines[-1])
+            self.assertIn("/dev/full", lines[-1])
+            self.assertTrue(any("frames, " in l for l in lines[:-1]), r.stderr)  # the summary came first
+
+    def test_a_missing_serial_device_is_not_created(self):
+        path = "/dev/ttyRoomsenseCli0"
+        self.assertFalse(os.path.exists(path))
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "3", "--size", "160x120")
+            r = roomsense("replay", cap, "--link", path)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertFalse(os.path.exists(path), "the link created " + path)
+            self.assertIn("device absent", r.stderr)
+            self.assertRegex(r.stderr, r"link: 0 messages sent, 4 dropped")
+
+    def test_sent_and_written_agree_on_a_full_device(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "3", "--size", "160x120")
+            r = roomsense("replay", cap, "--link", "/dev/full", "--set", "link.reopen_backoff_ms=1")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            m = re.search(r"link: (\d+) messages sent, (\d+) dropped, (\d+) unsent at exit, (\d+) bytes written", r.stderr)
+            self.assertIsNotNone(m, r.stderr)
+            self.assertEqual((m.group(1), m.group(4)), ("0", "0"), r.stderr)
+
+    def test_every_constraint_of_a_key_is_the_schemas(self):
+        line = one_line_error(self, roomsense("--set", "stereo.block_size=8", "--print-config"))
+        self.assertIn("--set stereo.block_size=8", line)
+        self.assertIn("is not odd", line)
+
+    def test_a_key_given_twice_is_refused_with_its_line(self):
+        with tempfile.TemporaryDirectory() as d:
+            cfg = os.path.join(d, "dup.yaml")
+            with open(cfg, "w") as f:
+                f.write("budget_ms: 80\nsim:\n  width: 320\n  height: 240\n  width: 640\n")
+            line = one_line_error(self, roomsense("run", "--config", cfg, "--print-config"))
+            self.assertIn(cfg + ":5: key 'sim.width' given twice (first at line 3)", line)
+
+    def test_output_paths_are_checked_first_and_only_the_last_folder_is_made(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "1", "--size", "160x120")
+            for option in ("--dump", "--labels", "--json"):
+                target = os.path.join(d, "missing", "deeper", "x")
+                line = one_line_error(self, roomsense("replay", cap, option, target))  # before any start-up report
+                self.assertIn(option + " " + target, line)
+                self.assertFalse(os.path.exists(os.path.join(d, "missing")))
+            r = roomsense("replay", cap, "--dump", os.path.join(d, "new"))
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertTrue(os.path.isfile(os.path.join(d, "new", "000000", "disparity.png")))
+
+    def test_swapped_views_are_told_once(self):
+        need_data(self)
+        with tempfile.TemporaryDirectory() as d:
+            room = os.path.join(ARGS.data, "dev", "d000")
+            import shutil
+            shutil.copy(os.path.join(room, "left.png"), os.path.join(d, "right.png"))
+            shutil.copy(os.path.join(room, "right.png"), os.path.join(d, "left.png"))
+            shutil.copy(os.path.join(room, "calib.yaml"), os.path.join(d, "calib.yaml"))
+            r = roomsense("replay", d, "--json", "-")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            warnings = [l for l in r.stderr.splitlines() if "stereo views look exchanged" in l]
+            self.assertEqual(len(warnings), 1, r.stderr)
+            self.assertIn("sign of the calibration's T", warnings[0])
+            self.assertTrue(json.loads(r.stdout.splitlines()[0])["depth"]["views_look_swapped"])
+            ok = roomsense("replay", room, "--json", "-")
+            self.assertNotIn("exchanged", ok.stderr)
+            self.assertFalse(json.loads(ok.stdout.splitlines()[0])["depth"]["views_look_swapped"])
+
+    def test_a_calibration_with_a_flipped_t_is_refused(self):
+        need_data(self)
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "flipped.yaml")
+            write_calib(path, os.path.join(ARGS.data, "dev", "d000", "calib.yaml"), -1.0)
+            line = one_line_error(self, roomsense("calib", path))
+            self.assertIn("to the LEFT of the first", line)
+
+    def test_calib_names_its_own_flag_for_millimetres(self):
+        need_data(self)
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "mm.yaml")
+            write_calib(path, os.path.join(ARGS.data, "dev", "d000", "calib.yaml"), 1000.0)
+            line = one_line_error(self, roomsense("calib", path))
+            self.assertIn("--translation-scale 0.001", line)
+            self.assertNotIn("calibration.translation_scale_to_m", line)
+
+    def test_calib_of_a_file_that_is_no_calibration_says_so(self):
+        line = one_line_error(self, roomsense("calib", os.path.join(ARGS.source, "README.md")))
+        self.assertIn("not a calibration file", line)
+        self.assertNotIn("camera_info file describes one camera", line)
+
+    def test_usage_errors_exit_2(self):
+        r = roomsense()
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("Usage", r.stderr)
+        r = roomsense("run", "--frames", "-1")
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("not a frame count", r.stderr)
+        self.assertEqual(roomsense("bogus").returncode, 2)
+        self.assertEqual(roomsense("--help").returncode, 0)
+
+    def test_the_budget_is_held_against_the_work_not_the_wait(self):
+        # The simulated camera renders in acquire; a budget below the render time but above the work misses nothing.
+        r = roomsense("run", "--frames", "4", "--json", "-", "--set", "sim.width=160", "--set", "sim.height=120")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for f in map(json.loads, r.stdout.splitlines()):
+            t = f["timing_ms"]
+            self.assertAlmostEqual(f["work_ms"], t["total"] - t["acquire"], delta=0.01)
+            self.assertEqual(f["deadline_miss"], f["work_ms"] > f["budget_ms"], f)
+        self.assertIn("(total less acquire, held against budget_ms)", r.stderr)
+
+    def test_invalid_frames_are_told_on_stderr(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "3", "--size", "160x120")
+            with open(os.path.join(cap, "000001", "left.png"), "r+b") as f:
+                f.truncate(100)
+            r = roomsense("replay", cap)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertRegex(r.stderr, r"roomsense: frame 1 invalid: .*000001/left.png")
+            self.assertIn("the source ended", r.stderr)
+
+    def test_decode_names_enums_and_fails_on_no_valid_frame(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "2", "--size", "160x120")
+            stream = os.path.join(d, "link.bin")
+            self.assertEqual(roomsense("replay", cap, "--link", stream).returncode, 0)
+            dec = roomsense("decode", stream)
+            self.assertEqual(dec.returncode, 0, dec.stderr)
+            lines = [json.loads(l) for l in dec.stdout.splitlines()]
+            desc = [l["message"] for l in lines if l["type"] == "roomsense.v1.RoomDescriptor"]
+            self.assertIn("no_room", desc[0]["status_flags"])
+            self.assertEqual(desc[0]["function"], "unknown")
+            status = [l["message"] for l in lines if l["type"] == "roomsense.v1.Status"][-1]
+            self.assertIn("stereo", [s["stage"] for s in status["stages"]])
+            bad = roomsense("decode", os.path.join(cap, "000000", "left.png"))
+            self.assertEqual(bad.returncode, 1, bad.stderr)
+            self.assertIn("no valid message", bad.stderr)
+
+    def test_dumps_that_hold_numbers_have_a_view(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "1", "--size", "160x120")
+            out = os.path.join(d, "dump")
+            r = roomsense("replay", cap, "--dump", out)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            for name in ("disparity_view.png", "disparity_filtered_view.png", "depth_dense_view.png", "regions_view.png"):
+                path = os.path.join(out, "000000", name)
+                self.assertTrue(os.path.isfile(path), name)
+                w, h = png_size(path)
+                self.assertEqual(w, 160)
+                if name != "regions_view.png":
+                    self.assertGreater(h, 120)  # the colour bar below the image
+
+    def test_the_sysroot_list_has_every_library_the_build_needs(self):
+        with open(os.path.join(ARGS.source, ".ci", "setup")) as f:
+            setup = f.read()
+        libs = re.search(r"# libraries the product links\n(.*?)\n *#", setup, re.S).group(1).split()
+        with open(os.path.join(ARGS.source, "toolchains", "README.md")) as f:
+            readme = f.read()
+        missing = [p for p in libs if p.endswith("-dev") and p not in readme]
+        self.assertEqual(missing, [], "toolchains/README.md's sysroot list lacks these")
+
+
 class Run(unittest.TestCase):
     def test_run_on_the_simulated_camera(self):
         r = roomsense("run", "--frames", "5", "--json", "-", "--set", "sim.width=160", "--set", "sim.height=120")
@@ -409,6 +620,7 @@ class Run(unittest.TestCase):
         self.assertLess(n, 40)
         self.assertEqual(n, len(lines))
         self.assertIn("p50 ms", err)
+        self.assertIn("roomsense: stopped by SIGINT", err)
 
 
 def main():

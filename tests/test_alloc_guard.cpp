@@ -12,7 +12,12 @@
 
 #include <gtest/gtest.h>
 
+#include "hal/clock.hpp"
+
+#include <fcntl.h>
 #include <pty.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <memory>
@@ -92,6 +97,41 @@ TEST(AllocationGuard, DescriptorLinkToAFileAndToAnUnreadPty) {
     expect_guarded(run_guarded(euroc, {}, name), 40);  // nobody reads: drops, no allocation, no block
     ::close(master);
     ::close(slave);
+}
+
+// Issue: "2 during warm-up, 3 after" with a FIFO nobody reads (the reopen attempts allocated).
+TEST(AllocationGuard, DescriptorLinkToAFifoWithoutAReaderAndToAFullDevice) {
+    REQUIRE_SHARED_DATA();
+    ScratchDir dir;
+    const std::string euroc = (roomsense::testing::data_dir() / "euroc_v1_01_easy").string();
+    const std::string fifo = (dir.path() / "link.fifo").string();
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    expect_guarded(run_guarded(euroc, {}, fifo), 40);  // retried with backoff all run long
+    if (::access("/dev/full", W_OK) == 0) expect_guarded(run_guarded(euroc, {}, "/dev/full"), 40);  // ENOSPC, reopen
+}
+
+// A reader that takes the first frames and leaves mid-run: EPIPE, close, reopen attempts.
+TEST(AllocationGuard, DescriptorLinkToAFifoWhoseReaderLeaves) {
+    REQUIRE_SHARED_DATA();
+    ScratchDir dir;
+    const std::string euroc = (roomsense::testing::data_dir() / "euroc_v1_01_easy").string();
+    const std::string fifo = (dir.path() / "link.fifo").string();
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {  // the reader: a separate process, so the loop's thread count stays its own
+        const int fd = ::open(fifo.c_str(), O_RDONLY);
+        char buf[4096];
+        const std::int64_t end = roomsense::hal::monotonic_ns() + 400'000'000;
+        while (roomsense::hal::monotonic_ns() < end && ::read(fd, buf, sizeof buf) > 0) {
+        }
+        ::_exit(0);
+    }
+    ::usleep(100000);  // let the reader open its end first
+    const auto r = run_guarded(euroc, {}, fifo);
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    expect_guarded(r, 40);
 }
 
 TEST(AllocationGuard, DistortedColourCapture) {

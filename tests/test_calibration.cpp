@@ -224,3 +224,103 @@ TEST(CalibrationChecks, ImageSizeMustMatchTheFrames) {
             << e.what();
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Found by tests/fuzz/fuzz_calib_*: headers that promise more than the file holds.
+namespace {
+
+// While it lives, the largest matrix OpenCV is asked to allocate (any over 64 MiB is refused).
+class LargestAllocation : public cv::MatAllocator {
+public:
+    LargestAllocation() : previous_(cv::Mat::getDefaultAllocator()) { cv::Mat::setDefaultAllocator(this); }
+    ~LargestAllocation() override { cv::Mat::setDefaultAllocator(previous_); }
+    LargestAllocation(const LargestAllocation&) = delete;
+    LargestAllocation& operator=(const LargestAllocation&) = delete;
+
+    cv::UMatData* allocate(int dims, const int* sizes, int type, void* data, size_t* step, cv::AccessFlag flags,
+                           cv::UMatUsageFlags usage) const override {
+        double bytes = CV_ELEM_SIZE(type);
+        for (int i = 0; i < dims; ++i) bytes *= sizes[i];
+        largest_ = std::max(largest_, bytes);
+        if (bytes > 64.0 * 1024 * 1024) CV_Error(cv::Error::StsNoMem, "refused by the test");
+        return cv::Mat::getStdAllocator()->allocate(dims, sizes, type, data, step, flags, usage);
+    }
+    bool allocate(cv::UMatData* u, cv::AccessFlag flags, cv::UMatUsageFlags usage) const override {
+        return cv::Mat::getStdAllocator()->allocate(u, flags, usage);
+    }
+    void deallocate(cv::UMatData* u) const override { cv::Mat::getStdAllocator()->deallocate(u); }
+    double largest() const { return largest_; }
+
+private:
+    cv::MatAllocator* previous_;
+    mutable double largest_ = 0;
+};
+
+}  // namespace
+
+// OpenCV sizes an !!opencv-matrix from rows and cols before it counts the data: "cols: u" (read as
+// INT_MAX) asked for 16 GiB. Such a header is refused before OpenCV sees it.
+TEST(CalibrationChecks, MatrixHeaderThatDoesNotFitItsDataIsRefusedBeforeAllocating) {
+    ScratchDir d;
+    const std::string d1 = "D1: !!opencv-matrix\n   rows: 1\n   cols: 5\n";
+    for (const std::string header : {"D1: !!opencv-matrix\n   rows: 1\n   cols: u\n",
+                                     "D1: !!opencv-matrix\n   rows: 100000\n   cols: 100000\n",
+                                     "D1: !!opencv-nd-matrix\n   sizes: [ 100000, 100000 ]\n"}) {
+        std::string text = dev_like(kGoodK, "-0.06, 0., 0.");
+        text.replace(text.find(d1), d1.size(), header);
+        const LargestAllocation allocation;
+        EXPECT_NE(error_of({write(d, "d1.yaml", text)}).find("key D1 is not a matrix"), std::string::npos) << header;
+        EXPECT_LT(allocation.largest(), 1e6) << header;
+    }
+}
+
+// An image size beyond int was converted to int regardless (undefined behaviour); it is refused by name.
+TEST(CalibrationChecks, ImageSizeBeyondIntIsRefused) {
+    ScratchDir d;
+    std::string text = dev_like(kGoodK, "-0.06, 0., 0.");
+    text.replace(text.find("image_width: 640"), std::string("image_width: 640").size(), "image_width: 1e30");
+    EXPECT_NE(error_of({write(d, "w.yaml", text)}).find("image_width 1e+30 is not an image size"), std::string::npos);
+    const std::string orbslam = "%YAML:1.0\nCamera.fx: 400.\nCamera.fy: 400.\nCamera.cx: 319.5\nCamera.cy: 239.5\n"
+                                "Camera.bf: 24.\nCamera.width: 640\nCamera.height: -1e20\n";
+    EXPECT_NE(error_of({write(d, "o.yaml", orbslam)}).find("Camera.height -1e+20 is not an image size"),
+              std::string::npos);
+}
+
+// OpenCV 4.6's YAML reader spins forever on a file that goes on after the end of its first document with
+// anything but "---"; such a file is refused, by line, before OpenCV reads it. A final "..." is fine.
+TEST(CalibrationChecks, MoreAfterTheYamlDocumentIsRefusedWithoutHanging) {
+    ScratchDir d;
+    const std::string good = dev_like(kGoodK, "-0.06, 0., 0.");
+    const auto lines = [](const std::string& text) { return std::count(text.begin(), text.end(), '\n'); };
+    EXPECT_NE(error_of({write(d, "dots.yaml", good + "...\n- extra\n")})
+                  .find("line " + std::to_string(lines(good) + 2) + ": more after the end of the YAML document"),
+              std::string::npos);
+    EXPECT_NE(error_of({write(d, "same.yaml", good + "...- extra\n")}).find("more after the end"), std::string::npos);
+    // The first content indented, a later line less so (what the fuzzer found).
+    EXPECT_NE(error_of({write(d, "dedent.yaml", "%YAML:1.0\n  - a.jpg\n  - b.jpg\nx  - c.jpg\n")})
+                  .find("line 4: more after the end"),
+              std::string::npos);
+    EXPECT_NO_THROW(read_calibration({write(d, "end.yaml", good + "... # end\n\n")}, {}));
+}
+
+// OpenCV's parser throws std::length_error on an empty key in a flow map; it comes out as a CalibrationError.
+TEST(CalibrationChecks, EmptyFlowKeyIsACalibrationError) {
+    ScratchDir d;
+    EXPECT_NE(error_of({write(d, "key.yaml", dev_like(kGoodK, "-0.06, 0., 0.", "X: { : 3}\n"))})
+                  .find("key.yaml: not readable as OpenCV FileStorage"),
+              std::string::npos);
+    const std::string first = write(d, "first.yaml", dev_like(kGoodK, "-0.06, 0., 0."));
+    const std::string other = write(d, "other.yaml", "%YAML:1.0\nX: { : 3}\n");
+    EXPECT_NE(error_of({first, other}).find("other.yaml: not readable as OpenCV FileStorage"), std::string::npos);
+}
+
+// OpenCV's XML reader follows a null pointer on a NUL byte in the file; such a file is refused before it.
+TEST(CalibrationChecks, NulByteIsRefusedBeforeOpenCVReadsTheFile) {
+    ScratchDir d;
+    const char raw[] = "<?xml version=\0\"1.0\"?>\n<opencv_storage>\n<a>\"x\"</a>\n</opencv_storage>\n";
+    const std::string xml(raw, sizeof raw - 1);
+    EXPECT_NE(error_of({write(d, "nul.xml", xml)}).find("nul.xml: line 1: a NUL byte"), std::string::npos);
+    std::string yaml = dev_like(kGoodK, "-0.06, 0., 0.");
+    yaml[yaml.find("M2")] = '\0';
+    EXPECT_NE(error_of({write(d, "nul.yaml", yaml)}).find("nul.yaml: line 15: a NUL byte"), std::string::npos);
+}

@@ -116,6 +116,16 @@ TEST(Config, SyntaxErrorNamesTheLine) {
     EXPECT_NE(msg.find("YAML syntax error"), std::string::npos) << msg;
 }
 
+// Found by tests/fuzz/fuzz_config: an anchored map that holds its own alias made the key walk recurse
+// until the stack ran out. It is an unknown key (the walk stops at the schema's depth), named by path.
+TEST(Config, AliasThatContainsItselfIsAnUnknownKey) {
+    ScratchDir dir;
+    std::string msg = error_of([&] { ConfigStore().load_file(write_text(dir, "a.yaml", "stereo: &s\n  again: *s\n")); });
+    EXPECT_NE(msg.find("unknown key 'stereo.again.again'"), std::string::npos) << msg;
+    msg = error_of([&] { ConfigStore().load_file(write_text(dir, "b.yaml", "texture: &t\n  soft: *t\n")); });
+    EXPECT_NE(msg.find("unknown key 'texture.soft.soft'"), std::string::npos) << msg;
+}
+
 TEST(Config, MissingFileIsAnError) {
     const std::string msg = error_of([] { ConfigStore().load_file("/nonexistent/roomsense.yaml"); });
     EXPECT_NE(msg.find("cannot open"), std::string::npos) << msg;

@@ -142,7 +142,10 @@ TEST(ByteLink, APtyNobodyReadsNeverBlocksAndCountsDrops) {
     for (int i = 0; i < 5000; ++i) link.send(f.data(), f.size(), roomsense::hal::monotonic_ns());
     const double ms = static_cast<double>(roomsense::hal::monotonic_ns() - start) / 1e6;
     EXPECT_GT(link.stats().frames_dropped, 0u) << "the pty buffer and the queue fill up";
-    EXPECT_EQ(link.stats().frames_sent + link.stats().frames_dropped, 5000u);
+    EXPECT_EQ(link.stats().frames_sent + link.stats().frames_dropped + link.frames_in_queue(), 5000u);
+    // Sent and written agree: every sent frame's bytes were written, and at most one frame is part-written.
+    EXPECT_GE(link.stats().bytes_written, link.stats().frames_sent * f.size());
+    EXPECT_LT(link.stats().bytes_written, (link.stats().frames_sent + 1) * f.size());
     std::printf("[ measured ] 5000 sends to an unread pty: %.1f ms, %llu dropped\n", ms,
                 static_cast<unsigned long long>(link.stats().frames_dropped));
     // A slow reader now takes some: later sends succeed again and what it reads decodes.
@@ -194,4 +197,88 @@ TEST(ByteLink, ADirectoryIsNotALink) {
         EXPECT_NE(std::string(e.what()).find(dir.str()), std::string::npos);
         EXPECT_NE(std::string(e.what()).find("directory"), std::string::npos);
     }
+}
+
+// Issue: '--link /dev/ttyUSB0' without the adapter created a regular file in /dev.
+TEST(ByteLink, AMissingSerialDeviceIsNeverCreatedAndIsRetried) {
+    const std::string path = "/dev/ttyRoomsenseTest0";
+    ASSERT_NE(::access(path.c_str(), F_OK), 0) << path << " exists already";
+    ByteLinkOptions o;
+    o.path = path;
+    o.reopen_backoff_ms = 1;
+    ByteLink link(o);  // not an error: an unplugged adapter is retried
+    EXPECT_FALSE(link.open());
+    EXPECT_NE(link.describe().find("device absent"), std::string::npos) << link.describe();
+    const auto f = frame_bytes(3);
+    for (int i = 0; i < 5; ++i) {
+        EXPECT_FALSE(link.send(f.data(), f.size(), roomsense::hal::monotonic_ns()));
+        ::usleep(2000);
+    }
+    EXPECT_NE(::access(path.c_str(), F_OK), 0) << "the link created " << path;
+    EXPECT_EQ(link.stats().frames_dropped, 5u);
+    EXPECT_GE(link.stats().failed_opens, 2u) << "retried with its backoff";
+}
+
+// The same for a device-like name outside /dev: never created either.
+TEST(ByteLink, AttyNamedPathIsNotCreated) {
+    roomsense::testing::ScratchDir dir;
+    const std::string path = (dir.path() / "ttyUSB7").string();
+    ByteLinkOptions o;
+    o.path = path;
+    ByteLink link(o);
+    EXPECT_FALSE(link.open());
+    EXPECT_NE(::access(path.c_str(), F_OK), 0);
+}
+
+// Issue: '/dev/full' as the link reported "3 messages sent, 0 bytes written".
+TEST(ByteLink, SentAndWrittenAgreeOnAFullDevice) {
+    if (::access("/dev/full", W_OK) != 0) GTEST_SKIP() << "no /dev/full";
+    ByteLinkOptions o;
+    o.path = "/dev/full";
+    o.reopen_backoff_ms = 1;
+    ByteLink link(o);
+    const auto f = frame_bytes(4);
+    for (int i = 0; i < 20; ++i) {
+        link.send(f.data(), f.size(), roomsense::hal::monotonic_ns());
+        ::usleep(1500);
+    }
+    EXPECT_EQ(link.stats().bytes_written, 0u);
+    EXPECT_EQ(link.stats().frames_sent, 0u) << "no byte was written, so no message was sent";
+    EXPECT_EQ(link.stats().frames_dropped + link.frames_in_queue(), 20u);
+    EXPECT_GT(link.stats().write_errors, 0u);
+    EXPECT_GT(link.stats().reopens, 0u);
+}
+
+// A FIFO whose reader leaves: EPIPE closes it, the frames in the queue are dropped, and when a reader
+// comes back the link reopens and what it reads decodes.
+TEST(ByteLink, AFifoWhoseReaderLeavesIsReopenedWhenOneReturns) {
+    roomsense::testing::ScratchDir dir;
+    const std::string fifo = (dir.path() / "link.fifo").string();
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    int reader = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+    ASSERT_GE(reader, 0);
+    ByteLinkOptions o;
+    o.path = fifo;
+    o.reopen_backoff_ms = 1;
+    ByteLink link(o);
+    ASSERT_TRUE(link.open());
+    const auto f = frame_bytes(5);
+    EXPECT_TRUE(link.send(f.data(), f.size(), roomsense::hal::monotonic_ns()));
+    ::close(reader);  // the reader leaves
+    for (int i = 0; i < 5; ++i) link.send(f.data(), f.size(), roomsense::hal::monotonic_ns());
+    EXPECT_FALSE(link.open());
+    EXPECT_GT(link.stats().write_errors, 0u);
+    reader = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+    ASSERT_GE(reader, 0);
+    ::usleep(3000);
+    EXPECT_TRUE(link.send(f.data(), f.size(), roomsense::hal::monotonic_ns()));
+    EXPECT_GE(link.stats().reopens, 1u);
+    Collector c;
+    lk::StreamDecoder decoder(c);
+    std::uint8_t buf[4096];
+    const ssize_t n = ::read(reader, buf, sizeof buf);
+    ASSERT_GT(n, 0);
+    decoder.feed(buf, static_cast<std::size_t>(n));
+    EXPECT_EQ(c.sequences.size(), 1u);
+    ::close(reader);
 }
