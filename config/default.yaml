@@ -48,7 +48,7 @@ replay:
   # Capture directory replayed by 'run' with source replay ('roomsense replay CAPTURE' overrides it).
   # a string; default: ""
   path: ""
-  # Frame directories carry no timestamps: frame k is stamped k times this period.
+  # A frame sequence without timestamps.csv (and a single frame directory): frame k is stamped k times this period.
   # unit: ms; a number in 0.001..100000; default: 50
   frame_period_ms: 50
   # ASL captures: a right image further than this in time from the left one makes no pair.
@@ -204,8 +204,8 @@ texture:
   # a number in 0..1; default: 0.99
   soft.homogeneity_min: 0.99
   # Score when the soft homogeneity threshold is met (seed 000).
-  # a number in 0..10; default: 1.0
-  soft_weight.homogeneity: 1.0
+  # a number in 0..10; default: 1
+  soft_weight.homogeneity: 1
   # Hard threshold: homogeneity (H) above this scores the hard weight when the soft one is missed (seed 000).
   # a number in 0..1; default: 0.96
   hard.homogeneity_min: 0.96
@@ -216,8 +216,8 @@ texture:
   # a number in 0..100; default: 0.0275
   soft.contrast_max: 0.0275
   # Score when the soft contrast threshold is met (seed 000).
-  # a number in 0..10; default: 1.0
-  soft_weight.contrast: 1.0
+  # a number in 0..10; default: 1
+  soft_weight.contrast: 1
   # Hard threshold: contrast (C) below this scores the hard weight when the soft one is missed (seed 000).
   # a number in 0..100; default: 0.0475
   hard.contrast_max: 0.0475
@@ -255,8 +255,8 @@ texture:
   # a number in 0..10; default: 0.8
   soft_weight.entropy: 0.8
   # Hard threshold: entropy (E) below this scores the hard weight when the soft one is missed (seed 000).
-  # a number in 0..20; default: 7.0
-  hard.entropy_max: 7.0
+  # a number in 0..20; default: 7
+  hard.entropy_max: 7
   # Score when only the hard entropy threshold is met (seed 000).
   # a number in 0..10; default: 0.5
   hard_weight.entropy: 0.5
