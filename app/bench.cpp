@@ -411,12 +411,10 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             sb->pipeline = std::make_unique<Pipeline>(cfg, src.calibration(), src.frame_size(), src.left_type(),
                                                       src.right_type());
             sb->source->next(sb->frame);  // one pair, kept: every repetition processes the same frame
-            // Warm up past the exchanged-views check, which matches the pair a second time on the first
-            // frames until it decides (a running camera pays it once), so the rows time the steady frame.
-            for (int i = 0; i < 31; ++i) {
-                sb->telemetry.begin_frame();
-                if (sb->pipeline->process(sb->frame, sb->telemetry).pair_check.checked) break;
-            }
+            // Warm up past the first frames' one-off work (the exchanged-views check matches the pair a
+            // second time on up to 30 of them, until it decides; a running camera pays it once), so the
+            // rows time the steady frame.
+            for (int i = 0; i < 32; ++i) pipeline_frame(*sb);
             // A steady frame asks the heap for nothing (its buffers are the pipeline's arena and the link's).
             const std::uint64_t heap_before = heap_allocation_count();
             const std::size_t link_bytes = pipeline_frame(*sb);
