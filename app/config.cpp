@@ -17,7 +17,7 @@ namespace {
 // Defaults that come from a seed say so in their doc line.
 const ConfigKey kSchema[] = {
     {"budget_ms", KeyType::Real, "100", 1, 10000, 0, "", "ms",
-     "Frame budget: a frame whose total time exceeds it is reported as a deadline miss.",
+     "Frame budget: a frame whose work (total less the wait for the frame, acquire) exceeds it is a deadline miss.",
      [](Config& c, const ConfigValue& v) { c.budget_ms = v.number; }},
     {"source", KeyType::Choice, "sim", 0, 0, 0, "sim|replay", "",
      "Where 'roomsense run' takes stereo pairs from: sim = the simulated camera (sim.*), replay = a recorded "

@@ -1,7 +1,7 @@
 # roomsense configuration: every key with its unit, range and default.
 # Written by 'roomsense --print-config'; config/default.yaml is this output with the defaults.
 
-# Frame budget: a frame whose total time exceeds it is reported as a deadline miss.
+# Frame budget: a frame whose work (total less the wait for the frame, acquire) exceeds it is a deadline miss.
 # unit: ms; a number in 1..10000; default: 100
 budget_ms: 100
 
