@@ -117,7 +117,11 @@ void configure(png_structp png, png_infop info_ptr, PngInfo& info) {
     png_read_info(png, info_ptr);
     const png_byte color = png_get_color_type(png, info_ptr);
     const png_byte depth = png_get_bit_depth(png, info_ptr);
-    if (color == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
+    if (color == PNG_COLOR_TYPE_PALETTE) {
+        png_set_palette_to_rgb(png);
+        // A palette's transparency (a tRNS chunk) expands to a fourth channel: dropped, as alpha is.
+        if (png_get_valid(png, info_ptr, PNG_INFO_tRNS) != 0) png_set_strip_alpha(png);
+    }
     if (color == PNG_COLOR_TYPE_GRAY && depth < 8) png_set_expand_gray_1_2_4_to_8(png);
     if (color & PNG_COLOR_MASK_ALPHA) png_set_strip_alpha(png);
     if (color & PNG_COLOR_MASK_COLOR) png_set_bgr(png);

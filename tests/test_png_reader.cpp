@@ -65,6 +65,37 @@ TEST(PngReader, DropsAlphaAndKeepsBgrOrder) {
     EXPECT_EQ(cv::norm(bgr, expected, cv::NORM_INF), 0.0);
 }
 
+// Caught by the promise check of tests/fuzz/fuzz_png_reader: a palette image with transparency (tRNS)
+// came out with 4 channels, against the header's promise of grey or BGR. Its transparency is dropped now.
+TEST(PngReader, PaletteWithTransparencyIsBgr) {
+    // 2x2, palette red and green, red half transparent; rows: red green / green red.
+    const unsigned char png[] = {
+        0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44, 0x52,
+        0x00, 0x00, 0x00, 0x02, 0x00, 0x00, 0x00, 0x02, 0x08, 0x03, 0x00, 0x00, 0x00, 0x45, 0x68, 0xfd,
+        0x16, 0x00, 0x00, 0x00, 0x06, 0x50, 0x4c, 0x54, 0x45, 0xff, 0x00, 0x00, 0x00, 0xff, 0x00, 0xd2,
+        0x87, 0xef, 0x71, 0x00, 0x00, 0x00, 0x01, 0x74, 0x52, 0x4e, 0x53, 0x80, 0xad, 0x5e, 0x5b, 0x46,
+        0x00, 0x00, 0x00, 0x0c, 0x49, 0x44, 0x41, 0x54, 0x78, 0x9c, 0x63, 0x60, 0x60, 0x04, 0x42, 0x00,
+        0x00, 0x0c, 0x00, 0x03, 0x2b, 0x63, 0xcb, 0x50, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44,
+        0xae, 0x42, 0x60, 0x82,
+    };
+    ScratchDir dir;
+    const std::string path = (dir.path() / "palette.png").string();
+    std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(png), sizeof png);
+    PngReader reader(2, 2);
+    PngInfo info;
+    char error[256] = {};
+    ASSERT_TRUE(reader.probe(path.c_str(), info, error, sizeof error)) << error;
+    EXPECT_EQ(info.channels, 3);
+    EXPECT_EQ(info.cv_type(), CV_8UC3);
+    cv::Mat bgr(2, 2, CV_8UC3);
+    ASSERT_TRUE(reader.read(path.c_str(), bgr, error, sizeof error)) << error;
+    const cv::Vec3b red(0, 0, 255), green(0, 255, 0);
+    EXPECT_EQ(bgr.at<cv::Vec3b>(0, 0), red);
+    EXPECT_EQ(bgr.at<cv::Vec3b>(0, 1), green);
+    EXPECT_EQ(bgr.at<cv::Vec3b>(1, 0), green);
+    EXPECT_EQ(bgr.at<cv::Vec3b>(1, 1), red);
+}
+
 TEST(PngReader, BadFilesAreRefusedWithAReason) {
     ScratchDir dir;
     const cv::Mat image = random_image({200, 100}, CV_8UC3, 3);
