@@ -27,6 +27,7 @@
 // measured (issue 14: on the dev rooms most of the pixels off by more than 0.5 m are such blends).
 #pragma once
 
+#include "algo/core/keys.hpp"
 #include "algo/arena.hpp"
 
 #include <opencv2/core.hpp>
@@ -36,6 +37,7 @@
 namespace roomsense::algo {
 
 struct DiffusionConfig {
+    bool enabled = true;  // the stage runs (the pipeline skips it otherwise)
     bool filtering = false;        // false: estimation (known values fixed); true: known values smoothed too
     double data_weight = 1.0;      // filtering mode: weight of a known value against its 4 neighbours
     double abs_err_tol_px = 0.01;  // stop when the largest residual |A u - B| / diag is below this (seed:
@@ -61,6 +63,49 @@ struct DiffusionConfig {
     double support_radius_px = 32;
     double support_change_px = 1.0;
 };
+
+// Its config keys (algo/core/keys.hpp): the section "diffusion" of the app config.
+template <class V>
+void describe(DiffusionConfig& c, V& v) {
+    v("enabled", c.enabled,
+      "Run the piecewise isotropic diffusion (seed 000): the filtered disparity made dense inside regions.");
+    v("mode", c.filtering, Choices{"estimation|filtering"},
+      "estimation: known disparities stay as they are, holes are filled; filtering: known ones are smoothed too "
+      "(seed 000's two modes).");
+    v("data_weight", c.data_weight, Range{.min = 0.001, .max = 1000}, "",
+      "Filtering mode: weight of a known disparity against its 4 neighbours (each weight 1).");
+    v("abs_err_tol_px", c.abs_err_tol_px, Range{.min = 1e-6, .max = 10}, "px",
+      "Converged when the largest residual |A u - B| / diag is below this (seed 000: AbsErrTol; its solver "
+      "comparison converges to 0.01).");
+    v("max_iterations", c.max_iterations, Range{.min = 1, .max = 100000}, "",
+      "Most passes over the blocks per multigrid level (seed 000: MaxItr); a frame that hits it reports "
+      "converged: false.");
+    v("levels", c.levels, Range{.min = 1, .max = 8}, "",
+      "Multigrid levels (1 = none); each halves the size, the coarsest is at least two blocks wide.");
+    v("block_px", c.block_px, Range{.min = 4, .max = 256}, "px",
+      "Side of the blocks the image is solved in (the working set of one block visit).");
+    v("coarse_tolerance_factor", c.coarse_tolerance_factor, Range{.min = 1, .max = 100}, "",
+      "Multigrid level k (0 = finest) is solved to abs_err_tol_px times this to the k (a coarse level only "
+      "starts the next).");
+    v("visit_change_factor", c.visit_change_factor, Range{.min = 0.1, .max = 100}, "",
+      "A block is visited again while a visit moves it, or a neighbour's border, by more than this times the "
+      "level's tolerance; convergence is still decided by the exact residual (this only orders the work).");
+    v("column_visits", c.column_visits, Range{.min = 0, .max = 16}, "",
+      "After each full visit of a block (its rows, then its columns) this many visits solve its columns only "
+      "(half the work; 0 = every visit full).");
+    v("min_disparity_px", c.min_disparity_px, Range{.min = 0, .max = 64}, "px",
+      "Filtered disparities under this are no sample (the matcher's search floor: disparity 0 never wins, so "
+      "under 1 px its sub-pixel fit leans on a value it cannot confirm; such depths lie beyond fx * baseline / "
+      "1 px). Every dense value is a mean of samples, so none is under it either.");
+    v("support_radius_px", c.support_radius_px, Range{.min = 1, .max = 1000}, "px",
+      "Dense confidence (depth_confidence.png): a diffused pixel farther than this from the nearest sample of "
+      "its region (along the region) is guessed, confidence 0; nearer ones fall from 254 next to a sample to 1 "
+      "at this distance (255 = a sample).");
+    v("support_change_px", c.support_change_px, Range{.min = 0.0625, .max = 64}, "px",
+      "Dense confidence: a diffused pixel whose disparity differs from that nearest sample's by more than this "
+      "is guessed too (the solve carried it across a step the region map would call a depth edge, as "
+      "regions.depth_jump_px); smaller differences lower the confidence in proportion.");
+}
 
 struct DiffusionStats {
     int iterations = 0;          // passes over the dirty blocks on the finest level

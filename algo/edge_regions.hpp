@@ -6,6 +6,7 @@
 // (algo/region_labels.hpp).
 #pragma once
 
+#include "algo/core/keys.hpp"
 #include "algo/arena.hpp"
 #include "algo/region_labels.hpp"
 
@@ -19,6 +20,17 @@ struct EdgeRegionsConfig {
     double depth_jump_px = 1.0;   // a disparity step larger than this between valid neighbours is a border
     int gradient_threshold = 100; // |Gx| + |Gy| of the 3x3 Sobel (0..2040) at or above which a pixel is a border
 };
+
+// Its config keys (algo/core/keys.hpp): the section "regions" of the app config.
+template <class V>
+void describe(EdgeRegionsConfig& c, V& v) {
+    v("depth_jump_px", c.depth_jump_px, Range{.min = 0.0625, .max = 64}, "px",
+      "Region map for the diffusion (until the 2D segmentation): a disparity step larger than this between "
+      "valid neighbours is a region border.");
+    v("gradient_threshold", c.gradient_threshold, Range{.min = 1, .max = 2041}, "grey levels",
+      "Region map for the diffusion: pixels whose 3x3 Sobel |Gx| + |Gy| (0..2040) reaches this are region "
+      "borders (2041 = depth edges only).");
+}
 
 struct EdgeRegionsStats {
     int regions = 0;        // labels used (1..regions)

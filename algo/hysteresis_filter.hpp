@@ -6,6 +6,7 @@
 // of a morphological reconstruction under the original map (the mask).
 #pragma once
 
+#include "algo/core/keys.hpp"
 #include "algo/arena.hpp"
 
 #include <opencv2/core.hpp>
@@ -15,6 +16,7 @@
 namespace roomsense::algo {
 
 struct HysteresisConfig {
+    bool enabled = true;  // the stage runs (the pipeline skips it otherwise)
     int core_block_px = 0;        // 0 = round(sqrt(Iw / 10)) (seed: sqrt(Iw/10), typical 7)
     int macro_block_px = 0;       // 0 = round(Iw / 10) (seed: Iw/10, typical 50)
     double macro_threshold = 0.25;  // T_macro = macro_threshold / P, P = pixel density (seed: 0.25/P)
@@ -26,6 +28,34 @@ struct HysteresisConfig {
     double convergence_fraction = 0.001;  // stop when fewer pixels than this share become noise
     bool reconstruct = true;      // step 8
 };
+
+// Its config keys (algo/core/keys.hpp): the section "filter" of the app config.
+template <class V>
+void describe(HysteresisConfig& c, V& v) {
+    v("enabled", c.enabled, "Run the iterative hysteresis filter (seed 000) on the matcher's disparity.");
+    v("core_block_px", c.core_block_px, Range{.min = 0, .max = 256}, "px",
+      "Core block side; 0 = round(sqrt(image width / 10)) (seed 000, typical 7).");
+    v("macro_block_px", c.macro_block_px, Range{.min = 0, .max = 1024}, "px",
+      "Macro block side; 0 = round(image width / 10) (seed 000, typical 50).");
+    v("macro_threshold", c.macro_threshold, Range{.min = 0.001, .max = 100}, "",
+      "Macro-block threshold in sigmas is this over the pixel density P (seed 000: 0.25/P, 1.0 at 25 %).");
+    v("core_threshold", c.core_threshold, Range{.min = 0.001, .max = 100}, "",
+      "Core-block threshold in sigmas is this over the pixel density P (seed 000: 0.175/P, 0.7 at 25 %).");
+    v("neighbour_limit_px", c.neighbour_limit_px, Range{.min = 0.0625, .max = 64}, "px",
+      "Neighbours belong to one region when their disparities differ by at most this (seed 000: a depth limit "
+      "of 300 in 16-bit depth; here in disparity).");
+    v("min_region_fraction", c.min_region_fraction, Range{.min = 0, .max = 1}, "",
+      "A hysteresis pixel's region is significant from this share of a macro block on.");
+    v("high_confidence", c.high_confidence, Range{.min = 0, .max = 255}, "",
+      "Confidence from which a pixel counts in the block statistics (sigma).");
+    v("max_iterations", c.max_iterations, Range{.min = 1, .max = 100}, "",
+      "Most passes of the filter (seed 000 iterates until few pixels change; on Middlebury a third pass changes "
+      "no figure and costs ~3 ms at 640x480).");
+    v("convergence_fraction", c.convergence_fraction, Range{.min = 0, .max = 1}, "",
+      "The passes stop when fewer than this share of the pixels become noise in one (seed 000, step 7).");
+    v("reconstruct", c.reconstruct,
+      "Morphological reconstruction of the filtered map under the matcher's map (seed 000, step 8).");
+}
 
 struct HysteresisStats {
     int iterations = 0;

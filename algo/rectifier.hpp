@@ -2,6 +2,7 @@
 // seed 000 assumes a rectified pair; this is the stage that makes one from any calibrated head.
 #pragma once
 
+#include "algo/core/keys.hpp"
 #include "algo/arena.hpp"
 #include "algo/stereo_rig.hpp"
 
@@ -15,6 +16,15 @@ struct RectifierConfig {
     // Use the R1 R2 P1 P2 of the calibration file when it has them (true), or always recompute (false).
     bool use_calibration_rectification = true;
 };
+
+// Its config keys (algo/core/keys.hpp): the section "rectify" of the app config.
+template <class V>
+void describe(RectifierConfig& c, V& v) {
+    v("alpha", c.alpha, Range{.min = -1, .max = 1}, "",
+      "cv::stereoRectify free scaling: 0 = only valid pixels, 1 = all source pixels, -1 = OpenCV's default.");
+    v("use_calibration_rectification", c.use_calibration_rectification,
+      "Use R1 R2 P1 P2 from the calibration when it has them; false = always compute them from R and T.");
+}
 
 class Rectifier {
 public:

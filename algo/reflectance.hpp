@@ -13,6 +13,7 @@
 // rectification itself; no reprojection is needed).
 #pragma once
 
+#include "algo/core/keys.hpp"
 #include "algo/arena.hpp"
 
 #include <opencv2/core.hpp>
@@ -28,6 +29,23 @@ struct ReflectanceConfig {
                                           // a white wall does not)
     bool reflectance_only = true;         // false: keep every gradient (the seed's full-gradient figure E)
 };
+
+// Its config keys (algo/core/keys.hpp): the section "reflectance" of the app config.
+template <class V>
+void describe(ReflectanceConfig& c, V& v) {
+    v("bilateral", c.bilateral,
+      "3x3 bilateral filter on the left image before the gradients (seed 000's colour pre-processing).");
+    v("bilateral_sigma_grey", c.bilateral_sigma_grey, Range{.min = 0.1, .max = 255}, "grey levels",
+      "Range sigma of the bilateral filter (mean channel difference).");
+    v("chroma_threshold", c.chroma_threshold, Range{.min = 0.0001, .max = 2}, "",
+      "A gradient across which the chromaticity (r, g) changes by at least this (|dr| + |dg|) is a reflectance "
+      "change; below it the intensity change is shading (extended Weiss-Tappen rule).");
+    v("shading_max_step", c.shading_max_step, Range{.min = 0.001, .max = 10}, "log intensity",
+      "A gradient of |d log I| at least this is a reflectance change even at constant chromaticity: lighting "
+      "varies smoothly, a grey table against a white wall does not.");
+    v("reflectance_only", c.reflectance_only,
+      "Segment on reflectance-only gradients (seed 000's figure F); false keeps every gradient (figure E).");
+}
 
 struct ReflectanceStats {
     bool colour = false;              // the input had chromaticity

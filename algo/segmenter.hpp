@@ -17,6 +17,7 @@
 //      judges: walls in as few regions as their reflectance allows).
 #pragma once
 
+#include "algo/core/keys.hpp"
 #include "algo/arena.hpp"
 
 #include <opencv2/core.hpp>
@@ -31,6 +32,7 @@ struct SegmentStats {
 };
 
 struct SegmenterConfig {
+    bool enabled = true;  // the stage runs (the pipeline skips it otherwise)
     double merge_scale = 100.0;           // log intensity x pixels
     double fine_merge_scale = 20.0;       // the fine map's (the diffusion's region map)
     int max_regions = 256;
@@ -38,6 +40,29 @@ struct SegmenterConfig {
     double min_width_px = 6;              // narrower regions join a neighbour
     double chroma_weight = 1.0;           // a boundary's chromaticity step |dr| + |dg| counts this much log intensity
 };
+
+// Its config keys (algo/core/keys.hpp): the section "segment" of the app config.
+template <class V>
+void describe(SegmenterConfig& c, V& v) {
+    v("enabled", c.enabled,
+      "Run the colour-image stages (reflectance, segment, texture): the region map and the wall-like mask.");
+    v("merge_scale", c.merge_scale, Range{.min = 0, .max = 100000}, "log intensity x px",
+      "Two regions merge across a boundary whose reflectance step is at most the strongest one inside either "
+      "plus this over its size in pixels (larger: fewer, larger regions).");
+    v("fine_merge_scale", c.fine_merge_scale, Range{.min = 0, .max = 100000}, "log intensity x px",
+      "The same for the fine map, which the diffusion keeps to: smaller, so that its regions keep the borders "
+      "of objects that the map at merge_scale (the texture step's) lets go.");
+    v("max_regions", c.max_regions, Range{.min = 1, .max = 65535}, "",
+      "Most regions in the region map (while there are more, the smallest join their neighbours).");
+    v("min_region_fraction", c.min_region_fraction, Range{.min = 0, .max = 1}, "",
+      "Smallest region, as a share of the image; smaller ones join the neighbour across their weakest boundary.");
+    v("min_width_px", c.min_width_px, Range{.min = 0, .max = 1000}, "px",
+      "Regions narrower than this (from their area and perimeter) join the neighbour across their weakest "
+      "boundary: the strips an antialiased or blurred boundary leaves between its two sides.");
+    v("chroma_weight", c.chroma_weight, Range{.min = 0, .max = 100}, "log intensity",
+      "A boundary's change of mean chromaticity |dr| + |dg| (r, g = R, G over R + G + B) counts this much "
+      "log-intensity step: a change of colour at equal brightness is a boundary too.");
+}
 
 class Segmenter {
 public:

@@ -5,6 +5,7 @@
 // hysteresis filter's statistics.
 #pragma once
 
+#include "algo/core/keys.hpp"
 #include "algo/arena.hpp"
 #include "algo/block_matcher.hpp"
 
@@ -35,6 +36,36 @@ struct StereoMatcherConfig {
     double discontinuity_jump_px = 1.0;
     int discontinuity_reach_px = 4;
 };
+
+// Its config keys (algo/core/keys.hpp): the section "stereo" of the app config.
+template <class V>
+void describe(StereoMatcherConfig& c, V& v) {
+    v("algorithm", c.algorithm, Choices{"bm|sgbm"},
+      "Matcher: bm = OpenCV StereoBM with a left-right check (the default, faster), sgbm = StereoSGBM 3-way.");
+    v("num_disparities", c.num_disparities, Range{.min = 16, .max = 256, .multiple_of = 16}, "px",
+      "Disparity search range of the stereo matcher, a multiple of 16.");
+    v("block_size", c.block_size, Range{.min = 3, .max = 21, .odd = true}, "px", "Matching window side (odd).");
+    v("uniqueness_ratio", c.uniqueness_ratio, Range{.min = 0, .max = 100}, "%",
+      "Best match must beat the second best by this margin.");
+    v("texture_threshold", c.texture_threshold, Range{.min = 0, .max = 1000}, "",
+      "StereoBM: windows with less texture than this give no match.");
+    v("speckle_window_px", c.speckle_window, Range{.min = 0, .max = 10000}, "px",
+      "Disparity blobs smaller than this are removed as speckles (0 = off).");
+    v("speckle_range_px", c.speckle_range, Range{.min = 0, .max = 16}, "px",
+      "Largest disparity step inside one speckle blob.");
+    v("left_right_check", c.left_right_check,
+      "Keep a match only when the right view's disparity agrees (the right view is matched too).");
+    v("left_right_max_diff_px", c.left_right_max_diff_px, Range{.min = 0, .max = 16}, "px",
+      "Largest left-right disagreement a kept match may have.");
+    v("discontinuity_guard_px", c.discontinuity_guard_px, Range{.min = 0, .max = 32}, "px",
+      "Pixels dropped on the near side of a depth jump, where block matching fattens surfaces (0 = off).");
+    v("discontinuity_jump_px", c.discontinuity_jump_px, Range{.min = 0.25, .max = 16}, "px",
+      "A disparity difference larger than this between nearby valid pixels is a depth jump.");
+    v("discontinuity_reach_px", c.discontinuity_reach_px, Range{.min = 1, .max = 16}, "px",
+      "How far apart (along a row or column) two valid pixels may be to see a jump between them.");
+    v("confident_texture", c.confident_texture, Range{.min = 0.1, .max = 255}, "grey levels",
+      "Mean horizontal gradient at which a match's confidence is full (255).");
+}
 
 // Fixed point of the disparity maps: OpenCV's, 4 fractional bits.
 inline constexpr int kDisparityScale = 16;

@@ -33,7 +33,6 @@ add_library(roomsense_app STATIC
   pipeline.cpp
   session.cpp
   signals.cpp
-  stage_configs.cpp
   telemetry.cpp
   version.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/git_revision.cpp

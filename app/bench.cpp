@@ -5,7 +5,7 @@
 #include "app/link/protocol.hpp"
 #include "app/pipeline.hpp"
 #include "app/reflectance_image.hpp"
-#include "app/stage_configs.hpp"
+#include "app/config.hpp"
 
 #include "algo/arena.hpp"
 #include "algo/diffusion.hpp"
@@ -238,8 +238,8 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
         SizeBench* sb = b.get();
         keep.push_back(std::move(b));
         sb->in = make_input(size);
-        sb->ours = std::make_unique<algo::StereoMatcher>(matcher_config(cfg), size, sb->arena);
-        sb->filter = std::make_unique<algo::HysteresisFilter>(filter_config(cfg), size, sb->arena);
+        sb->ours = std::make_unique<algo::StereoMatcher>(cfg.stereo, size, sb->arena);
+        sb->filter = std::make_unique<algo::HysteresisFilter>(cfg.filter, size, sb->arena);
         // The peers, as OpenCV's stereo_match sample sets them up, same disparity range.
         const int D = cfg.stereo.num_disparities;
         sb->sgbm = cv::StereoSGBM::create(0, D, 3, 8 * 9, 32 * 9, 1, 63, 10, 100, 32, cv::StereoSGBM::MODE_SGBM_3WAY);
@@ -266,9 +266,9 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
         if (colour_stages) {
             // The colour-image stages on the left view in colour; StereoBM on the same pair is their peer
             // (the budget: all three together within StereoBM's time).
-            sb->reflectance = std::make_unique<algo::ReflectanceGradients>(reflectance_config(cfg), size, sb->arena);
-            sb->segmenter = std::make_unique<algo::Segmenter>(segmenter_config(cfg), size, sb->arena);
-            sb->texture = std::make_unique<algo::WallTexture>(texture_config(cfg), size, sb->arena);
+            sb->reflectance = std::make_unique<algo::ReflectanceGradients>(cfg.reflectance, size, sb->arena);
+            sb->segmenter = std::make_unique<algo::Segmenter>(cfg.segment, size, sb->arena);
+            sb->texture = std::make_unique<algo::WallTexture>(cfg.texture, size, sb->arena);
             sb->seg_regions = sb->arena.mat(size, CV_16UC1, "bench");
             sb->seg_fine_regions = sb->arena.mat(size, CV_16UC1, "bench");
             sb->wall_mask = sb->arena.mat(size, CV_8UC1, "bench");
@@ -332,7 +332,7 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             sb->sparse.create(size, CV_32FC1);
             sb->filtered.convertTo(sb->sparse, CV_32F, 1.0 / 16.0);
             sb->dense.create(size, CV_32FC1);
-            const algo::DiffusionConfig dc = diffusion_config(cfg);
+            const algo::DiffusionConfig dc = cfg.diffusion;
             sb->diffusion = std::make_unique<algo::Diffusion>(dc, size, sb->arena);
             const auto st = sb->diffusion->run(sb->sparse, sb->in.regions, sb->dense);
             build_system(sb->sparse, sb->in.regions, sb->dense, sb->A, sb->b, sb->unknown_index);

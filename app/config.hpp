@@ -1,6 +1,18 @@
 // The firmware's configuration: one YAML file, a schema that documents and checks every key, and
 // the typed struct the rest of the program reads. Unknown keys and bad values fail at start-up.
+// Each key is declared once, beside what it sets: a stage's keys by describe() in the stage's own
+// header (algo/core/keys.hpp), the app's own sections below; the schema is built from those calls.
 #pragma once
+
+#include "algo/core/keys.hpp"
+#include "algo/diffusion.hpp"
+#include "algo/edge_regions.hpp"
+#include "algo/hysteresis_filter.hpp"
+#include "algo/rectifier.hpp"
+#include "algo/reflectance.hpp"
+#include "algo/segmenter.hpp"
+#include "algo/stereo_matcher.hpp"
+#include "algo/texture.hpp"
 
 #include <cstdint>
 #include <map>
@@ -12,150 +24,192 @@
 
 namespace roomsense::app {
 
+using algo::Choices;
+using algo::Range;
+
 class ConfigError : public std::runtime_error {
 public:
     using std::runtime_error::runtime_error;
 };
 
-struct Config {
-    double budget_ms = 0;
-    std::string source;
-    struct Replay {
-        std::string path;
-        double frame_period_ms = 0;
-        double max_skew_ms = 0;
-        bool realtime = false;
-    } replay;
-    struct Sim {
-        int seed = 1;
-        std::string kind;
-        std::string motion;
-        int width = 0, height = 0;
-        double hfov_deg = 0;
-        double baseline_m = 0;
-        double frame_period_ms = 0;
-        std::string lighting;
-        int doors = -1;
-        double rectification_error_deg = 0;
-    } sim;
-    struct Calibration {
-        std::string path;
-        std::string extrinsics_path;
-        double translation_scale_to_m = 1;
-        double min_baseline_m = 0;
-        double max_baseline_m = 0;
-    } calibration;
-    struct Rectify {
-        double alpha = 0;
-        bool use_calibration_rectification = true;
-    } rectify;
-    struct Stereo {
-        std::string algorithm;
-        int num_disparities = 0;
-        int block_size = 0;
-        int uniqueness_ratio = 0;
-        int texture_threshold = 0;
-        int speckle_window_px = 0;
-        int speckle_range_px = 0;
-        bool left_right_check = true;
-        double left_right_max_diff_px = 0;
-        int discontinuity_guard_px = 0;
-        double discontinuity_jump_px = 0;
-        int discontinuity_reach_px = 0;
-        double confident_texture = 0;
-    } stereo;
-    struct Filter {
-        bool enabled = true;
-        int core_block_px = 0, macro_block_px = 0;
-        double macro_threshold = 0, core_threshold = 0;
-        double neighbour_limit_px = 0;
-        double min_region_fraction = 0;
-        int high_confidence = 0;
-        int max_iterations = 0;
-        double convergence_fraction = 0;
-        bool reconstruct = true;
-    } filter;
-    struct Reflectance {
-        bool bilateral = true;
-        double bilateral_sigma_grey = 0;
-        double chroma_threshold = 0;
-        double shading_max_step = 0;
-        bool reflectance_only = true;
-    } reflectance;
-    struct Segment {
-        bool enabled = true;
-        double merge_scale = 0;
-        double fine_merge_scale = 0;
-        double min_width_px = 0;
-        double chroma_weight = 0;
-        int max_regions = 0;
-        double min_region_fraction = 0;
-    } segment;
-    struct Texture {
-        double soft[5] = {};         // homogeneity_min, contrast_max, correlation_min, energy_min, entropy_max
-        double soft_weight[5] = {};
-        double hard[5] = {};
-        double hard_weight[5] = {};
-        double score_threshold = 0;
-        double min_span_fraction = 0;
-        double min_mean_grey = 0;
-        int levels = 0;
-        bool normalise_exposure = false;
-    } texture;
-    struct Regions {
-        double depth_jump_px = 0;
-        int gradient_threshold = 0;
-    } regions;
-    struct Diffusion {
-        bool enabled = true;
-        std::string mode;  // estimation | filtering
-        double data_weight = 0;
-        double abs_err_tol_px = 0;
-        int max_iterations = 0;
-        int levels = 0;
-        int block_px = 0;
-        double coarse_tolerance_factor = 0;
-        double visit_change_factor = 0;
-        int column_visits = 0;
-        double min_disparity_px = 0;
-        double support_radius_px = 0;
-        double support_change_px = 0;
-    } diffusion;
-    struct Link {
-        std::string path;  // "" = no link
-        int baud = 0;
-        int queue_bytes = 0;
-        int status_every_frames = 0;
-        int reopen_backoff_ms = 0;
-    } link;
-    struct Memory {
-        int arena_mb = 0;
-    } memory;
-    struct Telemetry {
-        int warmup_frames = 0;
-    } telemetry;
+// The simulated camera (hal/sim), for 'roomsense run' with source sim and 'roomsense simulate'.
+struct SimConfig {
+    int seed = 1;
+    std::string kind = "auto";
+    std::string motion = "trajectory";
+    int width = 640, height = 480;
+    double hfov_deg = 75;
+    double baseline_m = 0.06;
+    double frame_period_ms = 100;
+    std::string lighting = "auto";
+    int doors = -1;
+    double rectification_error_deg = 0;
 };
+template <class V>
+void describe(SimConfig& c, V& v) {
+    v("seed", c.seed, Range{.min = 0, .max = 2147483647}, "",
+      "Seed of the simulated room: the same seed gives the same room, pose and noise.");
+    v("kind", c.kind, Choices{"auto|hall|corridor|kitchen|dining|bedroom|bathroom"},
+      "Room function of the simulated room; auto = drawn from the seed.");
+    v("motion", c.motion, Choices{"trajectory|static"},
+      "trajectory = a robot-like drive (3 cm and 1 degree per frame, turning at obstacles); static = one pose.");
+    v("width", c.width, Range{.min = 64, .max = 4096}, "px", "Width of the simulated images.");
+    v("height", c.height, Range{.min = 48, .max = 4096}, "px", "Height of the simulated images.");
+    v("hfov_deg", c.hfov_deg, Range{.min = 30, .max = 120}, "deg",
+      "Horizontal field of view of the simulated cameras (sets fx = fy).");
+    v("baseline_m", c.baseline_m, Range{.min = 0.01, .max = 0.5}, "m",
+      "Stereo baseline of the simulated head (a small robot head: 5-12 cm).");
+    v("frame_period_ms", c.frame_period_ms, Range{.min = 1, .max = 10000}, "ms",
+      "Time between simulated frames (their timestamps; rendering runs as fast as it can).");
+    v("lighting", c.lighting, Choices{"auto|normal|dim"},
+      "Lighting of the simulated room; auto = dim in about 1 of 5 rooms.");
+    v("doors", c.doors, Range{.min = -1, .max = 3}, "", "Doors in the simulated room; -1 = as its kind usually has.");
+    v("rectification_error_deg", c.rectification_error_deg, Range{.min = 0, .max = 2}, "deg",
+      "Turns the right simulated camera by this much, unknown to its calibration (a small rectification error).");
+}
+
+// Replay of a recorded capture (hal/source/replay).
+struct ReplayConfig {
+    std::string path;
+    double frame_period_ms = 50;
+    double max_skew_ms = 2;
+    bool realtime = false;
+};
+template <class V>
+void describe(ReplayConfig& c, V& v) {
+    v("path", c.path,
+      "Capture directory replayed by 'run' with source replay ('roomsense replay CAPTURE' overrides it).");
+    v("frame_period_ms", c.frame_period_ms, Range{.min = 0.001, .max = 100000}, "ms",
+      "A frame sequence without timestamps.csv (and a single frame directory): frame k is stamped k times this "
+      "period.");
+    v("max_skew_ms", c.max_skew_ms, Range{.min = 0, .max = 1000}, "ms",
+      "ASL captures: a right image further than this in time from the left one makes no pair.");
+    v("realtime", c.realtime,
+      "Deliver frames at the pace of their timestamps, as the camera did; false = as fast as the loop runs.");
+}
+
+// Which calibration files, and how their translation is read (hal/calibration).
+struct CalibrationConfig {
+    std::string path;
+    std::string extrinsics_path;
+    double translation_scale_to_m = 1;
+    double min_baseline_m = 0.005;
+    double max_baseline_m = 1;
+};
+template <class V>
+void describe(CalibrationConfig& c, V& v) {
+    v("path", c.path,
+      "Calibration file used instead of the capture's own (calib.yaml, intrinsics.yml, sensor.yaml, ...); empty "
+      "= the capture's.");
+    v("extrinsics_path", c.extrinsics_path,
+      "Second calibration file where the format has two (extrinsics.yml, cam1 sensor.yaml, right camera_info).");
+    v("translation_scale_to_m", c.translation_scale_to_m, Range{.min = 1e-6, .max = 1000}, "",
+      "Factor that turns the file's T into metres (0.001 for a T in millimetres).");
+    v("min_baseline_m", c.min_baseline_m, Range{.min = 0.0001, .max = 10}, "m",
+      "Smallest plausible stereo baseline; a smaller one is reported as a unit error.");
+    v("max_baseline_m", c.max_baseline_m, Range{.min = 0.001, .max = 100}, "m",
+      "Largest plausible stereo baseline; a larger one is reported as a unit error.");
+}
+
+// The descriptor link (hal/byte_link).
+struct LinkConfig {
+    std::string path;  // "" = no link
+    int baud = 115200;
+    int queue_bytes = 8192;
+    int status_every_frames = 10;
+    int reopen_backoff_ms = 200;
+};
+template <class V>
+void describe(LinkConfig& c, V& v) {
+    v("path", c.path,
+      "Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link "
+      "(--link PATH overrides).");
+    v("baud", c.baud, Range{.min = 9600, .max = 3000000}, "baud",
+      "Serial ports: the line rate (8N1, raw); one of the standard rates.");
+    v("queue_bytes", c.queue_bytes, Range{.min = 2048, .max = 1048576}, "bytes",
+      "Frames waiting for a slow reader; a frame that does not fit is dropped and counted (writes never block).");
+    v("status_every_frames", c.status_every_frames, Range{.min = 0, .max = 100000}, "frames",
+      "A Status message after every this many frames (0 = only at the end of a run).");
+    v("reopen_backoff_ms", c.reopen_backoff_ms, Range{.min = 1, .max = 60000}, "ms",
+      "After EIO, EPIPE or a hang-up (or a FIFO without a reader) the link is reopened after this, doubling up "
+      "to 5 s.");
+}
+
+struct MemoryConfig {
+    int arena_mb = 128;
+};
+template <class V>
+void describe(MemoryConfig& c, V& v) {
+    v("arena_mb", c.arena_mb, Range{.min = 1, .max = 4096}, "MiB",
+      "Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.");
+}
+
+struct TelemetryConfig {
+    int warmup_frames = 3;
+};
+template <class V>
+void describe(TelemetryConfig& c, V& v) {
+    v("warmup_frames", c.warmup_frames, Range{.min = 0, .max = 1000}, "frames",
+      "Frames at the start excluded from the steady-state heap-allocation figure.");
+}
+
+struct Config {
+    double budget_ms = 100;
+    std::string source = "sim";
+    SimConfig sim;
+    ReplayConfig replay;
+    CalibrationConfig calibration;
+    algo::RectifierConfig rectify;
+    algo::StereoMatcherConfig stereo;
+    algo::HysteresisConfig filter;
+    algo::ReflectanceConfig reflectance;
+    algo::SegmenterConfig segment;
+    algo::TextureConfig texture;
+    algo::EdgeRegionsConfig regions;
+    algo::DiffusionConfig diffusion;
+    LinkConfig link;
+    MemoryConfig memory;
+    TelemetryConfig telemetry;
+};
+
+// The whole config, in the order of --print-config and config/default.yaml.
+template <class V>
+void describe(Config& c, V& v) {
+    v("budget_ms", c.budget_ms, Range{.min = 1, .max = 10000}, "ms",
+      "Frame budget: a frame whose work (total less the wait for the frame, acquire) exceeds it is a deadline "
+      "miss.");
+    v("source", c.source, Choices{"sim|replay"},
+      "Where 'roomsense run' takes stereo pairs from: sim = the simulated camera (sim.*), replay = a recorded "
+      "capture (replay.path).");
+    v.section("sim", c.sim);
+    v.section("replay", c.replay);
+    v.section("calibration", c.calibration);
+    v.section("rectify", c.rectify);
+    v.section("stereo", c.stereo);
+    v.section("filter", c.filter);
+    v.section("reflectance", c.reflectance);
+    v.section("segment", c.segment);
+    v.section("texture", c.texture);
+    v.section("regions", c.regions);
+    v.section("diffusion", c.diffusion);
+    v.section("link", c.link);
+    v.section("memory", c.memory);
+    v.section("telemetry", c.telemetry);
+}
 
 enum class KeyType { Integer, Real, Boolean, Text, Choice };
 
-struct ConfigValue {
-    double number = 0;  // Integer, Real
-    bool flag = false;  // Boolean
-    std::string text;   // Text, Choice
-};
-
-// One documented key of the schema.
+// One documented key of the schema, as the describe() calls declared it.
 struct ConfigKey {
-    std::string_view path;           // dotted: "stereo.num_disparities"
-    KeyType type;
-    std::string_view default_value;  // as it would be written in YAML
-    double min = 0, max = 0;         // Integer, Real: inclusive range
-    int multiple_of = 0;             // Integer: 0 = any
-    std::string_view choices;        // Choice: "a|b|c"
-    std::string_view unit;           // "ms", "m", "px", "" for none
-    std::string_view doc;            // one sentence: what it does
-    void (*apply)(Config&, const ConfigValue&);
-    bool odd = false;                // Integer: only odd values (a window with a centre pixel)
+    std::string path;           // dotted: "stereo.num_disparities"
+    KeyType type = KeyType::Text;
+    std::string default_value;  // as written in YAML
+    double min = 0, max = 0;    // Integer, Real: inclusive range
+    int multiple_of = 0;        // Integer: 0 = any
+    bool odd = false;           // Integer: only odd values
+    std::string choices;        // Choice: "a|b|c"
+    std::string unit;           // "ms", "m", "px", "" for none
+    std::string doc;            // one sentence: what it does
 };
 
 std::span<const ConfigKey> config_schema();

@@ -1,6 +1,6 @@
 #include "app/pipeline.hpp"
 
-#include "app/stage_configs.hpp"
+#include "app/config.hpp"
 
 #include "hal/clock.hpp"
 
@@ -27,12 +27,6 @@ private:
     std::int64_t start_ns_;
 };
 
-algo::RectifierConfig rectifier_config(const Config& cfg) {
-    algo::RectifierConfig r;
-    r.alpha = cfg.rectify.alpha;
-    r.use_calibration_rectification = cfg.rectify.use_calibration_rectification;
-    return r;
-}
 
 
 int count_valid(const cv::Mat& disparity) {
@@ -71,16 +65,16 @@ algo::StereoRig to_rig(const hal::StereoCalibration& c) {
 Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::Size frame_size, int left_type,
                    int right_type)
     : arena_(static_cast<std::size_t>(cfg.memory.arena_mb) << 20, "memory.arena_mb"),
-      rectifier_(rectifier_config(cfg), to_rig(calib), arena_),
-      matcher_(matcher_config(cfg), frame_size, arena_),
-      filter_(filter_config(cfg), frame_size, arena_),
+      rectifier_(cfg.rectify, to_rig(calib), arena_),
+      matcher_(cfg.stereo, frame_size, arena_),
+      filter_(cfg.filter, frame_size, arena_),
       filter_enabled_(cfg.filter.enabled),
-      reflectance_(reflectance_config(cfg), frame_size, arena_),
-      segmenter_(segmenter_config(cfg), frame_size, arena_),
-      texture_(texture_config(cfg), frame_size, arena_),
+      reflectance_(cfg.reflectance, frame_size, arena_),
+      segmenter_(cfg.segment, frame_size, arena_),
+      texture_(cfg.texture, frame_size, arena_),
       segment_enabled_(cfg.segment.enabled),
-      regions_(edge_regions_config(cfg), frame_size, arena_),
-      diffusion_(diffusion_config(cfg), frame_size, arena_),
+      regions_(cfg.regions, frame_size, arena_),
+      diffusion_(cfg.diffusion, frame_size, arena_),
       diffusion_enabled_(cfg.diffusion.enabled),
       left_type_(left_type),
       right_type_(right_type) {

@@ -4,7 +4,7 @@
 #include "algo/diffusion.hpp"
 #include "algo/edge_regions.hpp"
 #include "app/config.hpp"
-#include "app/stage_configs.hpp"
+#include "app/config.hpp"
 #include "tests/support/disparity_scores.hpp"
 #include "tests/support/middlebury.hpp"
 #include "tests/support/test_support.hpp"
@@ -62,7 +62,7 @@ TEST(DiffusionTarget, NinetyPercentOfTheTruthRemovedComesBack) {
                     sparse.at<float>(y, x) = gt.at<float>(y, x);
                     noisy.at<float>(y, x) = std::max(0.01f, gt.at<float>(y, x) + static_cast<float>(noise(rng)));
                 }
-        auto est_cfg = roomsense::app::diffusion_config(defaults());
+        auto est_cfg = defaults().diffusion;
         auto filt_cfg = est_cfg;
         filt_cfg.filtering = true;
         roomsense::algo::Diffusion estimation(est_cfg, gt.size(), arena), filtering(filt_cfg, gt.size(), arena);

@@ -6,7 +6,7 @@
 #include "algo/hysteresis_filter.hpp"
 #include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
-#include "app/stage_configs.hpp"
+#include "app/config.hpp"
 #include "tests/support/disparity_scores.hpp"
 #include "tests/support/synthetic_capture.hpp"
 #include "tests/support/test_support.hpp"
@@ -44,8 +44,8 @@ TEST(StereoTarget, FilteredDepthBeatsSgbmWhereItKeepsAPixel) {
         const cv::Mat mask = cv::imread((dir / "mask_nonocc.png").string(), cv::IMREAD_GRAYSCALE);
         ASSERT_FALSE(left.empty() || gt.empty() || mask.empty()) << name;
         Arena arena(128u << 20, "test");
-        roomsense::algo::StereoMatcher ours(roomsense::app::matcher_config(defaults()), left.size(), arena);
-        roomsense::algo::HysteresisFilter filter(roomsense::app::filter_config(defaults()), left.size(), arena);
+        roomsense::algo::StereoMatcher ours(defaults().stereo, left.size(), arena);
+        roomsense::algo::HysteresisFilter filter(defaults().filter, left.size(), arena);
         cv::Mat disp(left.size(), CV_16SC1), conf(left.size(), CV_8UC1), filtered(left.size(), CV_16SC1), sgbm;
         ours.compute(left, right, disp, conf);
         filter.run(disp, conf, filtered);
@@ -70,7 +70,7 @@ TEST(BlockMatcher, RecoversTheDisparityOfAKnownWall) {
     roomsense::testing::render_view(rig, false, 0, left, &depth);
     roomsense::testing::render_view(rig, true, 0, right, nullptr);
     Arena arena(64u << 20, "test");
-    roomsense::algo::StereoMatcher matcher(roomsense::app::matcher_config(defaults()), left.size(), arena);
+    roomsense::algo::StereoMatcher matcher(defaults().stereo, left.size(), arena);
     cv::Mat disp(left.size(), CV_16SC1), conf(left.size(), CV_8UC1);
     matcher.compute(left, right, disp, conf);
     std::vector<double> err;
@@ -146,7 +146,7 @@ TEST(HysteresisFilter, RemovesPlantedOutliersAndKeepsTheSurface) {
             conf.at<std::uint8_t>(y, x) = 200;
         }
     Arena arena(64u << 20, "test");
-    roomsense::algo::HysteresisFilter filter(roomsense::app::filter_config(defaults()), size, arena);
+    roomsense::algo::HysteresisFilter filter(defaults().filter, size, arena);
     cv::Mat out(size, CV_16SC1);
     const auto stats = filter.run(disp, conf, out);
     int outliers = 0, outliers_kept = 0, inliers = 0, inliers_kept = 0;

@@ -5,7 +5,7 @@
 #include "algo/segmenter.hpp"
 #include "algo/texture.hpp"
 #include "app/config.hpp"
-#include "app/stage_configs.hpp"
+#include "app/config.hpp"
 #include "tests/support/test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -204,11 +204,11 @@ TEST(WallsTarget, MaskMislabelsFewerPixelsThanFelzenszwalbHuttenlocher) {
         Arena arena(64u << 20, "test");
         auto mislabelled = [&](const cv::Mat& mask) { return static_cast<long>(cv::countNonZero((mask != 0) != truth)); };
         for (const bool only : {true, false}) {
-            auto rc = roomsense::app::reflectance_config(cfg);
+            auto rc = cfg.reflectance;
             rc.reflectance_only = only;
             ReflectanceGradients r(rc, bgr.size(), arena);
-            Segmenter s(roomsense::app::segmenter_config(cfg), bgr.size(), arena);
-            WallTexture t(roomsense::app::texture_config(cfg), bgr.size(), arena);
+            Segmenter s(cfg.segment, bgr.size(), arena);
+            WallTexture t(cfg.texture, bgr.size(), arena);
             cv::Mat regions(bgr.size(), CV_16UC1), mask(bgr.size(), CV_8UC1);
             r.run(bgr);
             const auto st = s.run(r.gradient_x(), r.gradient_y(), r.chroma_r(), r.chroma_g(), regions);
@@ -221,7 +221,7 @@ TEST(WallsTarget, MaskMislabelsFewerPixelsThanFelzenszwalbHuttenlocher) {
             labels32.convertTo(fh_regions, CV_16U, 1, 1);
             double max_label = 0;
             cv::minMaxLoc(labels32, nullptr, &max_label);
-            WallTexture(roomsense::app::texture_config(cfg), bgr.size(), arena)
+            WallTexture(cfg.texture, bgr.size(), arena)
                 .run(r.smoothed_gray(), fh_regions, static_cast<int>(max_label) + 1, fh_mask);
             fh += mislabelled(fh_mask);
         }

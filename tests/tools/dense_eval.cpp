@@ -13,7 +13,7 @@
 #include "algo/diffusion.hpp"
 #include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
-#include "app/stage_configs.hpp"
+#include "app/config.hpp"
 #include "tests/support/middlebury.hpp"
 
 #include <opencv2/core/utility.hpp>
@@ -257,7 +257,7 @@ int main(int argc, char** argv) {
                         sure.max_m);
             if (want_diagnosis) {
                 const auto& g = run.pipeline->geometry();
-                diagnose(r, gt, g.fx * g.baseline_m * 1000.0, app::diffusion_config(cfg));
+                diagnose(r, gt, g.fx * g.baseline_m * 1000.0, cfg.diffusion);
             }
         }
         const double n = static_cast<double>(std::max<std::size_t>(rooms.size(), 1));

@@ -11,7 +11,7 @@
 #include "algo/edge_regions.hpp"
 #include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
-#include "app/stage_configs.hpp"
+#include "app/config.hpp"
 #include "tests/support/depth_scores.hpp"
 #include "tests/support/disparity_scores.hpp"
 #include "tests/support/middlebury.hpp"
@@ -102,7 +102,7 @@ void removal(const app::Config& cfg, const Pair& p) {
     cv::Mat gt_s16, regions(p.gt.size(), CV_16UC1);
     p.gt16.convertTo(gt_s16, CV_16S);
     regions_of.run(p.left, gt_s16, regions);
-    algo::DiffusionConfig est = app::diffusion_config(cfg), filt = est;
+    algo::DiffusionConfig est = cfg.diffusion, filt = est;
     est.filtering = false;
     filt.filtering = true;
     algo::Diffusion estimation(est, p.gt.size(), arena), filtering(filt, p.gt.size(), arena);
@@ -155,7 +155,7 @@ void pipeline(const app::Config& cfg, const fs::path& dir, int& wins) {
                 s_no.bad2_all, s_no.density, d_all.bad2_all, s_all.bad2_all, st.max_residual_px, st.converged ? "" : " (not converged)");
     wins += d_no.bad2_all < s_no.bad2_all;
     // What stopping at the residual tolerance leaves: the same system solved to 1e-5 px, compared.
-    algo::DiffusionConfig tight = app::diffusion_config(cfg);
+    algo::DiffusionConfig tight = cfg.diffusion;
     tight.abs_err_tol_px = 1e-5;
     tight.max_iterations = 100000;
     tight.visit_change_factor = 1;

@@ -18,7 +18,7 @@
 #include "algo/texture.hpp"
 #include "app/config.hpp"
 #include "app/reflectance_image.hpp"
-#include "app/stage_configs.hpp"
+#include "app/config.hpp"
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -49,11 +49,11 @@ Masks run_all(const app::Config& cfg, const cv::Mat& bgr, float fh_k) {
     algo::Arena arena(256u << 20, "eval");
     Masks m;
     for (const bool reflectance_only : {true, false}) {
-        algo::ReflectanceConfig rc = app::reflectance_config(cfg);
+        algo::ReflectanceConfig rc = cfg.reflectance;
         rc.reflectance_only = reflectance_only;
         algo::ReflectanceGradients gradients(rc, bgr.size(), arena);
-        algo::Segmenter segmenter(app::segmenter_config(cfg), bgr.size(), arena);
-        algo::WallTexture texture(app::texture_config(cfg), bgr.size(), arena);
+        algo::Segmenter segmenter(cfg.segment, bgr.size(), arena);
+        algo::WallTexture texture(cfg.texture, bgr.size(), arena);
         cv::Mat regions(bgr.size(), CV_16UC1), mask(bgr.size(), CV_8UC1);
         gradients.run(bgr);
         const auto st = segmenter.run(gradients.gradient_x(), gradients.gradient_y(), gradients.chroma_r(), gradients.chroma_g(), regions);
@@ -72,7 +72,7 @@ Masks run_all(const app::Config& cfg, const cv::Mat& bgr, float fh_k) {
         else m.full = mask, m.regions_full = st.regions, m.regions_full_map = regions;
     }
     // Felzenszwalb-Huttenlocher on the same bilateral-filtered image, then the same texture step.
-    algo::ReflectanceGradients gradients(app::reflectance_config(cfg), bgr.size(), arena);
+    algo::ReflectanceGradients gradients(cfg.reflectance, bgr.size(), arena);
     gradients.run(bgr);
     cv::Mat smoothed_bgr;
     cv::cvtColor(gradients.smoothed_gray(), smoothed_bgr, cv::COLOR_GRAY2BGR);
@@ -84,7 +84,7 @@ Masks run_all(const app::Config& cfg, const cv::Mat& bgr, float fh_k) {
     cv::Mat regions(bgr.size(), CV_16UC1);
     labels32.convertTo(regions, CV_16U, 1, 1);  // FH labels from 0; ours from 1
     m.regions_f = static_cast<int>(max_label) + 1;
-    algo::WallTexture texture(app::texture_config(cfg), bgr.size(), arena);
+    algo::WallTexture texture(cfg.texture, bgr.size(), arena);
     m.fh.create(bgr.size(), CV_8UC1);
     texture.run(gradients.smoothed_gray(), regions, std::min(m.regions_f, 65535), m.fh);
     m.regions_fh = regions;

@@ -8,7 +8,7 @@
 #include "algo/hysteresis_filter.hpp"
 #include "algo/stereo_matcher.hpp"
 #include "app/config.hpp"
-#include "app/stage_configs.hpp"
+#include "app/config.hpp"
 #include "hal/calibration.hpp"
 #include "tests/support/depth_scores.hpp"
 #include "tests/support/disparity_scores.hpp"
@@ -42,9 +42,9 @@ struct Outputs {
 // stereo_match sample sets it up (block 3, P1 = 8*9, P2 = 32*9, uniqueness 10, speckles 100 / 2 px).
 Outputs run_all(const app::Config& cfg, const cv::Mat& left, const cv::Mat& right) {
     algo::Arena arena(256u << 20, "eval");
-    algo::StereoMatcher ours(app::matcher_config(cfg), left.size(), arena);
-    algo::HysteresisFilter filter(app::filter_config(cfg), left.size(), arena);
-    algo::StereoMatcherConfig sc = app::matcher_config(cfg);
+    algo::StereoMatcher ours(cfg.stereo, left.size(), arena);
+    algo::HysteresisFilter filter(cfg.filter, left.size(), arena);
+    algo::StereoMatcherConfig sc = cfg.stereo;
     sc.algorithm = "sgbm";
     sc.block_size = 3;
     sc.uniqueness_ratio = 10;
