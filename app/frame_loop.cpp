@@ -41,12 +41,12 @@ void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& f
         const double pixels = static_cast<double>(result.disparity.total());
         line.begin_object("depth");
         line.field("matched_fraction", result.disparity_pixels / pixels, 4);
-        line.field("filtered_fraction", result.filtered_pixels / pixels, 4);
-        line.field("filter_iterations", static_cast<std::int64_t>(result.filter_stats.iterations));
         if (result.pair_check.checked) {  // the frame that decided whether the views are exchanged
             line.field("swapped_matched_fraction", result.pair_check.swapped_matched_fraction, 4);
             line.field("views_look_swapped", result.pair_check.looks_swapped);
         }
+        line.field("filtered_fraction", result.filtered_pixels / pixels, 4);
+        line.field("filter_iterations", static_cast<std::int64_t>(result.filter_stats.iterations));
         if (result.diffused) {
             // The diffusion: share of the image with a dense estimate, and how far its solve got.
             line.field("dense_fraction", result.diffusion_stats.solved_pixels / pixels, 4);
@@ -59,11 +59,11 @@ void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& f
         if (result.segmented) {
             // The colour-image stages: regions of the 2D segmentation and the wall-like share.
             line.begin_object("walls");
+            line.field("reflectance_fraction", result.reflectance_stats.reflectance_fraction, 3);
+            line.field("colour", result.reflectance_stats.colour);
             line.field("regions", static_cast<std::int64_t>(result.segment_stats.regions));
             line.field("wall_regions", static_cast<std::int64_t>(result.wall_regions));
             line.field("wall_fraction", result.wall_fraction, 4);
-            line.field("reflectance_fraction", result.reflectance_stats.reflectance_fraction, 3);
-            line.field("colour", result.reflectance_stats.colour);
             line.end_object();
         }
     }
@@ -88,14 +88,15 @@ void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& f
 // The colourised views of the dumps that hold numbers (app/dump_views.hpp).
 bool write_views(hal::ImageWriter& dump, std::uint64_t index, const FrameResult& result, std::string& error) {
     const cv::Mat no_disparity = result.disparity <= 0, none_filtered = result.disparity_filtered <= 0;
-    const double top_px = view_top(result.disparity, no_disparity, 16.0) / algo::kDisparityScale;
     cv::Mat disparity_px, filtered_px;
     result.disparity.convertTo(disparity_px, CV_32F, 1.0 / algo::kDisparityScale);
     result.disparity_filtered.convertTo(filtered_px, CV_32F, 1.0 / algo::kDisparityScale);
-    if (!dump.write_frame_image(index, "disparity_view.png", scaled_view(disparity_px, no_disparity, 0, top_px, "px"),
+    if (!dump.write_frame_image(index, "disparity_view.png",
+                                scaled_view(disparity_px, no_disparity, 0, view_top(disparity_px, no_disparity, 1.0), "px"),
                                 error) ||
         !dump.write_frame_image(index, "disparity_filtered_view.png",
-                                scaled_view(filtered_px, none_filtered, 0, top_px, "px"), error))
+                                scaled_view(filtered_px, none_filtered, 0, view_top(filtered_px, none_filtered, 1.0), "px"),
+                                error))
         return false;
     if (result.diffused) {
         const cv::Mat no_depth = result.depth_dense_mm == 0;
