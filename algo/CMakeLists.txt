@@ -1,19 +1,9 @@
-# algo/: pure computation. No I/O, no allocation after construction, deterministic.
-add_library(roomsense_algo STATIC
-  arena.cpp
-  block_matcher.cpp
-  diffusion.cpp
-  edge_regions.cpp
-  region_labels.cpp
-  reflectance.cpp
-  segmenter.cpp
-  texture.cpp
-  disparity_filters.cpp
-  hysteresis_filter.cpp
-  rectifier.cpp
-  remap.cpp
-  stereo_matcher.cpp
-)
+# algo/: pure computation, by the seed's tiers. No I/O, no allocation after construction, deterministic.
+# Every .cpp of a tier's folder is built: a new stage's files need no edit here.
+file(GLOB ROOMSENSE_ALGO_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/depth/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/image/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/dense/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/geometry/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/room/*.cpp)
+add_library(roomsense_algo STATIC ${ROOMSENSE_ALGO_SOURCES})
 target_include_directories(roomsense_algo PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(roomsense_algo
   PUBLIC opencv_core opencv_imgproc opencv_calib3d Eigen3::Eigen

@@ -7,17 +7,17 @@
 #include "app/reflectance_image.hpp"
 #include "app/config.hpp"
 
-#include "algo/arena.hpp"
-#include "algo/diffusion.hpp"
-#include "algo/hysteresis_filter.hpp"
-#include "algo/reflectance.hpp"
-#include "algo/remap.hpp"
-#include "algo/segmenter.hpp"
-#include "algo/stereo_matcher.hpp"
-#include "algo/texture.hpp"
+#include "algo/core/arena.hpp"
+#include "algo/dense/diffusion.hpp"
+#include "algo/depth/hysteresis_filter.hpp"
+#include "algo/image/reflectance.hpp"
+#include "algo/depth/remap.hpp"
+#include "algo/image/segmenter.hpp"
+#include "algo/depth/stereo_matcher.hpp"
+#include "algo/image/texture.hpp"
 #include "hal/clock.hpp"
-#include "hal/sim/sim_camera.hpp"
-#include "hal/sim/sim_source.hpp"
+#include "hal/source/sim/sim_camera.hpp"
+#include "hal/source/sim/sim_source.hpp"
 
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>

@@ -5,14 +5,14 @@
 #pragma once
 
 #include "algo/core/keys.hpp"
-#include "algo/diffusion.hpp"
-#include "algo/edge_regions.hpp"
-#include "algo/hysteresis_filter.hpp"
-#include "algo/rectifier.hpp"
-#include "algo/reflectance.hpp"
-#include "algo/segmenter.hpp"
-#include "algo/stereo_matcher.hpp"
-#include "algo/texture.hpp"
+#include "algo/dense/diffusion.hpp"
+#include "algo/dense/edge_regions.hpp"
+#include "algo/depth/hysteresis_filter.hpp"
+#include "algo/depth/rectifier.hpp"
+#include "algo/image/reflectance.hpp"
+#include "algo/image/segmenter.hpp"
+#include "algo/depth/stereo_matcher.hpp"
+#include "algo/image/texture.hpp"
 
 #include <cstdint>
 #include <map>

@@ -4,7 +4,7 @@
 #include "app/link/descriptor.hpp"
 #include "app/pipeline.hpp"
 #include "app/telemetry.hpp"
-#include "hal/image_writer.hpp"
+#include "hal/io/image_writer.hpp"
 #include "hal/stereo_source.hpp"
 
 #include <cstdint>

@@ -8,10 +8,10 @@
 #include "app/session.hpp"
 #include "app/signals.hpp"
 #include "app/version.hpp"
-#include "hal/byte_link.hpp"
-#include "hal/calibration.hpp"
-#include "hal/image_writer.hpp"
-#include "hal/sim/capture_writer.hpp"
+#include "hal/io/byte_link.hpp"
+#include "hal/calibration/calibration.hpp"
+#include "hal/io/image_writer.hpp"
+#include "hal/source/sim/capture_writer.hpp"
 
 #include <CLI/CLI.hpp>
 

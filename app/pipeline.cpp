@@ -196,7 +196,7 @@ const FrameResult& Pipeline::process(const hal::StereoFrame& frame, Telemetry& t
     if (diffusion_enabled_) {
         // The diffusion's region map: the depth edges of the filtered disparity joined with the borders
         // of the 2D segmentation's fine map (or, with segment.enabled false, with strong image edges);
-        // algo/edge_regions.hpp. Its time counts to this stage.
+        // algo/dense/edge_regions.hpp. Its time counts to this stage.
         StageTimer timer(telemetry, Stage::diffuse);
         result.region_stats = regions_.run(result.rectified_left_gray, result.disparity_filtered, result.diffusion_regions,
                                            segment_enabled_ ? &result.fine_regions : nullptr);

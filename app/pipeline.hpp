@@ -3,18 +3,18 @@
 // Stages in this build: rectify, stereo, filter, reflectance, segment, texture, diffuse. Later stages are added here, in the order of DESIGN.md.
 #pragma once
 
-#include "algo/arena.hpp"
-#include "algo/diffusion.hpp"
-#include "algo/edge_regions.hpp"
-#include "algo/hysteresis_filter.hpp"
-#include "algo/reflectance.hpp"
-#include "algo/segmenter.hpp"
-#include "algo/texture.hpp"
-#include "algo/rectifier.hpp"
-#include "algo/stereo_matcher.hpp"
+#include "algo/core/arena.hpp"
+#include "algo/dense/diffusion.hpp"
+#include "algo/dense/edge_regions.hpp"
+#include "algo/depth/hysteresis_filter.hpp"
+#include "algo/image/reflectance.hpp"
+#include "algo/image/segmenter.hpp"
+#include "algo/image/texture.hpp"
+#include "algo/depth/rectifier.hpp"
+#include "algo/depth/stereo_matcher.hpp"
 #include "app/config.hpp"
 #include "app/telemetry.hpp"
-#include "hal/calibration.hpp"
+#include "hal/calibration/calibration.hpp"
 #include "hal/stereo_source.hpp"
 
 #include <opencv2/core.hpp>
@@ -53,7 +53,7 @@ struct FrameResult {
     cv::Mat disparity_dense;       // CV_32FC1, px, after diffusion, 0 = no estimate
     cv::Mat depth_dense_mm;        // CV_16UC1, Z of the dense disparity, 0 = no estimate
     cv::Mat depth_confidence;      // CV_8UC1, per dense pixel: 255 = measured, 1..254 = diffused (by the distance
-                                   // to its nearest sample), 0 = guessed or no estimate (algo/diffusion.hpp)
+                                   // to its nearest sample), 0 = guessed or no estimate (algo/dense/diffusion.hpp)
     bool diffused = false;         // the diffuse stage ran (diffusion.enabled)
     int disparity_pixels = 0, filtered_pixels = 0;
     algo::HysteresisStats filter_stats;

@@ -1,8 +1,8 @@
 #include "app/session.hpp"
 #include "hal/format.hpp"
 
-#include "hal/replay_source.hpp"
-#include "hal/sim/sim_source.hpp"
+#include "hal/source/replay/replay_source.hpp"
+#include "hal/source/sim/sim_source.hpp"
 
 #include <opencv2/core/utility.hpp>
 

@@ -6,7 +6,7 @@
 #include "app/frame_loop.hpp"
 #include "app/pipeline.hpp"
 #include "app/telemetry.hpp"
-#include "hal/sim/sim_camera.hpp"
+#include "hal/source/sim/sim_camera.hpp"
 #include "hal/stereo_source.hpp"
 
 #include <memory>

@@ -2,7 +2,7 @@
 // A source sizes its frame buffers at construction; next() fills them and never allocates.
 #pragma once
 
-#include "hal/calibration.hpp"
+#include "hal/calibration/calibration.hpp"
 
 #include <opencv2/core.hpp>
 

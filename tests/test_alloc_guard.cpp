@@ -3,7 +3,7 @@
 // Every stage added to app::Pipeline is covered here without changing this file; add a capture
 // below when a stage needs inputs these do not exercise.
 #include "app/link/descriptor.hpp"
-#include "hal/byte_link.hpp"
+#include "hal/io/byte_link.hpp"
 #include "app/config.hpp"
 #include "app/heap_counter.hpp"
 #include "app/session.hpp"

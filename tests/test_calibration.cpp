@@ -1,5 +1,5 @@
 // Calibration readers and checks, on every real file in ../shared/data/calib and on broken ones.
-#include "hal/calibration.hpp"
+#include "hal/calibration/calibration.hpp"
 #include "tests/support/test_support.hpp"
 
 #include <gtest/gtest.h>

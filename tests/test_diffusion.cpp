@@ -1,6 +1,6 @@
 // Piecewise isotropic diffusion (seed 000) against answers known in advance and a direct sparse solve.
-#include "algo/arena.hpp"
-#include "algo/diffusion.hpp"
+#include "algo/core/arena.hpp"
+#include "algo/dense/diffusion.hpp"
 
 #include <Eigen/Sparse>
 #include <gtest/gtest.h>

@@ -1,8 +1,8 @@
 // Issue 5 on real data: the diffusion on Middlebury, (1) filling the truth with most of it removed
 // (region map from the truth's own discontinuities), (2) in the product's pipeline against StereoSGBM.
-#include "algo/arena.hpp"
-#include "algo/diffusion.hpp"
-#include "algo/edge_regions.hpp"
+#include "algo/core/arena.hpp"
+#include "algo/dense/diffusion.hpp"
+#include "algo/dense/edge_regions.hpp"
 #include "app/config.hpp"
 #include "app/config.hpp"
 #include "tests/support/disparity_scores.hpp"

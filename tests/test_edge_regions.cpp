@@ -1,7 +1,7 @@
 // The region map the diffusion keeps to until the 2D segmentation exists: depth steps and strong
 // image edges split regions, border pixels join a neighbouring region, labels are deterministic.
-#include "algo/arena.hpp"
-#include "algo/edge_regions.hpp"
+#include "algo/core/arena.hpp"
+#include "algo/dense/edge_regions.hpp"
 
 #include <gtest/gtest.h>
 

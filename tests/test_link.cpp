@@ -2,7 +2,7 @@
 // resynchronises after garbage, truncation and bit flips, and the serial HAL never blocks the loop.
 #include "app/link/descriptor.hpp"
 #include "app/link/protocol.hpp"
-#include "hal/byte_link.hpp"
+#include "hal/io/byte_link.hpp"
 #include "hal/clock.hpp"
 #include "tests/support/test_support.hpp"
 

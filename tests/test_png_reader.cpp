@@ -1,6 +1,6 @@
 // The allocation-free PNG decoder against OpenCV's, and its answers to bad files.
 #include "app/heap_counter.hpp"
-#include "hal/png_reader.hpp"
+#include "hal/io/png_reader.hpp"
 #include "tests/support/test_support.hpp"
 
 #include <gtest/gtest.h>

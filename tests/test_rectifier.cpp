@@ -1,9 +1,9 @@
 // Rectification: our remap kernel against cv::remap, and row alignment of real and synthetic pairs.
-#include "algo/rectifier.hpp"
-#include "algo/remap.hpp"
+#include "algo/depth/rectifier.hpp"
+#include "algo/depth/remap.hpp"
 #include "app/pipeline.hpp"
-#include "hal/calibration.hpp"
-#include "hal/replay_source.hpp"
+#include "hal/calibration/calibration.hpp"
+#include "hal/source/replay/replay_source.hpp"
 #include "tests/support/synthetic_capture.hpp"
 #include "tests/support/test_support.hpp"
 

@@ -1,6 +1,6 @@
 // Replay of both capture formats, on real captures and on damaged copies.
 #include "hal/clock.hpp"
-#include "hal/replay_source.hpp"
+#include "hal/source/replay/replay_source.hpp"
 #include "tests/support/synthetic_capture.hpp"
 #include "tests/support/test_support.hpp"
 

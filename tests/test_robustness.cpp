@@ -2,9 +2,9 @@
 // each answer is a clean result or the parser's own one-line error, never a crash or a stray exception.
 // (A smoke test with a fixed seed; the sanitizer build runs it too.)
 #include "app/config.hpp"
-#include "hal/calibration.hpp"
-#include "hal/png_reader.hpp"
-#include "hal/replay_source.hpp"
+#include "hal/calibration/calibration.hpp"
+#include "hal/io/png_reader.hpp"
+#include "hal/source/replay/replay_source.hpp"
 #include "tests/support/test_support.hpp"
 
 #include <gtest/gtest.h>

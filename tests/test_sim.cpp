@@ -1,8 +1,8 @@
 // The simulated camera: its ground truth must agree with its own geometry and images.
-#include "hal/replay_source.hpp"
-#include "hal/sim/capture_writer.hpp"
-#include "hal/sim/sim_camera.hpp"
-#include "hal/sim/sim_source.hpp"
+#include "hal/source/replay/replay_source.hpp"
+#include "hal/source/sim/capture_writer.hpp"
+#include "hal/source/sim/sim_camera.hpp"
+#include "hal/source/sim/sim_source.hpp"
 #include "tests/support/test_support.hpp"
 
 #include <gtest/gtest.h>

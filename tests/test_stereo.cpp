@@ -1,10 +1,10 @@
 // The depth stages: our block matcher against OpenCV's and against known geometry, the hysteresis
 // filter on planted outliers, and the target of issue 4 on the Middlebury pairs.
-#include "algo/arena.hpp"
-#include "algo/block_matcher.hpp"
-#include "algo/disparity_filters.hpp"
-#include "algo/hysteresis_filter.hpp"
-#include "algo/stereo_matcher.hpp"
+#include "algo/core/arena.hpp"
+#include "algo/depth/block_matcher.hpp"
+#include "algo/depth/disparity_filters.hpp"
+#include "algo/depth/hysteresis_filter.hpp"
+#include "algo/depth/stereo_matcher.hpp"
 #include "app/config.hpp"
 #include "app/config.hpp"
 #include "tests/support/disparity_scores.hpp"

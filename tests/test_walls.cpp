@@ -1,9 +1,9 @@
 // The colour-image stages of seed 000: reflectance-only gradients ignore shading, the multi-scale
 // segmentation closes regions, and the texture step marks low-texture bright large regions wall-like.
-#include "algo/arena.hpp"
-#include "algo/reflectance.hpp"
-#include "algo/segmenter.hpp"
-#include "algo/texture.hpp"
+#include "algo/core/arena.hpp"
+#include "algo/image/reflectance.hpp"
+#include "algo/image/segmenter.hpp"
+#include "algo/image/texture.hpp"
 #include "app/config.hpp"
 #include "app/config.hpp"
 #include "tests/support/test_support.hpp"

@@ -6,7 +6,7 @@
 #include "app/link/protocol.hpp"
 #include "app/pipeline.hpp"
 #include "app/telemetry.hpp"
-#include "hal/byte_link.hpp"
+#include "hal/io/byte_link.hpp"
 #include "hal/stereo_source.hpp"
 
 #include <cstdint>

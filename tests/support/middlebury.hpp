@@ -6,7 +6,7 @@
 #include "app/config.hpp"
 #include "app/pipeline.hpp"
 #include "app/telemetry.hpp"
-#include "hal/calibration.hpp"
+#include "hal/calibration/calibration.hpp"
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>

@@ -1,6 +1,6 @@
 #include "tests/support/synthetic_capture.hpp"
 
-#include "hal/sim/noise.hpp"
+#include "hal/source/sim/noise.hpp"
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>

@@ -10,8 +10,8 @@
 // the same regions diffused from the right samples only (what the wrong ones cost); the diffused
 // pixels' error by their distance to a sample; the wrong samples by their distance to a region
 // border; the samples under 1 px; the regions with the most wild pixels.
-#include "algo/diffusion.hpp"
-#include "algo/stereo_matcher.hpp"
+#include "algo/dense/diffusion.hpp"
+#include "algo/depth/stereo_matcher.hpp"
 #include "app/config.hpp"
 #include "app/config.hpp"
 #include "tests/support/middlebury.hpp"

@@ -6,10 +6,10 @@
 //      2 px): the samples' own MSE, estimation mode, filtering mode (seed 000's Middlebury example).
 //   2. Pipeline: our matcher + hysteresis filter + edge regions + diffusion against StereoSGBM, bad-2
 //      with pixels without an estimate counted as bad (non-occluded and all-pixel masks).
-#include "algo/arena.hpp"
-#include "algo/diffusion.hpp"
-#include "algo/edge_regions.hpp"
-#include "algo/stereo_matcher.hpp"
+#include "algo/core/arena.hpp"
+#include "algo/dense/diffusion.hpp"
+#include "algo/dense/edge_regions.hpp"
+#include "algo/depth/stereo_matcher.hpp"
 #include "app/config.hpp"
 #include "app/config.hpp"
 #include "tests/support/depth_scores.hpp"

@@ -12,10 +12,10 @@
 //   and NAME_errors.png: ours right (green), marked wrongly (red), missed (blue). --fh-k sets FH's k (300).
 //   --drop-class CODE (4..7, repeatable) takes the dev truth's pixels of that class out of every mask
 //   before counting: what a later stage that found them (doors, openings) would buy.
-#include "algo/arena.hpp"
-#include "algo/reflectance.hpp"
-#include "algo/segmenter.hpp"
-#include "algo/texture.hpp"
+#include "algo/core/arena.hpp"
+#include "algo/image/reflectance.hpp"
+#include "algo/image/segmenter.hpp"
+#include "algo/image/texture.hpp"
 #include "app/config.hpp"
 #include "app/reflectance_image.hpp"
 #include "app/config.hpp"

@@ -3,13 +3,13 @@
 // usage: roomsense_stereo_eval DATA_DIR [--set KEY=VALUE ...]
 //   DATA_DIR/middlebury/{tsukuba,venus,teddy,cones}: bad-pixel rates (1 and 2 px) and density on the
 //   official masks; DATA_DIR/dev/d*: depth error in mm against depth.png.
-#include "algo/arena.hpp"
-#include "algo/disparity_filters.hpp"
-#include "algo/hysteresis_filter.hpp"
-#include "algo/stereo_matcher.hpp"
+#include "algo/core/arena.hpp"
+#include "algo/depth/disparity_filters.hpp"
+#include "algo/depth/hysteresis_filter.hpp"
+#include "algo/depth/stereo_matcher.hpp"
 #include "app/config.hpp"
 #include "app/config.hpp"
-#include "hal/calibration.hpp"
+#include "hal/calibration/calibration.hpp"
 #include "tests/support/depth_scores.hpp"
 #include "tests/support/disparity_scores.hpp"
 

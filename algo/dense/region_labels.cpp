@@ -1,0 +1,136 @@
+#include "algo/dense/region_labels.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <limits>
+#include <stdexcept>
+
+namespace roomsense::algo {
+namespace {
+
+std::int32_t find_root(std::int32_t* parent, std::int32_t p) {
+    while (parent[p] != p) {
+        parent[p] = parent[parent[p]];
+        p = parent[p];
+    }
+    return p;
+}
+
+void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
+    a = find_root(parent, a);
+    b = find_root(parent, b);
+    if (a < b) parent[b] = a;
+    else if (b < a) parent[a] = b;
+}
+
+}  // namespace
+
+RegionLabeller::RegionLabeller(cv::Size size, int max_regions, int min_region_px, Arena& arena)
+    : size_(size), max_regions_(max_regions), min_region_px_(min_region_px), filler_(size) {
+    if (max_regions < 1 || max_regions > 65535) throw std::invalid_argument("max_regions must be 1..65535");
+    if (min_region_px < 1) throw std::invalid_argument("min_region_px must be >= 1");
+    const auto n = static_cast<std::size_t>(size.area());
+    parent_ = arena.array<std::int32_t>(n, "region labels");
+    area_ = arena.array<std::int32_t>(n, "region labels");
+    order_ = arena.array<std::int32_t>(n, "region labels");
+}
+
+RegionLabelStats RegionLabeller::run(const std::uint8_t* border, const cv::Mat& gray, cv::Mat& regions) {
+    if (gray.size() != size_ || gray.type() != CV_8UC1 || regions.size() != size_ || regions.type() != CV_16UC1)
+        throw std::invalid_argument("region labels: expected CV_8UC1 grey and CV_16UC1 regions of the configured size");
+    const int W = size_.width, H = size_.height, N = W * H;
+    RegionLabelStats stats;
+    for (int y = 0, p = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x, ++p) {
+            parent_[p] = p;
+            area_[p] = 0;
+            if (border[p]) {
+                ++stats.border_pixels;
+                continue;
+            }
+            if (x > 0 && !border[p - 1]) unite(parent_, p, p - 1);
+            if (y > 0 && !border[p - W]) unite(parent_, p, p - W);
+        }
+    // Component sizes at their roots (parent_[p] <= p: one pass in index order flattens).
+    int components = 0, largest = 0;
+    for (int p = 0; p < N; ++p) {
+        if (border[p]) continue;
+        parent_[p] = parent_[parent_[p]];
+        if (parent_[p] == p) ++components;
+        largest = std::max(largest, ++area_[parent_[p]]);
+    }
+    // Which components are regions: at least min_region_px, and the max_regions largest. The size at
+    // which the cut falls comes from a histogram of the sizes (order_ as its bins, capped).
+    int cut_size = min_region_px_;
+    if (components > max_regions_) {
+        const int bins = std::min(largest + 1, N);
+        std::fill(order_, order_ + bins, 0);
+        for (int p = 0; p < N; ++p)
+            if (!border[p] && parent_[p] == p) ++order_[std::min(area_[p], bins - 1)];
+        int kept = 0, s = bins - 1;
+        for (; s >= cut_size; --s) {
+            if (kept + order_[s] > max_regions_) break;
+            kept += order_[s];
+        }
+        cut_size = std::max(cut_size, s + 1);
+    }
+    // Labels in raster order of the regions' first pixels; a root's label is kept as -(label).
+    int next = 0;
+    for (int y = 0, p = 0; y < H; ++y) {
+        auto* out = regions.ptr<std::uint16_t>(y);
+        for (int x = 0; x < W; ++x, ++p) {
+            out[x] = 0;
+            if (border[p]) continue;
+            const std::int32_t r = parent_[p];  // the root (flattened above), or p itself
+            if (r == p) {
+                if (area_[p] >= cut_size && next < max_regions_) parent_[p] = -(++next);
+                else parent_[p] = -(65536);  // not a region
+            }
+            const int label = -parent_[r];
+            out[x] = label <= 65535 ? static_cast<std::uint16_t>(label) : 0;
+        }
+    }
+    stats.regions = next;
+    stats.unlabelled = filler_.run(gray, regions);
+    return stats;
+}
+
+int RegionFiller::run(const cv::Mat& gray, cv::Mat& regions) const {
+    // Pixels in no region join the 4-neighbour region of most similar grey level: a forward sweep
+    // (labels travel along a border band from its top-left side) and a backward one for what the
+    // first could not reach.
+    if (gray.size() != size_ || regions.size() != size_)
+        throw std::invalid_argument("region fill: images of another size than configured");
+    const int W = size_.width, H = size_.height;
+    auto visit = [&](int x, int y) {
+        std::uint16_t* out = regions.ptr<std::uint16_t>(y);
+        const std::uint8_t* g = gray.ptr<std::uint8_t>(y);
+        const int v = g[x];
+        int best = std::numeric_limits<int>::max();
+        std::uint16_t label = 0;
+        auto consider = [&](std::uint16_t l, int grey) {
+            const int diff = std::abs(grey - v);
+            if (l != 0 && diff < best) best = diff, label = l;
+        };
+        if (x > 0) consider(out[x - 1], g[x - 1]);
+        if (x + 1 < W) consider(out[x + 1], g[x + 1]);
+        if (y > 0) consider(regions.ptr<std::uint16_t>(y - 1)[x], gray.ptr<std::uint8_t>(y - 1)[x]);
+        if (y + 1 < H) consider(regions.ptr<std::uint16_t>(y + 1)[x], gray.ptr<std::uint8_t>(y + 1)[x]);
+        out[x] = label;
+    };
+    int unlabelled = 0;
+    for (int y = 0; y < H; ++y) {
+        const std::uint16_t* out = regions.ptr<std::uint16_t>(y);
+        for (int x = 0; x < W; ++x)
+            if (out[x] == 0) visit(x, y);
+    }
+    for (int y = H - 1; y >= 0; --y) {
+        const std::uint16_t* out = regions.ptr<std::uint16_t>(y);
+        for (int x = W - 1; x >= 0; --x)
+            if (out[x] == 0) visit(x, y);
+        for (int x = 0; x < W; ++x) unlabelled += out[x] == 0;
+    }
+    return unlabelled;
+}
+
+}  // namespace roomsense::algo

@@ -1,0 +1,48 @@
+// BlockMatcher: SAD block matching on x-Sobel prefiltered images, the StereoBM recipe (prefilter cap,
+// texture threshold, uniqueness ratio, parabolic sub-pixel), with the right view's winners taken from
+// the same cost volume for the left-right check. Our own kernel because cv::StereoBM takes heap
+// buffers on every call; this one works in buffers claimed at construction.
+#pragma once
+
+#include "algo/core/arena.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+
+namespace roomsense::algo {
+
+struct BlockMatcherConfig {
+    int num_disparities = 64;  // multiple of 16
+    int block_size = 9;        // odd, 3..21
+    int prefilter_cap = 31;    // x-Sobel response clipped to +-cap (StereoBM's XSOBEL prefilter)
+    int texture_threshold = 10;  // sum of |prefiltered| over the window below this: no match
+    int uniqueness_ratio = 15;   // percent
+};
+
+class BlockMatcher {
+public:
+    BlockMatcher(const BlockMatcherConfig& cfg, cv::Size size, Arena& arena);
+
+    // left, right: CV_8UC1. disparity: CV_16SC1 x16 (0 = no match); right_disparity: CV_16SC1, the
+    // right view's integer winner x16 (0 = none); texture: CV_16UC1 mean |prefiltered| x16.
+    void compute(const cv::Mat& left, const cv::Mat& right, cv::Mat& disparity, cv::Mat& right_disparity,
+                 cv::Mat& texture);
+
+private:
+    void prefilter(const cv::Mat& in, cv::Mat& out) const;
+
+    BlockMatcherConfig cfg_;
+    cv::Size size_;
+    cv::Mat pre_left_, pre_right_;  // CV_8UC1, x-Sobel clipped and offset by the cap
+    // Layout [x][d], so the per-pixel loops over disparities run on contiguous memory. Signed 16 bits
+    // hold any window cost (62 * 21 * 21 < 32768) and vectorise best (min and compare on 8 lanes).
+    std::int16_t* column_sum_ = nullptr;  // SAD summed over the window's rows
+    std::int16_t* cost_ = nullptr;        // SAD over the whole window, this row
+    std::int32_t* texture_column_ = nullptr;  // [x] texture summed over the window's rows
+    std::uint8_t* reversed_row_ = nullptr;    // one right-image row, mirrored
+    std::int16_t* right_cost_ = nullptr;      // right view: best cost so far, mirrored
+    std::int16_t* right_best_ = nullptr;      // right view: its disparity, mirrored
+};
+
+}  // namespace roomsense::algo
