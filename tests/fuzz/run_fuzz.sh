@@ -13,6 +13,8 @@ here=$(cd "$(dirname "$0")" && pwd)
 src=$(cd "$here/../.." && pwd)
 build=$(cd "$1" && pwd)
 seconds=${2:-30}
+# libFuzzer takes -max_total_time=0 for no limit at all.
+[[ "$seconds" =~ ^[1-9][0-9]*$ ]] || { echo "run_fuzz.sh: SECONDS must be a whole number > 0, got '$seconds'" >&2; exit 2; }
 shift $(($# < 2 ? $# : 2))
 out="$build/fuzz"
 all_targets=(link_decoder config calib_opencv_stereo calib_opencv_pair calib_asl calib_orbslam calib_ros
@@ -55,7 +57,7 @@ compile() {  # SOURCE OBJECT EXTRA_FLAGS...
     esac
   fi
 }
-project_sources=(app/link/protocol.cpp app/config.cpp hal/calibration.cpp hal/png_reader.cpp hal/replay_source.cpp)
+project_sources=(app/link/protocol.cpp app/config.cpp hal/calibration/calibration.cpp hal/io/png_reader.cpp hal/source/replay/replay_source.cpp)
 pids=()
 jobs_max=$(nproc)
 run_bg() {
