@@ -3,7 +3,7 @@
 // seeds steer it into one reader), and a calibration it accepts described and checked again.
 #pragma once
 
-#include "hal/calibration.hpp"
+#include "hal/calibration/calibration.hpp"
 #include "tests/fuzz/fuzz_files.hpp"
 
 #include <opencv2/core/utils/logger.hpp>

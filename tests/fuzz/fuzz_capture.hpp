@@ -2,7 +2,7 @@
 // calibration that fits them) and a replay of the first frames of a capture directory.
 #pragma once
 
-#include "hal/replay_source.hpp"
+#include "hal/source/replay/replay_source.hpp"
 #include "tests/fuzz/fuzz_files.hpp"
 
 #include <opencv2/core/utils/logger.hpp>

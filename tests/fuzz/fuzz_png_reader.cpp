@@ -1,7 +1,7 @@
 // libFuzzer target: a PNG file (written as image.png) probed, then decoded by PngReader (sized as the
 // replay sizes it) into an image of the probed size and into one of another. Failures must return false
 // with a reason; a crash, a sanitizer report, a hang or a probe() result outside its promise is a finding.
-#include "hal/png_reader.hpp"
+#include "hal/io/png_reader.hpp"
 #include "tests/fuzz/fuzz_files.hpp"
 
 #include <cstddef>

@@ -57,7 +57,9 @@ compile() {  # SOURCE OBJECT EXTRA_FLAGS...
     esac
   fi
 }
-project_sources=(app/link/protocol.cpp app/config.cpp hal/calibration/calibration.cpp hal/io/png_reader.cpp hal/source/replay/replay_source.cpp)
+# Objects are named by the source's file name alone, so that a move between folders changes only this list.
+project_sources=(app/link/protocol.cpp app/config.cpp hal/calibration/calibration.cpp hal/io/png_reader.cpp
+  hal/source/replay/replay_source.cpp)
 pids=()
 jobs_max=$(nproc)
 run_bg() {
@@ -67,7 +69,7 @@ run_bg() {
 }
 run_bg compile "$build/app/link/roomsense.pb.c" "$out/obj/roomsense.pb.o"
 for s in "${project_sources[@]}"; do
-  run_bg compile "$src/$s" "$out/obj/$(echo "${s%.cpp}" | tr / _).o" -fsanitize=fuzzer-no-link
+  run_bg compile "$src/$s" "$out/obj/$(basename "${s%.cpp}").o" -fsanitize=fuzzer-no-link
 done
 for t in "${targets[@]}"; do
   run_bg compile "$here/fuzz_$t.cpp" "$out/obj/fuzz_$t.o" -fsanitize=fuzzer-no-link
@@ -77,12 +79,12 @@ for p in "${pids[@]}"; do wait "$p"; done
 objects_of() {  # the project objects and libraries each target links
   local o="$out/obj"
   case "$1" in
-    link_decoder) echo "$o/app_link_protocol.o $o/roomsense.pb.o -lprotobuf-nanopb -lz" ;;
-    config) echo "$o/app_config.o -lyaml-cpp" ;;
-    calib_*) echo "$o/hal_calibration.o -lopencv_core -lyaml-cpp" ;;
+    link_decoder) echo "$o/protocol.o $o/roomsense.pb.o -lprotobuf-nanopb -lz" ;;
+    config) echo "$o/config.o -lyaml-cpp" ;;
+    calib_*) echo "$o/calibration.o -lopencv_core -lyaml-cpp" ;;
     asl_index | frame_dirs)
-      echo "$o/hal_replay_source.o $o/hal_calibration.o $o/hal_png_reader.o -lopencv_imgcodecs -lopencv_core -lyaml-cpp -lpng16 -lz" ;;
-    png_reader) echo "$o/hal_png_reader.o -lopencv_core -lpng16 -lz" ;;
+      echo "$o/replay_source.o $o/calibration.o $o/png_reader.o -lopencv_imgcodecs -lopencv_core -lyaml-cpp -lpng16 -lz" ;;
+    png_reader) echo "$o/png_reader.o -lopencv_core -lpng16 -lz" ;;
   esac
 }
 for t in "${targets[@]}"; do
