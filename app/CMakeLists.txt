@@ -32,6 +32,7 @@ add_library(roomsense_app STATIC
   frame_loop.cpp
   pipeline.cpp
   session.cpp
+  stage_table.cpp
   signals.cpp
   telemetry.cpp
   version.cpp

@@ -148,12 +148,12 @@ struct SizeBench {
 std::size_t pipeline_frame(SizeBench& sb) {
     const std::int64_t start_ns = hal::monotonic_ns();
     sb.telemetry.begin_frame();
-    const FrameResult& result = sb.pipeline->process(sb.frame, sb.telemetry);
+    const FrameContext& result = sb.pipeline->process(sb.frame, sb.telemetry);
     link::FrameFacts facts;
     facts.frame = sb.frames;
     facts.emit_ns = hal::monotonic_ns();
     facts.total_ns = facts.emit_ns - start_ns;
-    link::fill_descriptor(sb.frame, result, facts, sb.descriptor);
+    link::fill_descriptor(sb.frame, result.valid, sb.pipeline->facts(), facts, sb.descriptor);
     const std::size_t n = link::encode_frame(link::MessageType::room_descriptor, static_cast<std::uint32_t>(sb.frames++),
                                              &sb.descriptor, sb.link_frame, sizeof sb.link_frame);
     benchmark::DoNotOptimize(sb.link_frame);
@@ -419,7 +419,7 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             const std::uint64_t heap_before = heap_allocation_count();
             const std::size_t link_bytes = pipeline_frame(*sb);
             const std::uint64_t heap_frame = heap_allocation_count() - heap_before;
-            const FrameResult& result = sb->pipeline->process(sb->frame, sb->telemetry);
+            const FrameContext& result = sb->pipeline->process(sb->frame, sb->telemetry);
             sb->pipeline_left = result.rectified_left_gray.clone();
             sb->pipeline_right = result.rectified_right_gray.clone();
             const double pixels = static_cast<double>(size.area());

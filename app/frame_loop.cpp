@@ -9,6 +9,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <string>
@@ -16,12 +17,54 @@
 namespace roomsense::app {
 namespace {
 
+// The stages' JSON fields, each object gathered apart (a stage adds to an object that an earlier
+// stage began) and written in the order the objects first appeared. Fixed buffers: no allocation.
+class JsonFields final : public algo::FieldSink {
+public:
+    void clear() { count_ = 0, current_ = nullptr; }
+    void object(const char* name) override {
+        for (int i = 0; i < count_; ++i)
+            if (std::strcmp(names_[i], name) == 0) {
+                current_ = &parts_[i];
+                return;
+            }
+        if (count_ == kObjects) {  // more objects than room: a bug in a stage, never a cut line
+            current_ = nullptr;
+            return;
+        }
+        names_[count_] = name;
+        current_ = &parts_[count_++];
+        current_->clear();
+        current_->begin_object();
+    }
+    void number(const char* key, double value, int decimals) override {
+        if (current_ != nullptr) current_->field(key, value, decimals);
+    }
+    void count(const char* key, std::int64_t value) override {
+        if (current_ != nullptr) current_->field(key, value);
+    }
+    void flag(const char* key, bool value) override {
+        if (current_ != nullptr) current_->field(key, value);
+    }
+    void write_to(JsonLine& line) const {
+        for (int i = 0; i < count_; ++i) line.embed_object(names_[i], parts_[i]);
+    }
+
+private:
+    static constexpr int kObjects = 8;
+    std::array<const char*, kObjects> names_{};
+    std::array<JsonLine, kObjects> parts_{};
+    int count_ = 0;
+    JsonLine* current_ = nullptr;
+};
+
+
 // One CONTRACT.md JSON line. `timing_ms` lists the stages that ran for this frame; `total` runs from
 // the start of acquire to the end of the last stage (emitting this very line is counted under
 // `emit` in the summary, not here).
-void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& frame, const FrameResult& result,
-                  const Telemetry& telemetry, const LoopOptions& options, bool deadline_miss, std::int64_t work_ns,
-                  std::uint64_t heap_allocations) {
+void format_frame(JsonLine& line, JsonFields& stage_fields, std::uint64_t index, const hal::StereoFrame& frame,
+                  const Pipeline& pipeline, const FrameContext& result, const Telemetry& telemetry,
+                  const LoopOptions& options, bool deadline_miss, std::int64_t work_ns, std::uint64_t heap_allocations) {
     line.clear();
     line.begin_object();
     line.field("frame", index);
@@ -32,41 +75,15 @@ void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& f
     if (!result.valid) line.field("reason", result.reason);
     line.begin_object("timing_ms");
     const FrameTiming& timing = telemetry.frame();
-    for (std::size_t i = 0; i < kStageCount; ++i)
-        if (timing.ran[i]) line.field(stage_name(static_cast<Stage>(i)), static_cast<double>(timing.ns[i]) / 1e6, 3);
+    const auto table = stage_table();
+    for (std::size_t i = 0; i < table.size(); ++i)
+        if (timing.ran[i]) line.field(table[i].name, static_cast<double>(timing.ns[i]) / 1e6, 3);
     line.end_object();
-    if (result.valid) {
-        // What the depth stages found: shares of the image with a disparity, before and after the filter,
-        // and after the diffusion.
-        const double pixels = static_cast<double>(result.disparity.total());
-        line.begin_object("depth");
-        line.field("matched_fraction", result.disparity_pixels / pixels, 4);
-        if (result.pair_check.checked) {  // the frame that decided whether the views are exchanged
-            line.field("swapped_matched_fraction", result.pair_check.swapped_matched_fraction, 4);
-            line.field("views_look_swapped", result.pair_check.looks_swapped);
-        }
-        line.field("filtered_fraction", result.filtered_pixels / pixels, 4);
-        line.field("filter_iterations", static_cast<std::int64_t>(result.filter_stats.iterations));
-        if (result.diffused) {
-            // The diffusion: share of the image with a dense estimate, and how far its solve got.
-            line.field("dense_fraction", result.diffusion_stats.solved_pixels / pixels, 4);
-            line.field("dense_confident_fraction", result.diffusion_stats.confident_pixels / pixels, 4);
-            line.field("diffusion_residual_px", result.diffusion_stats.max_residual_px, 4);
-            line.field("diffusion_converged", result.diffusion_stats.converged);
-            line.field("diffusion_regions", static_cast<std::int64_t>(result.region_stats.regions));
-        }
-        line.end_object();
-        if (result.segmented) {
-            // The colour-image stages: regions of the 2D segmentation and the wall-like share.
-            line.begin_object("walls");
-            line.field("reflectance_fraction", result.reflectance_stats.reflectance_fraction, 3);
-            line.field("colour", result.reflectance_stats.colour);
-            line.field("regions", static_cast<std::int64_t>(result.segment_stats.regions));
-            line.field("wall_regions", static_cast<std::int64_t>(result.wall_regions));
-            line.field("wall_fraction", result.wall_fraction, 4);
-            line.end_object();
-        }
-    }
+    // What the stages found, each stage's own fields (e.g. "depth": the shares of the image with a
+    // disparity and a dense estimate; "walls": regions and the wall-like share).
+    stage_fields.clear();
+    pipeline.fields(stage_fields);
+    stage_fields.write_to(line);
     line.field("work_ms", static_cast<double>(work_ns) / 1e6, 3);
     line.field("budget_ms", options.budget_ms, 1);
     line.field("deadline_miss", deadline_miss);
@@ -85,49 +102,59 @@ void format_frame(JsonLine& line, std::uint64_t index, const hal::StereoFrame& f
     }
 }
 
-// The colourised views of the dumps that hold numbers (app/dump_views.hpp).
-bool write_views(hal::ImageWriter& dump, std::uint64_t index, const FrameResult& result, std::string& error) {
-    const cv::Mat no_disparity = result.disparity <= 0, none_filtered = result.disparity_filtered <= 0;
-    cv::Mat disparity_px, filtered_px;
-    result.disparity.convertTo(disparity_px, CV_32F, 1.0 / algo::kDisparityScale);
-    result.disparity_filtered.convertTo(filtered_px, CV_32F, 1.0 / algo::kDisparityScale);
-    if (!dump.write_frame_image(index, "disparity_view.png",
-                                scaled_view(disparity_px, no_disparity, 0, view_top(disparity_px, no_disparity, 1.0), "px"),
-                                error) ||
-        !dump.write_frame_image(index, "disparity_filtered_view.png",
-                                scaled_view(filtered_px, none_filtered, 0, view_top(filtered_px, none_filtered, 1.0), "px"),
-                                error))
-        return false;
-    if (result.diffused) {
-        const cv::Mat no_depth = result.depth_dense_mm == 0;
-        cv::Mat depth_m;
-        result.depth_dense_mm.convertTo(depth_m, CV_32F, 1e-3);
-        const double top_m = view_top(depth_m, no_depth, 1.0);
-        if (!dump.write_frame_image(index, "depth_dense_view.png", scaled_view(depth_m, no_depth, 0, top_m, "m"), error))
-            return false;
+// The --dump images of the stages, each written as its kind asks, with a colourised view beside the
+// ones that hold numbers (app/dump_views.hpp). Dump-only: PNG writing allocates anyway.
+class DumpImages final : public algo::ImageSink {
+public:
+    DumpImages(hal::ImageWriter& dump, std::uint64_t index, std::string& error) : dump_(dump), index_(index), error_(error) {}
+
+    void image(const char* file, const cv::Mat& image, algo::ImageKind kind) override {
+        if (failed_) return;
+        using algo::ImageKind;
+        switch (kind) {
+            case ImageKind::disparity_x16: {  // 16-bit, x16, 0 = none (CONTRACT.md); valid values are > 0
+                cv::Mat raw, px;
+                image.convertTo(raw, CV_16U);
+                const cv::Mat none = image <= 0;
+                image.convertTo(px, CV_32F, 1.0 / algo::kDisparityScale);
+                write(file, raw) && write_view(file, scaled_view(px, none, 0, view_top(px, none, 1.0), "px"));
+                break;
+            }
+            case ImageKind::depth_mm: {
+                cv::Mat depth_m;
+                const cv::Mat none = image == 0;
+                image.convertTo(depth_m, CV_32F, 1e-3);
+                write(file, image) && write_view(file, scaled_view(depth_m, none, 0, view_top(depth_m, none, 1.0), "m"));
+                break;
+            }
+            case ImageKind::region_ids: write(file, image) && write_view(file, label_view(image)); break;
+            case ImageKind::picture:
+            case ImageKind::mask: write(file, image); break;
+        }
     }
-    if (result.segmented && !dump.write_frame_image(index, "regions_view.png", label_view(result.regions), error))
-        return false;
-    return true;
-}
+    bool failed() const { return failed_; }
+
+private:
+    bool write(const char* file, const cv::Mat& image) {
+        failed_ = !dump_.write_frame_image(index_, file, image, error_);
+        return !failed_;
+    }
+    bool write_view(const char* file, const cv::Mat& view) {  // "disparity.png" -> "disparity_view.png"
+        std::string name(file);
+        name.insert(name.size() - 4, "_view");
+        return write(name.c_str(), view);
+    }
+    hal::ImageWriter& dump_;
+    std::uint64_t index_;
+    std::string& error_;
+    bool failed_ = false;
+};
 
 // Writes the frame's intermediate images; false with `error` set when one cannot be written.
-bool dump_frame(hal::ImageWriter& dump, std::uint64_t index, const FrameResult& result, std::string& error) {
-    if (!result.valid) return true;
-    // disparity PNGs: 16-bit, x16 (OpenCV's fixed point), 0 = invalid (CONTRACT.md). Valid values are > 0.
-    cv::Mat raw, filtered;
-    result.disparity.convertTo(raw, CV_16U);
-    result.disparity_filtered.convertTo(filtered, CV_16U);
-    if (!dump.write_frame_image(index, "rectified_left.png", result.rectified_left, error) ||
-        !dump.write_frame_image(index, "rectified_right.png", result.rectified_right_gray, error) ||
-        !dump.write_frame_image(index, "disparity.png", raw, error) ||
-        !dump.write_frame_image(index, "disparity_filtered.png", filtered, error) ||
-        (result.diffused && !dump.write_frame_image(index, "depth_dense.png", result.depth_dense_mm, error)) ||
-        (result.diffused && !dump.write_frame_image(index, "depth_confidence.png", result.depth_confidence, error)) ||
-        (result.segmented && !dump.write_frame_image(index, "regions.png", result.regions, error)) ||
-        (result.segmented && !dump.write_frame_image(index, "wall_mask.png", result.wall_mask, error)))
-        return false;
-    return write_views(dump, index, result, error);
+bool dump_frame(hal::ImageWriter& dump, std::uint64_t index, const Pipeline& pipeline, std::string& error) {
+    DumpImages images(dump, index, error);
+    pipeline.images(images);
+    return !images.failed();
 }
 
 // Rate-limited notes on stderr for people watching a run: each invalid frame's reason (at most one a
@@ -177,7 +204,7 @@ private:
 };
 
 // Once per run, the first time the pipeline's check finds the views exchanged.
-void warn_swapped(const FrameResult& result) {
+void warn_swapped(const FrameContext& result) {
     std::fprintf(stderr,
                  "roomsense: warning: the stereo views look exchanged: %.1f %% of pixels match as given, %.1f %% with "
                  "left and right swapped; check that cam0 (left.png) is the left camera and the sign of the "
@@ -191,6 +218,8 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
                     Telemetry& telemetry) {
     hal::StereoFrame frame;
     static JsonLine line;  // 8 KiB: kept off the stack, allocated once with the program
+    static JsonFields stage_fields;
+    static const std::size_t kAcquire = stage_index("acquire"), kEmit = stage_index("emit"), kTotal = stage_index("total");
     std::uint64_t heap_mark = heap_allocation_count();
     const std::int64_t loop_start_ns = hal::monotonic_ns();
     std::uint64_t source_drops = 0, last_sequence = 0;
@@ -214,12 +243,12 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
             break;
         }
         const std::int64_t acquire_ns = hal::monotonic_ns() - start_ns;
-        telemetry.record(Stage::acquire, acquire_ns);
+        telemetry.record(kAcquire, acquire_ns);
 
-        const FrameResult& result = pipeline.process(frame, telemetry);
+        const FrameContext& result = pipeline.process(frame, telemetry);
 
         const std::int64_t total_ns = hal::monotonic_ns() - start_ns;
-        telemetry.record(Stage::total, total_ns);
+        telemetry.record(kTotal, total_ns);
         // The budget is the loop's own work: the wait for a frame (a camera's period, a renderer) is not.
         const std::int64_t work_ns = total_ns - acquire_ns;
         telemetry.record_work(work_ns);
@@ -242,7 +271,8 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
             swap_warned = true;
         }
         if (outputs.json != nullptr) {
-            format_frame(line, index, frame, result, telemetry, options, deadline_miss, work_ns, heap_frame);
+            format_frame(line, stage_fields, index, frame, pipeline, result, telemetry, options, deadline_miss, work_ns,
+                         heap_frame);
             if (std::fwrite(line.data(), 1, line.size(), outputs.json) != line.size() || std::fflush(outputs.json) != 0) {
                 std::snprintf(outputs.error, sizeof outputs.error, "--json %s: write failed at frame %llu: %s",
                               outputs.json_name, static_cast<unsigned long long>(index), std::strerror(errno));
@@ -250,7 +280,7 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
                 break;
             }
         }
-        if (outputs.dump != nullptr && !dump_frame(*outputs.dump, index, result, dump_error)) {
+        if (outputs.dump != nullptr && !dump_frame(*outputs.dump, index, pipeline, dump_error)) {
             std::snprintf(outputs.error, sizeof outputs.error, "--dump: %s", dump_error.c_str());
             telemetry.stop_reason = StopReason::output_error;
             break;
@@ -266,10 +296,11 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
             facts.source_gap = gap;
             facts.total_ns = total_ns;
             facts.emit_ns = hal::monotonic_ns();
-            outputs.link->frame(frame, result, facts, telemetry, source_drops, facts.emit_ns - loop_start_ns);
+            outputs.link->frame(frame, result.valid, pipeline.facts(), facts, telemetry, source_drops,
+                                facts.emit_ns - loop_start_ns);
         }
         const std::int64_t end_ns = hal::monotonic_ns();
-        telemetry.record(Stage::emit, end_ns - emit_start_ns);
+        telemetry.record(kEmit, end_ns - emit_start_ns);
         notes.tick(end_ns, loop_start_ns, telemetry);
     }
     notes.finish();

@@ -50,6 +50,12 @@ public:
         this->key(key);
         string(text);
     }
+    // `part`, an object begun with begin_object() and not ended, as the value of `key`.
+    void embed_object(const char* key, const JsonLine& part) {
+        this->key(key);
+        raw(part.data());
+        raw("}");
+    }
     void null_field(const char* key) {
         this->key(key);
         raw("null");

@@ -8,13 +8,6 @@
 
 namespace roomsense::app {
 
-const char* stage_name(Stage s) {
-    static constexpr const char* kNames[kStageCount] = {
-        "acquire", "rectify", "stereo", "filter", "reflectance", "segment", "texture", "diffuse",
-        "edges",   "planes",  "room",   "doors",  "function",    "emit",    "total"};
-    return kNames[static_cast<std::size_t>(s)];
-}
-
 int LatencyHistogram::bucket_of(std::uint64_t us) {
     if (us < kLinear) return static_cast<int>(us);
     // us >= 64: top bit at position p >= 6; keep the 5 bits below it as the sub-bucket.
@@ -57,8 +50,7 @@ std::int64_t LatencyHistogram::quantile_ns(double q) const {
     return max_ns_;
 }
 
-void Telemetry::record(Stage s, std::int64_t ns) {
-    const auto i = static_cast<std::size_t>(s);
+void Telemetry::record(std::size_t i, std::int64_t ns) {
     frame_.ns[i] = ns;
     frame_.ran[i] = true;
     stages_[i].record(ns);
@@ -82,10 +74,11 @@ std::string Telemetry::summary(bool heap_counted) const {
     }
     if (views_looked_swapped) out += "roomsense: warning: the stereo views looked exchanged (see above)\n";
     out += "roomsense: stage        p50 ms    p99 ms    max ms   frames\n";
-    for (std::size_t i = 0; i < kStageCount; ++i) {
+    const auto table = stage_table();
+    for (std::size_t i = 0; i < table.size(); ++i) {
         const auto& h = stages_[i];
         if (h.count() == 0) continue;
-        std::snprintf(line, sizeof line, "roomsense: %-10s %9.3f %9.3f %9.3f %8llu\n", stage_name(static_cast<Stage>(i)),
+        std::snprintf(line, sizeof line, "roomsense: %-10s %9.3f %9.3f %9.3f %8llu\n", table[i].name,
                       static_cast<double>(h.quantile_ns(0.5)) / 1e6, static_cast<double>(h.quantile_ns(0.99)) / 1e6,
                       static_cast<double>(h.max_ns()) / 1e6, static_cast<unsigned long long>(h.count()));
         out += line;

@@ -2,19 +2,13 @@
 // Recording is O(1) and allocation-free; percentiles come from log-linear histograms (<= 1.6 % error).
 #pragma once
 
+#include "app/stage_table.hpp"
+
 #include <array>
 #include <cstdint>
 #include <string>
 
 namespace roomsense::app {
-
-// Stage names are CONTRACT.md's `timing_ms` keys.
-enum class Stage : std::uint8_t {
-    acquire, rectify, stereo, filter, reflectance, segment, texture, diffuse, edges, planes, room, doors,
-    function, emit, total, count
-};
-inline constexpr std::size_t kStageCount = static_cast<std::size_t>(Stage::count);
-const char* stage_name(Stage s);
 
 // Latency histogram in microseconds: exact below 64 us, then 32 buckets per power of two.
 class LatencyHistogram {
@@ -35,9 +29,10 @@ private:
     std::int64_t max_ns_ = 0;
 };
 
+// Per line of the stage table (app/stage_table.hpp), by its index.
 struct FrameTiming {
-    std::array<std::int64_t, kStageCount> ns{};  // this frame, per stage
-    std::array<bool, kStageCount> ran{};         // stage ran this frame
+    std::array<std::int64_t, kMaxStages> ns{};  // this frame, per stage
+    std::array<bool, kMaxStages> ran{};         // stage ran this frame
 };
 
 // Why a run ended, for its summary.
@@ -46,11 +41,11 @@ enum class StopReason : std::uint8_t { max_frames, end_of_stream, signal, output
 class Telemetry {
 public:
     void begin_frame() { frame_ = FrameTiming{}; }
-    void record(Stage s, std::int64_t ns);
+    void record(std::size_t stage, std::int64_t ns);
     // The loop's own work on a frame (total less acquire): what the budget is held against.
     void record_work(std::int64_t ns) { work_.record(ns); }
     const FrameTiming& frame() const { return frame_; }
-    const LatencyHistogram& stage(Stage s) const { return stages_[static_cast<std::size_t>(s)]; }
+    const LatencyHistogram& stage(std::size_t stage) const { return stages_[stage]; }
 
     // Event counters.
     std::uint64_t frames = 0;
@@ -67,7 +62,7 @@ public:
 
 private:
     FrameTiming frame_;
-    std::array<LatencyHistogram, kStageCount> stages_{};
+    std::array<LatencyHistogram, kMaxStages> stages_{};
     LatencyHistogram work_;
 };
 

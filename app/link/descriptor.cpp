@@ -12,25 +12,24 @@ std::uint32_t permille(double fraction) { return static_cast<std::uint32_t>(std:
 
 }  // namespace
 
-void fill_descriptor(const hal::StereoFrame& frame, const FrameResult& result, const FrameFacts& facts,
-                     roomsense_v1_RoomDescriptor& out) {
+void fill_descriptor(const hal::StereoFrame& frame, bool valid, const algo::DescriptorFacts& stages,
+                     const FrameFacts& facts, roomsense_v1_RoomDescriptor& out) {
     out = roomsense_v1_RoomDescriptor_init_zero;
     out.frame = facts.frame;
     out.source_sequence = frame.sequence;
     out.capture_t_ns = frame.t_ns;
     out.capture_clock = roomsense_v1_Clock_CLOCK_SOURCE;
     out.emit_t_ns = facts.emit_ns;
-    out.valid = result.valid;
+    out.valid = valid;
     out.total_us = to_us(facts.total_ns);
     std::uint32_t flags = roomsense_v1_StatusFlag_STATUS_NO_ROOM;  // no room stage in this build
     if (facts.deadline_miss) flags |= roomsense_v1_StatusFlag_STATUS_DEADLINE_MISS;
     if (facts.source_gap) flags |= roomsense_v1_StatusFlag_STATUS_SOURCE_GAP;
-    if (!result.valid || result.filtered_pixels == 0) flags |= roomsense_v1_StatusFlag_STATUS_NO_DEPTH;
+    if (!valid || !stages.depth) flags |= roomsense_v1_StatusFlag_STATUS_NO_DEPTH;
     out.status_flags = flags;
-    if (result.valid) {
-        const double pixels = static_cast<double>(result.disparity.total());
-        if (result.diffused) out.dense_permille = permille(result.diffusion_stats.solved_pixels / pixels);
-        if (result.segmented) out.wall_permille = permille(result.wall_fraction);
+    if (valid) {
+        if (stages.dense_fraction >= 0) out.dense_permille = permille(stages.dense_fraction);
+        if (stages.wall_fraction >= 0) out.wall_permille = permille(stages.wall_fraction);
     }
 }
 
@@ -44,20 +43,22 @@ void fill_status(const Telemetry& telemetry, const hal::ByteLinkStats& link, std
     out.link_drops = link.frames_dropped;
     out.link_reopens = link.reopens;
     out.uptime_ms = static_cast<std::uint64_t>(std::max<std::int64_t>(0, uptime_ns / 1000000));
-    for (std::size_t i = 0; i < kStageCount && out.stages_count < 16; ++i) {
-        const LatencyHistogram& h = telemetry.stage(static_cast<Stage>(i));
-        if (h.count() == 0) continue;
+    const auto table = stage_table();
+    for (std::size_t i = 0; i < table.size() && out.stages_count < 16; ++i) {
+        const LatencyHistogram& h = telemetry.stage(i);
+        if (h.count() == 0 || table[i].wire == roomsense_v1_Stage_STAGE_UNSPECIFIED) continue;
         roomsense_v1_StageTiming& s = out.stages[out.stages_count++];
-        s.stage = static_cast<roomsense_v1_Stage>(i + 1);  // Stage order = the schema's, from 1
+        s.stage = table[i].wire;
         s.p50_us = to_us(h.quantile_ns(0.5));
         s.p99_us = to_us(h.quantile_ns(0.99));
         s.max_us = to_us(h.max_ns());
     }
 }
 
-void LinkWriter::frame(const hal::StereoFrame& frame, const FrameResult& result, const FrameFacts& facts,
-                       const Telemetry& telemetry, std::uint64_t source_drops, std::int64_t uptime_ns) {
-    fill_descriptor(frame, result, facts, descriptor_);
+void LinkWriter::frame(const hal::StereoFrame& frame, bool valid, const algo::DescriptorFacts& stages,
+                       const FrameFacts& facts, const Telemetry& telemetry, std::uint64_t source_drops,
+                       std::int64_t uptime_ns) {
+    fill_descriptor(frame, valid, stages, facts, descriptor_);
     const std::size_t n = encode_frame(MessageType::room_descriptor, sequence_++, &descriptor_, buffer_, sizeof buffer_);
     if (n > 0) link_.send(buffer_, n, facts.emit_ns);
     if (status_every_ > 0 && (facts.frame + 1) % static_cast<std::uint64_t>(status_every_) == 0)

@@ -21,8 +21,9 @@ struct FrameFacts {
     std::int64_t emit_ns = 0;
 };
 
-void fill_descriptor(const hal::StereoFrame& frame, const FrameResult& result, const FrameFacts& facts,
-                     roomsense_v1_RoomDescriptor& out);
+// `stages`: what the pipeline's stages said of this frame (Pipeline::facts), for a valid frame.
+void fill_descriptor(const hal::StereoFrame& frame, bool valid, const algo::DescriptorFacts& stages,
+                     const FrameFacts& facts, roomsense_v1_RoomDescriptor& out);
 void fill_status(const Telemetry& telemetry, const hal::ByteLinkStats& link, std::uint64_t source_drops,
                  std::int64_t uptime_ns, roomsense_v1_Status& out);
 
@@ -30,7 +31,7 @@ void fill_status(const Telemetry& telemetry, const hal::ByteLinkStats& link, std
 class LinkWriter {
 public:
     LinkWriter(hal::ByteLink& link, int status_every_frames) : link_(link), status_every_(status_every_frames) {}
-    void frame(const hal::StereoFrame& frame, const FrameResult& result, const FrameFacts& facts,
+    void frame(const hal::StereoFrame& frame, bool valid, const algo::DescriptorFacts& stages, const FrameFacts& facts,
                const Telemetry& telemetry, std::uint64_t source_drops, std::int64_t uptime_ns);
     void status(const Telemetry& telemetry, std::uint64_t source_drops, std::int64_t uptime_ns, std::int64_t now_ns);
     hal::ByteLink& link() { return link_; }

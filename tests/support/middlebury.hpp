@@ -45,7 +45,7 @@ inline bool load_middlebury(const std::filesystem::path& dir, MiddleburyPair& p)
 struct PipelineRun {
     std::unique_ptr<app::Pipeline> pipeline;
     app::Telemetry telemetry;
-    const app::FrameResult* result = nullptr;
+    const app::FrameContext* result = nullptr;
 };
 
 inline void run_pipeline(const app::Config& cfg, const MiddleburyPair& p, PipelineRun& run) {

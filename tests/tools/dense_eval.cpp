@@ -65,7 +65,7 @@ Figures figures(const cv::Mat& depth, const cv::Mat& gt, const cv::Mat& mask) {
 
 // Where the wild pixels come from. Per region of the diffusion's map: its samples (filtered
 // disparities), their spread, and per wild diffused pixel the distance to the nearest sample.
-void diagnose(const app::FrameResult& r, const cv::Mat& gt, double fx_b_mm, const algo::DiffusionConfig& diffusion_cfg) {
+void diagnose(const app::FrameContext& r, const cv::Mat& gt, double fx_b_mm, const algo::DiffusionConfig& diffusion_cfg) {
     const cv::Mat& regions = r.diffusion_regions;
     double max_label = 0;
     cv::minMaxLoc(regions, nullptr, &max_label);
@@ -245,7 +245,7 @@ int main(int argc, char** argv) {
             if (p.left.empty() || p.right.empty() || gt.empty()) continue;
             testing::PipelineRun run;
             testing::run_pipeline(cfg, p, run);
-            const app::FrameResult& r = *run.result;
+            const app::FrameContext& r = *run.result;
             double truth_max = 0;
             cv::minMaxLoc(gt, nullptr, &truth_max);
             const Figures all = figures(r.depth_dense_mm, gt, cv::Mat());

@@ -140,7 +140,7 @@ void pipeline(const app::Config& cfg, const fs::path& dir, int& wins) {
     if (!roomsense::testing::load_middlebury(dir, p)) return;
     roomsense::testing::PipelineRun run;
     roomsense::testing::run_pipeline(cfg, p, run);
-    const app::FrameResult& r = *run.result;
+    const app::FrameContext& r = *run.result;
     const cv::Mat dense16 = roomsense::testing::to_x16(r.disparity_dense);
     const cv::Mat peer = roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, cfg.stereo.num_disparities);
     const auto f_no = roomsense::testing::score_disparity(r.disparity_filtered, p.gt16, p.nonocc);
@@ -198,7 +198,7 @@ void dev(const app::Config& cfg_in, const fs::path& root) {
         cv::cvtColor(p.right, p.right_gray, cv::COLOR_BGR2GRAY);
         roomsense::testing::PipelineRun run;
         roomsense::testing::run_pipeline(cfg, p, run);
-        const app::FrameResult& r = *run.result;
+        const app::FrameContext& r = *run.result;
         const cv::Mat peer = roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, cfg.stereo.num_disparities);
         cv::Mat peer_mm(gt.size(), CV_16UC1);
         const auto& g = run.pipeline->geometry();

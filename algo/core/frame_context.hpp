@@ -1,0 +1,61 @@
+// FrameContext: what one frame's stages read and write, each part by name and type, so the data flow
+// between stages is explicit and checked by the compiler. The pipeline owns one; a stage writes its
+// parts (headers over its own arena buffers) and reads the parts of the stages before it. A part of a
+// stage that did not run (disabled, or an invalid frame) is empty or false.
+#pragma once
+
+#include "algo/dense/diffusion.hpp"
+#include "algo/dense/edge_regions.hpp"
+#include "algo/depth/hysteresis_filter.hpp"
+#include "algo/depth/stereo_rig.hpp"
+#include "algo/image/reflectance.hpp"
+#include "algo/image/segmenter.hpp"
+
+#include <opencv2/core.hpp>
+
+namespace roomsense::algo {
+
+// Whether the views are the right way round (the stereo stage's check on the first frames).
+struct PairCheck {
+    bool checked = false;        // decided on this frame
+    bool looks_swapped = false;  // this frame matched far better with left and right exchanged
+    double matched_fraction = 0, swapped_matched_fraction = 0;
+};
+
+struct FrameContext {
+    // The pair as the camera delivered it (grey or BGR), and whether it could be read.
+    bool valid = false;
+    char reason[256] = {};
+    cv::Mat left, right;
+
+    // rectify: the left view in the camera's format and in grey (an alias for grey cameras), the right in grey.
+    cv::Mat rectified_left, rectified_left_gray, rectified_right_gray;
+    // stereo: CV_16SC1 x16 disparity (0 = no match) and CV_8UC1 confidence; the exchanged-views check.
+    cv::Mat disparity, confidence;
+    int disparity_pixels = 0;
+    PairCheck pair_check;
+    // filter: the filtered disparity (x16, 0 = removed); the matcher's own map when the filter is off.
+    cv::Mat disparity_filtered;
+    int filtered_pixels = 0;
+    HysteresisStats filter_stats;
+    // depth: Z in mm of the filtered disparity (CV_16UC1, 0 = none).
+    cv::Mat depth_mm;
+
+    // reflectance, segment, texture (segment.enabled): the colour-image stages.
+    bool segmented = false;
+    ReflectanceStats reflectance_stats;
+    cv::Mat gradient_x, gradient_y, chroma_r, chroma_g, smoothed_gray;  // reflectance's, CV_32FC1 / CV_8UC1
+    cv::Mat regions, fine_regions;  // CV_16UC1 region ids (1.., 0 = none): the texture step's, the diffusion's
+    SegmentStats segment_stats;
+    cv::Mat wall_mask;  // CV_8UC1, 255 = wall-like (wall, floor or ceiling)
+    int wall_regions = 0;
+    double wall_fraction = 0;
+
+    // diffuse: the region map it kept to, the dense disparity (px) and depth (mm), and its confidence.
+    bool diffused = false;
+    cv::Mat diffusion_regions, disparity_dense, depth_dense_mm, depth_confidence;
+    EdgeRegionsStats region_stats;
+    DiffusionStats diffusion_stats;
+};
+
+}  // namespace roomsense::algo

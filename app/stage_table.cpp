@@ -1,0 +1,56 @@
+#include "app/stage_table.hpp"
+
+#include "algo/dense/diffuse_stage.hpp"
+#include "algo/depth/filter_stage.hpp"
+#include "algo/depth/rectify_stage.hpp"
+#include "algo/depth/stereo_stage.hpp"
+#include "algo/image/reflectance_stage.hpp"
+#include "algo/image/segment_stage.hpp"
+#include "algo/image/texture_stage.hpp"
+
+namespace roomsense::app {
+namespace {
+
+using algo::Arena;
+using algo::StageSetup;
+
+// A stage built from its config section(s), the setup and the arena.
+template <class S, auto... Sections>
+std::unique_ptr<algo::Stage> make(const Config& c, StageSetup& setup, Arena& arena) {
+    return std::make_unique<S>(c.*Sections..., setup, arena);
+}
+
+bool colour_stages(const Config& c) { return c.segment.enabled; }
+
+// clang-format off
+const StageEntry kStages[] = {
+    // budget_us: about 1.5x the stage's p50 at 640x480 on EuRoC (docs/results.md); they add up to 86 ms of
+    // the default 100 ms budget_ms.
+    // name          wire value in Status                   budget_us  runs when       built by
+    {"acquire",     roomsense_v1_Stage_STAGE_ACQUIRE,       0,         nullptr,        nullptr},
+    {"rectify",     roomsense_v1_Stage_STAGE_RECTIFY,       4000,      nullptr,        make<algo::RectifyStage, &Config::rectify>},
+    {"stereo",      roomsense_v1_Stage_STAGE_STEREO,        30000,     nullptr,        make<algo::StereoStage, &Config::stereo>},
+    {"filter",      roomsense_v1_Stage_STAGE_FILTER,        12000,      [](const Config& c) { return c.filter.enabled; },
+                                                                                       make<algo::FilterStage, &Config::filter>},
+    {"reflectance", roomsense_v1_Stage_STAGE_REFLECTANCE,   5000,      colour_stages,  make<algo::ReflectanceStage, &Config::reflectance>},
+    {"segment",     roomsense_v1_Stage_STAGE_SEGMENT,       12000,      colour_stages,  make<algo::SegmentStage, &Config::segment>},
+    {"texture",     roomsense_v1_Stage_STAGE_TEXTURE,       2000,      colour_stages,  make<algo::TextureStage, &Config::texture>},
+    {"diffuse",     roomsense_v1_Stage_STAGE_DIFFUSE,       20000,     [](const Config& c) { return c.diffusion.enabled; },
+                                                                                       make<algo::DiffuseStage, &Config::regions, &Config::diffusion>},
+    {"emit",        roomsense_v1_Stage_STAGE_EMIT,          1000,      nullptr,        nullptr},
+    {"total",       roomsense_v1_Stage_STAGE_TOTAL,         0,         nullptr,        nullptr},
+};
+// clang-format on
+static_assert(std::size(kStages) <= kMaxStages);
+
+}  // namespace
+
+std::span<const StageEntry> stage_table() { return kStages; }
+
+std::size_t stage_index(std::string_view name) {
+    for (std::size_t i = 0; i < std::size(kStages); ++i)
+        if (name == kStages[i].name) return i;
+    return std::size(kStages);
+}
+
+}  // namespace roomsense::app
