@@ -1,6 +1,7 @@
 #include "app/stage_table.hpp"
 
 #include "algo/dense/diffuse_stage.hpp"
+#include "algo/depth/depth_stage.hpp"
 #include "algo/depth/filter_stage.hpp"
 #include "algo/depth/rectify_stage.hpp"
 #include "algo/depth/stereo_stage.hpp"
@@ -16,7 +17,7 @@ using algo::StageSetup;
 
 // A stage built from its config section(s), the setup and the arena.
 template <class S, auto... Sections>
-std::unique_ptr<algo::Stage> make(const Config& c, StageSetup& setup, Arena& arena) {
+std::unique_ptr<algo::Stage> make([[maybe_unused]] const Config& c, StageSetup& setup, Arena& arena) {
     return std::make_unique<S>(c.*Sections..., setup, arena);
 }
 
@@ -32,6 +33,7 @@ const StageEntry kStages[] = {
     {"stereo",      roomsense_v1_Stage_STAGE_STEREO,        30000,     nullptr,        make<algo::StereoStage, &Config::stereo>},
     {"filter",      roomsense_v1_Stage_STAGE_FILTER,        12000,      [](const Config& c) { return c.filter.enabled; },
                                                                                        make<algo::FilterStage, &Config::filter>},
+    {"depth",       roomsense_v1_Stage_STAGE_UNSPECIFIED,   1000,      nullptr,        make<algo::DepthStage>},
     {"reflectance", roomsense_v1_Stage_STAGE_REFLECTANCE,   5000,      colour_stages,  make<algo::ReflectanceStage, &Config::reflectance>},
     {"segment",     roomsense_v1_Stage_STAGE_SEGMENT,       12000,      colour_stages,  make<algo::SegmentStage, &Config::segment>},
     {"texture",     roomsense_v1_Stage_STAGE_TEXTURE,       2000,      colour_stages,  make<algo::TextureStage, &Config::texture>},

@@ -5,8 +5,9 @@
 #include "algo/depth/disparity_filters.hpp"
 #include "algo/depth/hysteresis_filter.hpp"
 #include "algo/depth/stereo_matcher.hpp"
+#include "algo/depth/depth_stage.hpp"
 #include "app/config.hpp"
-#include "app/config.hpp"
+#include "app/stage_table.hpp"
 #include "tests/support/disparity_scores.hpp"
 #include "tests/support/synthetic_capture.hpp"
 #include "tests/support/test_support.hpp"
@@ -207,4 +208,31 @@ TEST(Depth, DisparityToMillimetres) {
     EXPECT_EQ(depth.at<std::uint16_t>(0, 1), 0);
     EXPECT_EQ(depth.at<std::uint16_t>(0, 2), 0);
     EXPECT_EQ(depth.at<std::uint16_t>(0, 3), 0);
+}
+
+// The depth stage: the filtered disparity as Z in mm, with the rectified geometry's fx and baseline,
+// and its place in the table (after the filter, before the stages that read depth).
+TEST(Depth, DepthStageConvertsTheFilteredDisparity) {
+    roomsense::algo::Arena arena(1 << 20, "test");
+    roomsense::algo::StageSetup setup;
+    setup.frame_size = {4, 1};
+    setup.geometry.fx = 400;
+    setup.geometry.baseline_m = 0.1;
+    roomsense::algo::DepthStage stage(setup, arena);
+    cv::Mat disp(1, 4, CV_16SC1);
+    disp.at<std::int16_t>(0, 0) = 16 * 20;  // 2 m
+    disp.at<std::int16_t>(0, 1) = 0;
+    disp.at<std::int16_t>(0, 2) = 16 * 40;  // 1 m
+    disp.at<std::int16_t>(0, 3) = 1;        // beyond 65.535 m
+    roomsense::algo::FrameContext frame;
+    frame.disparity_filtered = disp;
+    stage.run(frame);
+    ASSERT_EQ(frame.depth_mm.type(), CV_16UC1);
+    EXPECT_EQ(frame.depth_mm.at<std::uint16_t>(0, 0), 2000);
+    EXPECT_EQ(frame.depth_mm.at<std::uint16_t>(0, 1), 0);
+    EXPECT_EQ(frame.depth_mm.at<std::uint16_t>(0, 2), 1000);
+    EXPECT_EQ(frame.depth_mm.at<std::uint16_t>(0, 3), 0);
+    const std::size_t depth = roomsense::app::stage_index("depth");
+    EXPECT_GT(depth, roomsense::app::stage_index("filter"));
+    EXPECT_LT(depth, roomsense::app::stage_index("diffuse"));
 }

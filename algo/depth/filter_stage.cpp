@@ -1,21 +1,16 @@
 #include "algo/depth/filter_stage.hpp"
 
-#include "algo/depth/stereo_matcher.hpp"
-
 namespace roomsense::algo {
 
 FilterStage::FilterStage(const HysteresisConfig& cfg, StageSetup& setup, Arena& arena)
-    : filter_(cfg, setup.frame_size, arena), geometry_(setup.geometry) {
+    : filter_(cfg, setup.frame_size, arena) {
     filtered_ = arena.mat(setup.frame_size, CV_16SC1, "filtered disparity");
-    depth_mm_ = arena.mat(setup.frame_size, CV_16UC1, "depth");
 }
 
 void FilterStage::run(FrameContext& frame) {
     frame.filter_stats = filter_.run(frame.disparity, frame.confidence, filtered_);
     frame.disparity_filtered = filtered_;
     frame.filtered_pixels = frame.filter_stats.kept_pixels;
-    disparity_to_depth_mm(filtered_, geometry_.fx, geometry_.baseline_m, depth_mm_);
-    frame.depth_mm = depth_mm_;
 }
 
 void FilterStage::fields(const FrameContext& frame, FieldSink& sink) const {

@@ -1,5 +1,5 @@
 // The filter stage: seed 000's iterative hysteresis filter and morphological reconstruction on the
-// matcher's disparity (HysteresisFilter), and the filtered map's Z in mm.
+// matcher's disparity (HysteresisFilter).
 #pragma once
 
 #include "algo/core/stage.hpp"
@@ -17,8 +17,7 @@ public:
 
 private:
     HysteresisFilter filter_;
-    RectifiedGeometry geometry_;
-    cv::Mat filtered_, depth_mm_;
+    cv::Mat filtered_;
 };
 
 }  // namespace roomsense::algo
