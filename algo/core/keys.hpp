@@ -21,3 +21,58 @@ struct Choices {
 };
 
 }  // namespace roomsense::algo
+
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace roomsense::algo {
+
+namespace detail {
+// Walks a config's describe() and throws on the first value outside its declaration.
+class KeyChecker {
+public:
+    explicit KeyChecker(const char* section) : section_(section) {}
+    void operator()(const char* name, const int& v, Range r, const char*, const char*) const {
+        check_number(name, v, r);
+        if (r.multiple_of > 0 && v % r.multiple_of != 0) fail(name, std::to_string(v), "a multiple of " + std::to_string(r.multiple_of));
+        if (r.odd && v % 2 == 0) fail(name, std::to_string(v), "odd");
+    }
+    void operator()(const char* name, const double& v, Range r, const char*, const char*) const { check_number(name, v, r); }
+    void operator()(const char*, const bool&, const char*) const {}
+    void operator()(const char*, const bool&, Choices, const char*) const {}
+    void operator()(const char*, const std::string&, const char*) const {}
+    void operator()(const char* name, const std::string& v, Choices choices, const char*) const {
+        std::string_view rest = choices.names;
+        while (true) {
+            const auto bar = rest.find('|');
+            if (rest.substr(0, bar) == v) return;
+            if (bar == std::string_view::npos) break;
+            rest = rest.substr(bar + 1);
+        }
+        fail(name, "'" + v + "'", std::string("one of ") + choices.names);
+    }
+
+private:
+    void check_number(const char* name, double v, Range r) const {
+        if (!(v >= r.min && v <= r.max))
+            fail(name, std::to_string(v), "in " + std::to_string(r.min) + ".." + std::to_string(r.max));
+    }
+    [[noreturn]] void fail(const char* name, const std::string& value, const std::string& expected) const {
+        throw std::invalid_argument(std::string(section_) + "." + name + " is " + value + ", expected " + expected);
+    }
+    const char* section_;
+};
+}  // namespace detail
+
+// Checks every key of a stage's config against what its describe() declares (the same declarations the
+// app's schema checks a config file with), so a stage built without the app (a test, a tool) is
+// checked too. Throws std::invalid_argument naming "section.key", the value and the expectation.
+template <class C>
+void check_keys(const C& cfg, const char* section) {
+    C copy = cfg;  // describe() takes the fields by reference
+    detail::KeyChecker checker(section);
+    describe(copy, checker);
+}
+
+}  // namespace roomsense::algo

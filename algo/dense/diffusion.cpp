@@ -71,17 +71,7 @@ constexpr InverseTable kInverse;
 }  // namespace
 
 Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg) {
-    if (cfg.levels < 1 || cfg.levels > 8) throw std::invalid_argument("diffusion.levels must be 1..8");
-    if (cfg.max_iterations < 1) throw std::invalid_argument("diffusion.max_iterations must be >= 1");
-    if (cfg.block_px < 4 || cfg.block_px > kMaxBlock) throw std::invalid_argument("diffusion.block_px must be 4..256");
-    if (!(cfg.abs_err_tol_px > 0)) throw std::invalid_argument("diffusion.abs_err_tol_px must be > 0");
-    if (!(cfg.visit_change_factor > 0)) throw std::invalid_argument("diffusion.visit_change_factor must be > 0");
-    if (cfg.column_visits < 0 || cfg.column_visits > 16) throw std::invalid_argument("diffusion.column_visits must be 0..16");
-    if (!(cfg.coarse_tolerance_factor >= 1)) throw std::invalid_argument("diffusion.coarse_tolerance_factor must be >= 1");
-    if (cfg.filtering && !(cfg.data_weight > 0)) throw std::invalid_argument("diffusion.data_weight must be > 0");
-    if (!(cfg.min_disparity_px >= 0)) throw std::invalid_argument("diffusion.min_disparity_px must be >= 0");
-    if (!(cfg.support_radius_px > 0)) throw std::invalid_argument("diffusion.support_radius_px must be > 0");
-    if (!(cfg.support_change_px > 0)) throw std::invalid_argument("diffusion.support_change_px must be > 0");
+    check_keys(cfg, "diffusion");
     if (size.width < 1 || size.height < 1) throw std::invalid_argument("diffusion: empty image size");
     const int T = cfg.block_px;
     int w = size.width, h = size.height;

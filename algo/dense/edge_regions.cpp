@@ -9,8 +9,7 @@ namespace roomsense::algo {
 
 EdgeRegions::EdgeRegions(const EdgeRegionsConfig& cfg, cv::Size size, Arena& arena)
     : cfg_(cfg), size_(size), labeller_(size, 65535, 1, arena) {
-    if (!(cfg.depth_jump_px > 0)) throw std::invalid_argument("regions.depth_jump_px must be > 0");
-    if (cfg.gradient_threshold < 1) throw std::invalid_argument("regions.gradient_threshold must be >= 1");
+    check_keys(cfg, "regions");
     const auto n = static_cast<std::size_t>(size.area());
     border_ = arena.array<std::uint8_t>(n, "edge regions");
 }

@@ -23,6 +23,7 @@ bool is_identity_rectification(const StereoRig& rig, const cv::Matx33d& R1, cons
 }  // namespace
 
 Rectifier::Rectifier(const RectifierConfig& cfg, const StereoRig& rig, Arena& arena) {
+    check_keys(cfg, "rectify");
     cv::Matx33d R1, R2;
     cv::Matx34d P1, P2;
     cv::Matx44d Q;

@@ -34,10 +34,7 @@ void disparity_px_to_depth_mm(const cv::Mat& disparity_px, double fx, double bas
 }
 
 StereoMatcher::StereoMatcher(const StereoMatcherConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg) {
-    if (cfg.num_disparities <= 0 || cfg.num_disparities % 16 != 0)
-        throw std::invalid_argument("stereo.num_disparities must be a positive multiple of 16");
-    if (cfg.block_size < 3 || cfg.block_size % 2 == 0)
-        throw std::invalid_argument("stereo.block_size must be odd and at least 3, got " + std::to_string(cfg.block_size));
+    check_keys(cfg, "stereo");
     if (cfg.algorithm == "sgbm") {
         // OpenCV's stereo_match sample settings: P1 = 8 cn w^2, P2 = 32 cn w^2 on grey images.
         const int w2 = cfg.block_size * cfg.block_size;

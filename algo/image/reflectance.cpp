@@ -11,9 +11,7 @@ namespace roomsense::algo {
 
 ReflectanceGradients::ReflectanceGradients(const ReflectanceConfig& cfg, cv::Size size, Arena& arena)
     : cfg_(cfg), size_(size) {
-    if (!(cfg.bilateral_sigma_grey > 0)) throw std::invalid_argument("reflectance.bilateral_sigma_grey must be > 0");
-    if (!(cfg.chroma_threshold > 0)) throw std::invalid_argument("reflectance.chroma_threshold must be > 0");
-    if (!(cfg.shading_max_step > 0)) throw std::invalid_argument("reflectance.shading_max_step must be > 0");
+    check_keys(cfg, "reflectance");
     const auto padded = static_cast<std::size_t>((size.width + 2) * (size.height + 2));
     plane_b_ = arena.array<float>(padded, "reflectance");
     plane_g_ = arena.array<float>(padded, "reflectance");

@@ -16,13 +16,7 @@ inline std::uint16_t bin_of(float weight) {
 
 Segmenter::Segmenter(const SegmenterConfig& cfg, cv::Size size, Arena& arena)
     : cfg_(cfg), size_(size), grid_((size.width + 1) / 2, (size.height + 1) / 2) {
-    if (!(cfg.merge_scale >= 0)) throw std::invalid_argument("segment.merge_scale must be >= 0");
-    if (!(cfg.fine_merge_scale >= 0)) throw std::invalid_argument("segment.fine_merge_scale must be >= 0");
-    if (cfg.max_regions < 1 || cfg.max_regions > 65535) throw std::invalid_argument("segment.max_regions must be 1..65535");
-    if (!(cfg.chroma_weight >= 0)) throw std::invalid_argument("segment.chroma_weight must be >= 0");
-    if (!(cfg.min_width_px >= 0)) throw std::invalid_argument("segment.min_width_px must be >= 0");
-    if (!(cfg.min_region_fraction >= 0 && cfg.min_region_fraction <= 1))
-        throw std::invalid_argument("segment.min_region_fraction must be 0..1");
+    check_keys(cfg, "segment");
     if (size.width < 4 || size.height < 4) throw std::invalid_argument("segmenter: the image must be at least 4x4");
     const auto n = static_cast<std::size_t>(grid_.area());
     bin_ = arena.array<std::uint16_t>(2 * n, "segmentation");

@@ -18,7 +18,7 @@ double feature_score(double value, bool greater, double soft, double hard, doubl
 }  // namespace
 
 WallTexture::WallTexture(const TextureConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg), size_(size) {
-    if (cfg.levels < 2 || cfg.levels > 64) throw std::invalid_argument("texture.levels must be 2..64");
+    check_keys(cfg, "texture");
     area_ = arena.array<std::int32_t>(kMaxLabel + 1, "texture");
     grey_sum_ = arena.array<std::int64_t>(kMaxLabel + 1, "texture");
     slot_ = arena.array<std::int16_t>(kMaxLabel + 1, "texture");
