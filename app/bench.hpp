@@ -1,5 +1,5 @@
 // 'roomsense bench': speed of the pipeline's stages beside the peers they are compared against, in one
-// run, one thread, on a simulated room (Google Benchmark; CONTRACT.md "bench --json").
+// run, one thread, on a simulated room (Google Benchmark; docs/interface.md, "Bench").
 #pragma once
 
 #include "app/config.hpp"

@@ -59,7 +59,7 @@ private:
 };
 
 
-// One CONTRACT.md JSON line. `timing_ms` lists the stages that ran for this frame; `total` runs from
+// One per-frame JSON line (docs/interface.md). `timing_ms` lists the stages that ran for this frame; `total` runs from
 // the start of acquire to the end of the last stage (emitting this very line is counted under
 // `emit` in the summary, not here).
 void format_frame(JsonLine& line, JsonFields& stage_fields, std::uint64_t index, const hal::StereoFrame& frame,
@@ -112,7 +112,7 @@ public:
         if (failed_) return;
         using algo::ImageKind;
         switch (kind) {
-            case ImageKind::disparity_x16: {  // 16-bit, x16, 0 = none (CONTRACT.md); valid values are > 0
+            case ImageKind::disparity_x16: {  // 16-bit, x16, 0 = none (docs/interface.md); valid values are > 0
                 cv::Mat raw, px;
                 image.convertTo(raw, CV_16U);
                 const cv::Mat none = image <= 0;

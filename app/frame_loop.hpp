@@ -19,7 +19,7 @@ struct LoopOptions {
 };
 
 struct LoopOutputs {
-    std::FILE* json = nullptr;           // per-frame JSON lines (CONTRACT.md), or none
+    std::FILE* json = nullptr;           // per-frame JSON lines (docs/interface.md), or none
     const char* json_name = "";          // its name in messages
     hal::ImageWriter* dump = nullptr;    // intermediate images, or none
     link::LinkWriter* link = nullptr;    // the descriptor link, or none

@@ -1,4 +1,4 @@
-// roomsense: the firmware's entry point and command line (CONTRACT.md, "Commands").
+// roomsense: the firmware's entry point and command line (docs/interface.md, "Commands").
 // Start-up errors print one line naming the file, key or value and exit with status 2.
 #include "app/bench.hpp"
 #include "app/config.hpp"

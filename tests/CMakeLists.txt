@@ -11,7 +11,7 @@ add_library(roomsense_test_support STATIC support/synthetic_capture.cpp)
 target_include_directories(roomsense_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(roomsense_test_support PUBLIC opencv_core opencv_imgcodecs opencv_calib3d PRIVATE roomsense_warnings)
 
-# The synthetic capture writer (test bench; the README's main job uses it too).
+# The synthetic capture writer (test bench).
 add_executable(roomsense_make_capture tools/make_capture.cpp)
 target_link_libraries(roomsense_make_capture PRIVATE roomsense_test_support roomsense_warnings)
 set_target_properties(roomsense_make_capture PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -14,7 +14,7 @@ import unittest
 
 ARGS = None
 
-# Keys every per-frame JSON line carries (CONTRACT.md), whatever stages exist.
+# Keys every per-frame JSON line carries (docs/interface.md), whatever stages exist.
 FRAME_KEYS = {"frame", "t_ns", "valid", "timing_ms", "budget_ms", "deadline_miss"}
 
 

@@ -13,7 +13,7 @@ import tempfile
 
 
 def prediction_from_truth(scene):
-    """A per-frame JSON line (CONTRACT.md) that says exactly what scene.json says."""
+    """A per-frame JSON line (docs/interface.md) that says exactly what scene.json says."""
     def plane(p):
         return {"n": p["n"], "d": p["d"]}
     walls = [dict(plane(w), id=i) for i, w in enumerate(scene["walls"]) if w["visible_fraction"] > 0]

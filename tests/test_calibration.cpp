@@ -67,7 +67,7 @@ TEST(CalibrationRealFiles, RosCameraInfoPair) {
         read_calibration({calib("ros_camera_info_640x480/left.yaml"), calib("ros_camera_info_640x480/right.yaml")}, {});
     EXPECT_EQ(c.format, "ros-camera-info");
     EXPECT_EQ(c.image_size, cv::Size(640, 480));
-    EXPECT_NEAR(c.baseline_m(), 45.30024 / 759.36172, 1e-4);  // the README's figure, 0.0597 m
+    EXPECT_NEAR(c.baseline_m(), 45.30024 / 759.36172, 1e-4);  // the data's figure (calib/PROVENANCE-source.md), 0.0597 m
 }
 
 TEST(CalibrationRealFiles, RosSingleCameraAndIniAreRejected) {

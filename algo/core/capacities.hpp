@@ -1,4 +1,4 @@
-// Fixed capacities of everything the pipeline keeps per frame, in one place (DESIGN.md, "Memory").
+// Fixed capacities of everything the pipeline keeps per frame, in one place (docs/design.md, "Memory").
 // Later stages add theirs here; the static_asserts keep them within what the wire format can carry.
 #pragma once
 

@@ -1,5 +1,5 @@
 // StaticVector: a vector with a capacity fixed at compile time, for per-frame lists (walls, doors, ...).
-// Pushing past the capacity is refused and counted, never an overflow (DESIGN.md, "Memory").
+// Pushing past the capacity is refused and counted, never an overflow (docs/design.md, "Memory").
 #pragma once
 
 #include <array>

@@ -1,30 +1,8 @@
-// Diffusion: seed 000's piecewise isotropic depth diffusion. Sparse disparity -> dense disparity by
-// heat diffusion that never crosses a region border: c_ij = 1 between 4-neighbours of one region,
-// 0 across borders and at pixels without a region. The steady state is the sparse system A u = B
-// (block-tridiagonal with fringes in row order), solved with the line recurrences of the seed's
-// adaptation of Del'Osso's IBS method: each line of a block exact (the pivots G once per run; M and X
-// per sweep), its neighbours as the fringes; started from a coarse-to-fine (cascadic multigrid) solution.
-//
-// Block-wise: the image is cut into square blocks of `block_px`. A block is solved with the current
-// values of the pixels around it as its fringes (Dirichlet coupling: the c_ij that cross the block's
-// border move to the right-hand side), so the line recurrences restart at every block border and the
-// working set of one visit is the block. Blocks are visited while they change: a block whose visit
-// moved no value by more than visit_change_factor times the tolerance is clean, and becomes dirty
-// again only when a neighbour's border values move by more than that (multiplicative Schwarz with a
-// dirty list). When no block is dirty the exact residual of every block that moved (or whose neighbour
-// moved) since its last check is computed; a block over the tolerance is dirty again. Only the exact
-// residual decides convergence.
-//
-// A block's first visit is full (its rows, then its columns); the next column_visits visits solve its
-// columns only, with the rows' latest values as the horizontal couplings, and so on. A columns-only
-// visit costs half a full one and does nearly as much: with column_visits 2 the same residual is reached
-// in 0.8 of the time of all visits full on the bench frame, 0.92 on EuRoC (roomsense bench, replay).
-//
-// Samples under the matcher's search floor (min_disparity_px) are no samples, and every estimate is a
-// mean of samples, so no dense disparity is under the floor either (no depth beyond fx * B / floor).
-// The confidence map says which estimates rest on a sample nearby and which the solve only guessed:
-// in a large region fed by the samples along its border, the middle is a blend of whatever the border
-// measured (issue 14: on the dev rooms most of the pixels off by more than 0.5 m are such blends).
+// Diffusion: seed 000's piecewise isotropic depth diffusion. Sparse disparity (px) and a region map ->
+// a dense disparity that never crosses a region border, solved block-wise with the seed's IBS line
+// recurrences from a cascadic multigrid start, and optionally a per-pixel confidence (which estimates
+// rest on a sample nearby, which the solve only guessed). Memory is claimed at construction; run()
+// allocates nothing. The method: docs/method.md, "diffuse".
 #pragma once
 
 #include "algo/core/keys.hpp"

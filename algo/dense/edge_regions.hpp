@@ -1,9 +1,7 @@
-// EdgeRegions: a region map for the diffusion from depth edges and strong image edges, until the
-// 2D segmentation of reflectance gradients (seed 000, "Depth Segmentation") provides one. Seed 000
-// diffuses only inside regions so that depth edges survive where the colour image shows none; here
-// the borders are (a) disparity steps between valid neighbours and (b) strong intensity gradients, or
-// the 2D segmentation's region borders once it runs, and a region is a 4-connected component of the pixels on neither
-// (algo/dense/region_labels.hpp).
+// EdgeRegions: the diffusion's region map. Its borders are the disparity steps between valid neighbours
+// joined with the 2D segmentation's region borders or, without a segmentation, strong intensity
+// gradients (3x3 Sobel); a region is a 4-connected component of the pixels on neither
+// (algo/dense/region_labels.hpp). The method: docs/method.md, "diffuse".
 #pragma once
 
 #include "algo/core/keys.hpp"

@@ -1,6 +1,6 @@
 // Bilinear remap with OpenCV's fixed-point maps, writing into a preallocated image.
-// Our own kernel because cv::remap takes scratch buffers from the heap on every call (4 per view,
-// measured with the heap counter); this one takes none. Tested against cv::remap (<= 1 DN apart).
+// Our own kernel because cv::remap takes scratch buffers from the heap on every call; this one takes
+// none. Tested against cv::remap.
 #pragma once
 
 #include <opencv2/core.hpp>

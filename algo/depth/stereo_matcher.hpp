@@ -69,7 +69,7 @@ void describe(StereoMatcherConfig& c, V& v) {
 
 // Fixed point of the disparity maps: OpenCV's, 4 fractional bits.
 inline constexpr int kDisparityScale = 16;
-// No disparity (CONTRACT.md's disparity.png: 0 = invalid). A true disparity of 0 (a point at infinity)
+// No disparity (disparity.png in docs/interface.md: 0 = none). A true disparity of 0 (a point at infinity)
 // carries no depth either, so it is reported as invalid too.
 inline constexpr short kInvalidDisparity = 0;
 

@@ -1,16 +1,8 @@
-// ReflectanceGradients: seed 000's "Color Image Processing" on the rectified left image. A 3x3
-// bilateral filter first (edge-preserving noise removal); then, with the image model I = S x R (shading
-// times reflectance), each gradient of log-intensity is classified as a reflectance or a shading change
-// by the extended Weiss-Tappen rule: a change of chromaticity (r, g) = (R, G) / (R + G + B) across the
-// gradient means the material changed (reflectance); an intensity change at constant chromaticity is
-// lighting (shading), unless it is a step too sharp for lighting (`shading_max_step`: a grey table
-// against a white wall has the wall's chromaticity). The reflectance-only gradients feed the segmentation, so that shading on a wall
-// (a lamp's fall-off, a shadow) draws no border. Grey cameras have no chromaticity: their gradients
-// are all kept (full gradients), and say so.
-//
-// The disparity is in the left view, and so are these images: after rectification both are on the
-// left camera's rectified pixel grid, so depth and colour align pixel for pixel (registration is the
-// rectification itself; no reprojection is needed).
+// ReflectanceGradients: seed 000's "Color Image Processing" on the rectified left image (BGR or grey):
+// a 3x3 bilateral filter, then each log-intensity gradient classified as a reflectance or a shading
+// change by the extended Weiss-Tappen rule (chromaticity), so that shading draws no border in the
+// segmentation; grey cameras keep every gradient. The image is on the disparity's pixel grid (the left
+// view), so no registration is needed. The method: docs/method.md, "reflectance".
 #pragma once
 
 #include "algo/core/keys.hpp"

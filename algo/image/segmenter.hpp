@@ -1,20 +1,8 @@
-// Segmenter: seed 000's "2D Reflectance Gradient based Segmentation". Closed regions from the
-// reflectance gradients by merging along the pixel grid, weakest boundary first:
-//   1. the graph's nodes are the 2x2 cells of the image (half scale); the weight of the boundary between
-//      two neighbouring cells is the reflectance step across it (shading gradients are 0, so shading
-//      never separates): the largest full-scale log-intensity step across it or the step between the
-//      cells' mean log intensities (multi-scale: a soft, antialiased boundary spread over two pixels
-//      counts in full, a one-pixel gap in a contour is bridged by the line beside it), plus the
-//      change of the cells' mean chromaticity (a change of colour at equal brightness is a boundary);
-//   2. the boundaries in increasing weight (a counting sort: linear time), two regions merge across a
-//      boundary no stronger than the strongest one inside either of them plus `merge_scale` / its size
-//      (the adaptive criterion of Felzenszwalb and Huttenlocher; a small region merges more easily);
-//   3. regions below `min_region_fraction` of the image, or narrower than `min_width_px`, join the
-//      neighbour across their weakest boundary, and while there are more than `max_regions` that size
-//      doubles (bounded region count);
-//   4. steps 2 and 3 run twice: at `fine_merge_scale` (the fine map, optional: the diffusion keeps to
-//      it, its regions keep the borders of objects), and at `merge_scale` (the map the texture step
-//      judges: walls in as few regions as their reflectance allows).
+// Segmenter: seed 000's "2D Reflectance Gradient based Segmentation". Reflectance-only log-intensity
+// gradients and chromaticity (as ReflectanceGradients gives them) -> closed regions, merged along the
+// half-scale cell grid, weakest reflectance step first (Felzenszwalb and Huttenlocher's adaptive
+// criterion): the map the texture step judges (merge_scale) and, optionally, a finer one the diffusion
+// keeps to (fine_merge_scale). The method: docs/method.md, "segment".
 #pragma once
 
 #include "algo/core/keys.hpp"

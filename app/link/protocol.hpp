@@ -1,4 +1,4 @@
-// The descriptor link's wire format (README.md, "The descriptor link"):
+// The descriptor link's wire format (docs/interface.md, "The descriptor link"):
 //   frame = COBS( version u8 | type u8 | sequence u32 LE | payload | CRC-32 u32 LE ) 0x00
 // payload: one nanopb-encoded message of `type`; CRC-32/ISO-HDLC (zlib's crc32: poly 0x04C11DB7
 // reflected, init and xor-out 0xFFFFFFFF, check value 0xCBF43926) over version..payload. COBS leaves

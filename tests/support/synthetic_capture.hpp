@@ -1,5 +1,5 @@
 // A test bench capture with exact geometry: a textured slanted wall seen by a calibrated stereo rig,
-// ray-cast for each raw (optionally distorted, slightly rotated) camera. Written in CONTRACT.md's
+// ray-cast for each raw (optionally distorted, slightly rotated) camera. Written in docs/interface.md's
 // frame-sequence format (left.png, right.png, calib.yaml, depth.png per frame directory).
 #pragma once
 

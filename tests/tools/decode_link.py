@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A short host-side decoder of the roomsense descriptor link (README: "The descriptor link").
+"""A short host-side decoder of the roomsense descriptor link (docs/interface.md, "The descriptor link").
 
 usage: decode_link.py STREAM [--proto app/link/roomsense.proto]
 Prints one JSON line per message, like `roomsense decode`. Needs python3-protobuf and protoc (the

@@ -1,4 +1,4 @@
-// roomsense_make_capture: writes a synthetic stereo capture for tests and the README's main job.
+// roomsense_make_capture: writes a synthetic stereo capture for the tests.
 // usage: roomsense_make_capture OUT_DIR [--frames N] [--size WxH] [--distorted] [--grey]
 #include "tests/support/synthetic_capture.hpp"
 

@@ -1,5 +1,5 @@
 // ReplaySource: replays a recorded capture as a camera would deliver it, in both capture formats
-// of CONTRACT.md: the ASL/EuRoC layout (cam0/ cam1/ with data.csv) and frame directories.
+// of docs/interface.md: the ASL/EuRoC layout (cam0/ cam1/ with data.csv) and frame directories.
 #pragma once
 
 #include "hal/calibration/calibration.hpp"

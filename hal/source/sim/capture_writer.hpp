@@ -1,4 +1,4 @@
-// Writes simulated frames as a CONTRACT.md frame-directory capture with full ground truth:
+// Writes simulated frames as a frame-directory capture (docs/interface.md) with full ground truth:
 // left.png, right.png, calib.yaml, depth.png, labels.png, scene.json (the dev set's schema), plus
 // depth_right.png and instances.png.
 #pragma once

@@ -11,7 +11,7 @@
 
 namespace roomsense::hal::sim {
 
-// CONTRACT.md pixel classes.
+// The pixel classes of docs/interface.md.
 enum Label : std::uint8_t {
     kVoid = 0, kWall = 1, kFloor = 2, kCeiling = 3, kSeenThrough = 4, kClosedDoor = 5, kClutter = 6, kWindow = 7
 };
