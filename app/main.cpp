@@ -212,7 +212,7 @@ int main(int argc, char** argv) {
     std::string sim_kind, sim_out;
     int sim_frames = 1;
     bool sim_overwrite = false;
-    CLI::App* simulate = cli.add_subcommand("simulate", "write a simulated capture with ground truth (CONTRACT.md)");
+    CLI::App* simulate = cli.add_subcommand("simulate", "write a simulated capture with ground truth (docs/interface.md)");
     simulate->add_option("--seed", sim_seed, "room seed (sim.seed)");
     simulate->add_option("--kind", sim_kind, "auto, hall, corridor, kitchen, dining, bedroom or bathroom (sim.kind)");
     simulate->add_option("--frames", sim_frames, "frames; more than 1 writes OUT/000000, OUT/000001, ...")
@@ -232,7 +232,7 @@ int main(int argc, char** argv) {
     for (const auto& stage : roomsense::app::bench_stages()) stage_list += (stage_list.empty() ? "" : ", ") + stage;
     bench->add_option("STAGE", bench_stage_args, stage_list + " (default: all)");
     bench->add_option("--size", bench_size, "WxH (default: 320x240 and 640x480)");
-    bench->add_flag("--json", bench_json, "one JSON object per row (CONTRACT.md)");
+    bench->add_flag("--json", bench_json, "one JSON object per row (docs/interface.md)");
     bench->add_option("--repetitions", bench_reps, "repetitions per row (median and p90 over them)")->check(CLI::Range(3, 1000));
     add_config_options(*bench, bench_config);
 

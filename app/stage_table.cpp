@@ -21,26 +21,26 @@ std::unique_ptr<algo::Stage> make([[maybe_unused]] const Config& c, StageSetup& 
     return std::make_unique<S>(c.*Sections..., setup, arena);
 }
 
-bool colour_stages(const Config& c) { return c.segment.enabled; }
+bool filter_stage(const Config& c) { return c.filter.enabled; }
+bool colour_stages(const Config& c) { return c.segment.enabled; }  // reflectance, segment and texture together
+bool diffuse_stage(const Config& c) { return c.diffusion.enabled; }
 
 // clang-format off
 const StageEntry kStages[] = {
-    // budget_us: about 1.5x the stage's p50 at 640x480 on EuRoC (docs/results.md); they add up to 86 ms of
-    // the default 100 ms budget_ms.
-    // name          wire value in Status                   budget_us  runs when       built by
-    {"acquire",     roomsense_v1_Stage_STAGE_ACQUIRE,       0,         nullptr,        nullptr},
-    {"rectify",     roomsense_v1_Stage_STAGE_RECTIFY,       4000,      nullptr,        make<algo::RectifyStage, &Config::rectify>},
-    {"stereo",      roomsense_v1_Stage_STAGE_STEREO,        30000,     nullptr,        make<algo::StereoStage, &Config::stereo>},
-    {"filter",      roomsense_v1_Stage_STAGE_FILTER,        12000,      [](const Config& c) { return c.filter.enabled; },
-                                                                                       make<algo::FilterStage, &Config::filter>},
-    {"depth",       roomsense_v1_Stage_STAGE_UNSPECIFIED,   1000,      nullptr,        make<algo::DepthStage>},
-    {"reflectance", roomsense_v1_Stage_STAGE_REFLECTANCE,   5000,      colour_stages,  make<algo::ReflectanceStage, &Config::reflectance>},
-    {"segment",     roomsense_v1_Stage_STAGE_SEGMENT,       12000,      colour_stages,  make<algo::SegmentStage, &Config::segment>},
-    {"texture",     roomsense_v1_Stage_STAGE_TEXTURE,       2000,      colour_stages,  make<algo::TextureStage, &Config::texture>},
-    {"diffuse",     roomsense_v1_Stage_STAGE_DIFFUSE,       20000,     [](const Config& c) { return c.diffusion.enabled; },
-                                                                                       make<algo::DiffuseStage, &Config::regions, &Config::diffusion>},
-    {"emit",        roomsense_v1_Stage_STAGE_EMIT,          1000,      nullptr,        nullptr},
-    {"total",       roomsense_v1_Stage_STAGE_TOTAL,         0,         nullptr,        nullptr},
+    // budget_us: about 1.5x the stage's p50 on EuRoC's 752x480 frames (docs/results.md), so that together
+    // they are about the default budget_ms of 100 ms.
+    // name          wire value in Status                  budget_us  runs when      built by
+    {"acquire",     roomsense_v1_Stage_STAGE_ACQUIRE,      0,         nullptr,       nullptr},
+    {"rectify",     roomsense_v1_Stage_STAGE_RECTIFY,      3500,      nullptr,       make<algo::RectifyStage, &Config::rectify>},
+    {"stereo",      roomsense_v1_Stage_STAGE_STEREO,       33000,     nullptr,       make<algo::StereoStage, &Config::stereo>},
+    {"filter",      roomsense_v1_Stage_STAGE_FILTER,       21000,     filter_stage,  make<algo::FilterStage, &Config::filter>},
+    {"depth",       roomsense_v1_Stage_STAGE_UNSPECIFIED,  1000,      nullptr,       make<algo::DepthStage>},
+    {"reflectance", roomsense_v1_Stage_STAGE_REFLECTANCE,  4500,      colour_stages, make<algo::ReflectanceStage, &Config::reflectance>},
+    {"segment",     roomsense_v1_Stage_STAGE_SEGMENT,      12000,     colour_stages, make<algo::SegmentStage, &Config::segment>},
+    {"texture",     roomsense_v1_Stage_STAGE_TEXTURE,      2000,      colour_stages, make<algo::TextureStage, &Config::texture>},
+    {"diffuse",     roomsense_v1_Stage_STAGE_DIFFUSE,      21000,     diffuse_stage, make<algo::DiffuseStage, &Config::regions, &Config::diffusion>},
+    {"emit",        roomsense_v1_Stage_STAGE_EMIT,         1000,      nullptr,       nullptr},
+    {"total",       roomsense_v1_Stage_STAGE_TOTAL,        0,         nullptr,       nullptr},
 };
 // clang-format on
 static_assert(std::size(kStages) <= kMaxStages);

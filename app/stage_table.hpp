@@ -5,6 +5,7 @@
 // a second time: telemetry, the JSON, the descriptor, the dumps and the link's Status read this table.
 #pragma once
 
+#include "algo/core/capacities.hpp"
 #include "algo/core/stage.hpp"
 #include "app/config.hpp"
 
@@ -31,7 +32,6 @@ std::span<const StageEntry> stage_table();
 // Index of a line by name; the table's size when there is none.
 std::size_t stage_index(std::string_view name);
 
-// Room for the table's lines in fixed arrays (telemetry).
-inline constexpr std::size_t kMaxStages = 24;
+using algo::kMaxStages;  // room for the table's lines in fixed arrays (algo/core/capacities.hpp)
 
 }  // namespace roomsense::app

@@ -149,7 +149,7 @@ filter:
   # Confidence from which a pixel counts in the block statistics (sigma).
   # an integer in 0..255; default: 128
   high_confidence: 128
-  # Most passes of the filter (seed 000 iterates until few pixels change; on Middlebury a third pass changes no figure and costs ~3 ms at 640x480).
+  # Most passes of the filter (seed 000 iterates until few pixels change; on Middlebury a third pass changes no figure: docs/results.md).
   # an integer in 1..100; default: 2
   max_iterations: 2
   # The passes stop when fewer than this share of the pixels become noise in one (seed 000, step 7).

@@ -6,13 +6,14 @@
 
 namespace roomsense::algo {
 
-// Pipeline stages timed per frame; bounds the telemetry counter registry.
-inline constexpr std::size_t kMaxStages = 16;
+// Lines of the stage table (stages and the loop's own phases) timed per frame; bounds the telemetry
+// registry and the pipeline's stage array.
+inline constexpr std::size_t kMaxStages = 24;
 
 // Largest image the pipeline accepts (pixels per side); bounds row-pointer tables and index types.
 inline constexpr int kMaxImageSide = 4096;
 
-static_assert(kMaxStages >= 16, "the contract names 15 stages plus total");
+static_assert(kMaxStages >= 16, "the interface names 15 stages plus total");
 static_assert(static_cast<long long>(kMaxImageSide) * kMaxImageSide < (1LL << 31),
               "pixel indices must fit in int");
 

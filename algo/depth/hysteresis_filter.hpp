@@ -50,7 +50,7 @@ void describe(HysteresisConfig& c, V& v) {
       "Confidence from which a pixel counts in the block statistics (sigma).");
     v("max_iterations", c.max_iterations, Range{.min = 1, .max = 100}, "",
       "Most passes of the filter (seed 000 iterates until few pixels change; on Middlebury a third pass changes "
-      "no figure and costs ~3 ms at 640x480).");
+      "no figure: docs/results.md).");
     v("convergence_fraction", c.convergence_fraction, Range{.min = 0, .max = 1}, "",
       "The passes stop when fewer than this share of the pixels become noise in one (seed 000, step 7).");
     v("reconstruct", c.reconstruct,
