@@ -58,7 +58,10 @@ compile() {  # SOURCE OBJECT EXTRA_FLAGS...
   fi
 }
 # Objects are named by the source's file name alone, so that a move between folders changes only this list.
-project_sources=(app/link/protocol.cpp app/config.cpp hal/calibration/calibration.cpp hal/io/png_reader.cpp
+# The calibration readers and checks are every .cpp of hal/calibration/, as CMake builds them.
+calibration_sources=()
+for s in "$src"/hal/calibration/*.cpp; do calibration_sources+=("hal/calibration/$(basename "$s")"); done
+project_sources=(app/link/protocol.cpp app/config.cpp "${calibration_sources[@]}" hal/io/png_reader.cpp
   hal/source/replay/replay_source.cpp)
 pids=()
 jobs_max=$(nproc)
@@ -77,13 +80,14 @@ done
 for p in "${pids[@]}"; do wait "$p"; done
 
 objects_of() {  # the project objects and libraries each target links
-  local o="$out/obj"
+  local o="$out/obj" calibration="" s
+  for s in "${calibration_sources[@]}"; do calibration+="$o/$(basename "${s%.cpp}").o "; done
   case "$1" in
     link_decoder) echo "$o/protocol.o $o/roomsense.pb.o -lprotobuf-nanopb -lz" ;;
     config) echo "$o/config.o -lyaml-cpp" ;;
-    calib_*) echo "$o/calibration.o -lopencv_core -lyaml-cpp" ;;
+    calib_*) echo "$calibration-lopencv_core -lyaml-cpp" ;;
     asl_index | frame_dirs)
-      echo "$o/replay_source.o $o/calibration.o $o/png_reader.o -lopencv_imgcodecs -lopencv_core -lyaml-cpp -lpng16 -lz" ;;
+      echo "$o/replay_source.o $calibration$o/png_reader.o -lopencv_imgcodecs -lopencv_core -lyaml-cpp -lpng16 -lz" ;;
     png_reader) echo "$o/png_reader.o -lopencv_core -lpng16 -lz" ;;
   esac
 }
