@@ -1,27 +1,27 @@
 #include "app/bench.hpp"
 
+#include "app/config.hpp"
 #include "app/heap_counter.hpp"
 #include "app/link/descriptor.hpp"
 #include "app/link/protocol.hpp"
 #include "app/pipeline.hpp"
 #include "app/reflectance_image.hpp"
-#include "app/config.hpp"
 
 #include "algo/core/arena.hpp"
 #include "algo/dense/diffusion.hpp"
 #include "algo/depth/hysteresis_filter.hpp"
-#include "algo/image/reflectance.hpp"
 #include "algo/depth/remap.hpp"
-#include "algo/image/segmenter.hpp"
 #include "algo/depth/stereo_matcher.hpp"
+#include "algo/image/reflectance.hpp"
+#include "algo/image/segmenter.hpp"
 #include "algo/image/texture.hpp"
 #include "hal/clock.hpp"
 #include "hal/source/sim/sim_camera.hpp"
 #include "hal/source/sim/sim_source.hpp"
 
+#include <benchmark/benchmark.h>
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
-#include <benchmark/benchmark.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc/edge_filter.hpp>
@@ -74,7 +74,7 @@ double quantile(std::vector<double> v, double q) {
 struct BenchInput {
     cv::Mat left, right;
     cv::Mat left_bgr;  // the left view in colour, for the colour-image stages
-    cv::Mat regions;  // CV_16UC1: the rendered instances, a perfect 2D segmentation
+    cv::Mat regions;   // CV_16UC1: the rendered instances, a perfect 2D segmentation
     double fx = 0, baseline_m = 0;
 };
 
@@ -110,7 +110,6 @@ BenchInput make_input(cv::Size size) {
     in.baseline_m = o.baseline_m;
     return in;
 }
-
 
 // State kept alive for the rows of one size.
 struct SizeBench {
@@ -154,8 +153,9 @@ std::size_t pipeline_frame(SizeBench& sb) {
     facts.emit_ns = hal::monotonic_ns();
     facts.total_ns = facts.emit_ns - start_ns;
     link::fill_descriptor(sb.frame, result.valid, sb.pipeline->facts(), facts, sb.descriptor);
-    const std::size_t n = link::encode_frame(link::MessageType::room_descriptor, static_cast<std::uint32_t>(sb.frames++),
-                                             &sb.descriptor, sb.link_frame, sizeof sb.link_frame);
+    const std::size_t n =
+        link::encode_frame(link::MessageType::room_descriptor, static_cast<std::uint32_t>(sb.frames++), &sb.descriptor,
+                           sb.link_frame, sizeof sb.link_frame);
     benchmark::DoNotOptimize(sb.link_frame);
     return n;
 }
@@ -169,7 +169,8 @@ void build_system(const cv::Mat& sparse, const cv::Mat& regions, const cv::Mat& 
     int n = 0;
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x)
-            if (active.at<float>(y, x) > 0 && sparse.at<float>(y, x) <= 0) index[static_cast<std::size_t>(y * W + x)] = n++;
+            if (active.at<float>(y, x) > 0 && sparse.at<float>(y, x) <= 0)
+                index[static_cast<std::size_t>(y * W + x)] = n++;
     std::vector<Eigen::Triplet<double>> t;
     b = Eigen::VectorXd::Zero(n);
     for (int y = 0; y < H; ++y)
@@ -181,11 +182,13 @@ void build_system(const cv::Mat& sparse, const cv::Mat& regions, const cv::Mat& 
             for (int k = 0; k < 4; ++k) {
                 if (nx[k] < 0 || ny[k] < 0 || nx[k] >= W || ny[k] >= H) continue;
                 const auto r = regions.at<std::uint16_t>(y, x);
-                if (r == 0 || regions.at<std::uint16_t>(ny[k], nx[k]) != r || active.at<float>(ny[k], nx[k]) <= 0) continue;
+                if (r == 0 || regions.at<std::uint16_t>(ny[k], nx[k]) != r || active.at<float>(ny[k], nx[k]) <= 0)
+                    continue;
                 diag += 1;
                 const int col = index[static_cast<std::size_t>(ny[k] * W + nx[k])];
                 if (col >= 0) t.emplace_back(row, col, -1.0);
-                else b[row] += sparse.at<float>(ny[k], nx[k]);
+                else
+                    b[row] += sparse.at<float>(ny[k], nx[k]);
             }
             t.emplace_back(row, row, diag);
         }
@@ -204,8 +207,8 @@ double max_residual(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd&
 }  // namespace
 
 const std::vector<std::string>& bench_stages() {
-    static const std::vector<std::string> stages{"rectify", "stereo", "filter", "stereo+filter", "diffusion",
-                                                 "reflectance", "segment", "texture", "colour", "pipeline"};
+    static const std::vector<std::string> stages{"rectify",     "stereo",  "filter",  "stereo+filter", "diffusion",
+                                                 "reflectance", "segment", "texture", "colour",        "pipeline"};
     return stages;
 }
 
@@ -213,8 +216,7 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
               bool json, int repetitions) {
     const std::vector<std::string> stages = stages_arg.empty() ? bench_stages() : stages_arg;
     for (const auto& s : stages)
-        if (std::find(bench_stages().begin(), bench_stages().end(), s) == bench_stages().end())
-        {
+        if (std::find(bench_stages().begin(), bench_stages().end(), s) == bench_stages().end()) {
             std::string expected;
             for (const auto& stage : bench_stages()) expected += (expected.empty() ? "" : ", ") + stage;
             throw std::invalid_argument("bench: unknown stage '" + s + "' (expected " + expected + ")");
@@ -223,7 +225,8 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
     std::vector<std::string> order;
     std::vector<std::unique_ptr<SizeBench>> keep;
     auto add = [&](const std::string& stage, const std::string& impl, cv::Size size, auto fn) {
-        const std::string name = stage + "/" + impl + "/" + std::to_string(size.width) + "x" + std::to_string(size.height);
+        const std::string name =
+            stage + "/" + impl + "/" + std::to_string(size.width) + "x" + std::to_string(size.height);
         rows[name] = Row{stage, impl, size, {}, {}};
         order.push_back(name);
         benchmark::RegisterBenchmark(name.c_str(), fn)
@@ -259,7 +262,8 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             });
             add("rectify", "opencv-remap", size, [sb](benchmark::State& st) {
                 for (auto _ : st)
-                    cv::remap(sb->in.left, sb->rectified, sb->map_xy, sb->map_frac, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+                    cv::remap(sb->in.left, sb->rectified, sb->map_xy, sb->map_frac, cv::INTER_LINEAR,
+                              cv::BORDER_CONSTANT);
             });
         }
         const bool colour_stages = want("reflectance") || want("segment") || want("texture") || want("colour");
@@ -273,31 +277,43 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             sb->seg_fine_regions = sb->arena.mat(size, CV_16UC1, "bench");
             sb->wall_mask = sb->arena.mat(size, CV_8UC1, "bench");
             sb->reflectance->run(sb->in.left_bgr);
-            sb->seg_max_label = sb->segmenter->run(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(), sb->reflectance->chroma_r(), sb->reflectance->chroma_g(), sb->seg_regions, &sb->seg_fine_regions).regions;
+            sb->seg_max_label =
+                sb->segmenter
+                    ->run(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(), sb->reflectance->chroma_r(),
+                          sb->reflectance->chroma_g(), sb->seg_regions, &sb->seg_fine_regions)
+                    .regions;
             if (want("reflectance"))
                 add("reflectance", "ours", size, [sb](benchmark::State& st) {
                     for (auto _ : st) sb->reflectance->run(sb->in.left_bgr);
                 });
             if (want("segment"))
                 add("segment", "ours", size, [sb](benchmark::State& st) {
-                    for (auto _ : st) sb->segmenter->run(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(), sb->reflectance->chroma_r(), sb->reflectance->chroma_g(), sb->seg_regions, &sb->seg_fine_regions);
+                    for (auto _ : st)
+                        sb->segmenter->run(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(),
+                                           sb->reflectance->chroma_r(), sb->reflectance->chroma_g(), sb->seg_regions,
+                                           &sb->seg_fine_regions);
                 });
             if (want("texture"))
                 add("texture", "ours", size, [sb](benchmark::State& st) {
-                    for (auto _ : st) sb->texture->run(sb->reflectance->smoothed_gray(), sb->seg_regions, sb->seg_max_label, sb->wall_mask);
+                    for (auto _ : st)
+                        sb->texture->run(sb->reflectance->smoothed_gray(), sb->seg_regions, sb->seg_max_label,
+                                         sb->wall_mask);
                 });
             if (want("colour"))
                 add("colour", "ours", size, [sb](benchmark::State& st) {
                     for (auto _ : st) {
                         sb->reflectance->run(sb->in.left_bgr);
-                        const auto r = sb->segmenter->run(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(), sb->reflectance->chroma_r(), sb->reflectance->chroma_g(), sb->seg_regions, &sb->seg_fine_regions);
+                        const auto r = sb->segmenter->run(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(),
+                                                          sb->reflectance->chroma_r(), sb->reflectance->chroma_g(),
+                                                          sb->seg_regions, &sb->seg_fine_regions);
                         sb->texture->run(sb->reflectance->smoothed_gray(), sb->seg_regions, r.regions, sb->wall_mask);
                     }
                 });
             if (want("reflectance"))
                 add("reflectance-image", "ours", size, [sb](benchmark::State& st) {
                     cv::Mat image;
-                    for (auto _ : st) reconstruct_reflectance(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(), image);
+                    for (auto _ : st)
+                        reconstruct_reflectance(sb->reflectance->gradient_x(), sb->reflectance->gradient_y(), image);
                 });
             add("colour", "opencv-stereobm", size, [sb](benchmark::State& st) {
                 for (auto _ : st) sb->bm->compute(sb->in.left, sb->in.right, sb->peer);
@@ -340,10 +356,11 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             add("diffusion", "ours", size, [sb](benchmark::State& state) {
                 for (auto _ : state) sb->diffusion->run(sb->sparse, sb->in.regions, sb->dense);
             });
-            rows[order.back()].extra = "\"residual\": " + std::to_string(our_residual) +
-                                       ", \"converged\": " + (st.converged ? std::string("true") : std::string("false")) +
-                                       ", \"passes\": " + std::to_string(st.iterations) + ", \"sweeps\": " + std::to_string(st.sweeps) +
-                                       ", \"unknowns\": " + std::to_string(sb->A.rows());
+            rows[order.back()].extra =
+                "\"residual\": " + std::to_string(our_residual) +
+                ", \"converged\": " + (st.converged ? std::string("true") : std::string("false")) +
+                ", \"passes\": " + std::to_string(st.iterations) + ", \"sweeps\": " + std::to_string(st.sweeps) +
+                ", \"unknowns\": " + std::to_string(sb->A.rows());
             // CG to the residual ours reached: the loosest relative tolerance (Eigen's stopping rule)
             // whose solution's largest residual is at most ours, found by bisection on its logarithm,
             // so that CG does no more work than it needs to match ours.
@@ -358,7 +375,8 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             for (int step = 0; step < 14; ++step) {
                 const double mid = 0.5 * (log_loose + log_tight);
                 if (cg_solve(std::exp(mid), nullptr) <= our_residual) log_tight = mid;
-                else log_loose = mid;
+                else
+                    log_loose = mid;
             }
             const double cg_tolerance = std::exp(log_tight);
             int cg_iterations = 0;
@@ -371,8 +389,9 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                     benchmark::DoNotOptimize(sb->x.data());
                 }
             });
-            rows[order.back()].extra = "\"residual\": " + std::to_string(cg_residual) + ", \"iterations\": " +
-                                       std::to_string(cg_iterations) + ", \"unknowns\": " + std::to_string(sb->A.rows());
+            rows[order.back()].extra = "\"residual\": " + std::to_string(cg_residual) +
+                                       ", \"iterations\": " + std::to_string(cg_iterations) +
+                                       ", \"unknowns\": " + std::to_string(sb->A.rows());
             sb->mask.create(size, CV_32FC1);
             cv::threshold(sb->sparse, sb->mask, 0, 1.0, cv::THRESH_BINARY);
             // The smoothed values over the smoothed mask: the same call timed and measured.
@@ -393,7 +412,8 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                 if (row >= 0) fgs_x[row] = sb->dense.at<float>(i / size.width, i % size.width);
             }
             const double fgs_residual = max_residual(sb->A, sb->b, fgs_x);
-            rows[order.back()].extra = "\"residual\": " + (std::isfinite(fgs_residual) ? std::to_string(fgs_residual) : std::string("null"));
+            rows[order.back()].extra =
+                "\"residual\": " + (std::isfinite(fgs_residual) ? std::to_string(fgs_residual) : std::string("null"));
         }
         if (want("stereo+filter"))
             add("stereo+filter", "ours", size, [sb](benchmark::State& st) {
@@ -408,8 +428,8 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             // it), descriptor filled and framed; beside StereoSGBM alone on the pipeline's rectified pair.
             sb->source = std::make_unique<hal::sim::SimSource>(bench_sim_options(size));
             const hal::sim::SimSource& src = *sb->source;
-            sb->pipeline = std::make_unique<Pipeline>(cfg, src.calibration(), src.frame_size(), src.left_type(),
-                                                      src.right_type());
+            sb->pipeline =
+                std::make_unique<Pipeline>(cfg, src.calibration(), src.frame_size(), src.left_type(), src.right_type());
             sb->source->next(sb->frame);  // one pair, kept: every repetition processes the same frame
             // Warm up past the first frames' one-off work (the exchanged-views check matches the pair a
             // second time on up to 30 of them, until it decides; a running camera pays it once), so the
@@ -427,13 +447,14 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                 for (auto _ : st) pipeline_frame(*sb);
             });
             char extra[256];
-            std::snprintf(extra, sizeof extra,
-                          "\"valid\": %s, \"link_frame_bytes\": %zu, \"filtered_fraction\": %.4f, \"dense_fraction\": %.4f, "
-                          "\"arena_used_mb\": %.1f, \"heap_allocs\": %s",
-                          result.valid ? "true" : "false", link_bytes, result.filtered_pixels / pixels,
-                          result.diffused ? result.diffusion_stats.solved_pixels / pixels : 0.0,
-                          static_cast<double>(sb->pipeline->arena().used_bytes()) / (1 << 20),
-                          heap_counting_enabled() ? std::to_string(heap_frame).c_str() : "null");
+            std::snprintf(
+                extra, sizeof extra,
+                "\"valid\": %s, \"link_frame_bytes\": %zu, \"filtered_fraction\": %.4f, \"dense_fraction\": %.4f, "
+                "\"arena_used_mb\": %.1f, \"heap_allocs\": %s",
+                result.valid ? "true" : "false", link_bytes, result.filtered_pixels / pixels,
+                result.diffused ? result.diffusion_stats.solved_pixels / pixels : 0.0,
+                static_cast<double>(sb->pipeline->arena().used_bytes()) / (1 << 20),
+                heap_counting_enabled() ? std::to_string(heap_frame).c_str() : "null");
             rows[order.back()].extra = extra;
             add("pipeline", "opencv-stereosgbm-3way", size, [sb](benchmark::State& st) {
                 for (auto _ : st) sb->sgbm->compute(sb->pipeline_left, sb->pipeline_right, sb->peer);
@@ -461,17 +482,22 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
     for (const auto& name : order) {
         const Row& r = rows[name];
         if (r.impl == "opencv-stereosgbm-3way" && !r.ms.empty())
-            (r.stage == "pipeline" ? pipeline_sgbm_median : sgbm_median)[{r.size.width, r.size.height}] = quantile(r.ms, 0.5);
+            (r.stage == "pipeline" ? pipeline_sgbm_median : sgbm_median)[{r.size.width, r.size.height}] =
+                quantile(r.ms, 0.5);
     }
     // The colour-image stages are compared with StereoBM on the same pair instead.
     std::map<std::pair<int, int>, double> bm_median;
     for (const auto& name : order) {
         const Row& r = rows[name];
-        if (r.stage == "colour" && r.impl == "opencv-stereobm" && !r.ms.empty()) bm_median[{r.size.width, r.size.height}] = quantile(r.ms, 0.5);
+        if (r.stage == "colour" && r.impl == "opencv-stereobm" && !r.ms.empty())
+            bm_median[{r.size.width, r.size.height}] = quantile(r.ms, 0.5);
     }
-    auto is_colour_stage = [](const std::string& s) { return s == "reflectance" || s == "segment" || s == "texture" || s == "colour"; };
+    auto is_colour_stage = [](const std::string& s) {
+        return s == "reflectance" || s == "segment" || s == "texture" || s == "colour";
+    };
     if (!json)
-        std::printf("%-14s %-9s %-28s %9s %9s %5s %10s\n", "stage", "size", "impl", "median_ms", "p90_ms", "runs", "vs_peer");
+        std::printf("%-14s %-9s %-28s %9s %9s %5s %10s\n", "stage", "size", "impl", "median_ms", "p90_ms", "runs",
+                    "vs_peer");
     for (const auto& name : order) {
         const Row& r = rows[name];
         if (r.ms.empty()) continue;
@@ -484,15 +510,16 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             std::string extra = r.extra.empty() ? "" : ", " + r.extra;
             if (ratio > 0 && r.stage != "rectify" && r.stage != "diffusion")
                 extra += (colour ? ", \"ratio_to_stereobm\": " : ", \"ratio_to_stereosgbm\": ") + std::to_string(ratio);
-            std::printf("{\"stage\": \"%s\", \"size\": [%d, %d], \"impl\": \"%s\", \"median_ms\": %.4f, \"p90_ms\": %.4f, "
-                        "\"runs\": %zu, \"threads\": 1%s}\n",
-                        r.stage.c_str(), r.size.width, r.size.height, r.impl.c_str(), median, p90, r.ms.size(), extra.c_str());
+            std::printf(
+                "{\"stage\": \"%s\", \"size\": [%d, %d], \"impl\": \"%s\", \"median_ms\": %.4f, \"p90_ms\": %.4f, "
+                "\"runs\": %zu, \"threads\": 1%s}\n",
+                r.stage.c_str(), r.size.width, r.size.height, r.impl.c_str(), median, p90, r.ms.size(), extra.c_str());
         } else {
             char ratio_text[32] = "";
             if (ratio > 0 && r.stage != "rectify" && r.stage != "diffusion")
                 std::snprintf(ratio_text, sizeof ratio_text, "%.2f", ratio);
-            std::printf("%-14s %4dx%-4d %-28s %9.3f %9.3f %5zu %10s  %s\n", r.stage.c_str(), r.size.width, r.size.height,
-                        r.impl.c_str(), median, p90, r.ms.size(), ratio_text, r.extra.c_str());
+            std::printf("%-14s %4dx%-4d %-28s %9.3f %9.3f %5zu %10s  %s\n", r.stage.c_str(), r.size.width,
+                        r.size.height, r.impl.c_str(), median, p90, r.ms.size(), ratio_text, r.extra.c_str());
         }
     }
     return 0;

@@ -177,8 +177,7 @@ ConfigValue parse_value(const ConfigKey& k, const std::string& text, const std::
                 bad("is not a number");
             if (k.type == KeyType::Integer && d != std::floor(d)) bad("is not an integer");
             if (d < k.min || d > k.max) bad("is out of range");
-            if (k.type == KeyType::Integer && k.multiple_of > 0 &&
-                static_cast<long long>(d) % k.multiple_of != 0)
+            if (k.type == KeyType::Integer && k.multiple_of > 0 && static_cast<long long>(d) % k.multiple_of != 0)
                 bad("is not a multiple of " + std::to_string(k.multiple_of));
             if (k.type == KeyType::Integer && k.odd && static_cast<long long>(d) % 2 == 0) bad("is not odd");
             v.number = d;
@@ -186,8 +185,10 @@ ConfigValue parse_value(const ConfigKey& k, const std::string& text, const std::
         }
         case KeyType::Boolean:
             if (text == "true") v.flag = true;
-            else if (text == "false") v.flag = false;
-            else bad("is not a boolean");
+            else if (text == "false")
+                v.flag = false;
+            else
+                bad("is not a boolean");
             break;
         case KeyType::Text: v.text = text; break;
         case KeyType::Choice: {
@@ -323,8 +324,8 @@ void ConfigStore::load_file(const std::string& path) {
         const int line = node.Mark().line + 1;
         const auto [it, inserted] = first_line.emplace(key_path, line);
         if (!inserted)
-            throw ConfigError(path + ":" + std::to_string(line) + ": key '" + key_path + "' given twice (first at line " +
-                              std::to_string(it->second) + ")");
+            throw ConfigError(path + ":" + std::to_string(line) + ": key '" + key_path +
+                              "' given twice (first at line " + std::to_string(it->second) + ")");
     }
     for (const auto& [key_path, node] : items) {
         const ConfigKey* key = find_key(key_path);

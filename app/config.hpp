@@ -9,9 +9,9 @@
 #include "algo/dense/edge_regions.hpp"
 #include "algo/depth/hysteresis_filter.hpp"
 #include "algo/depth/rectifier.hpp"
+#include "algo/depth/stereo_matcher.hpp"
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
-#include "algo/depth/stereo_matcher.hpp"
 #include "algo/image/texture.hpp"
 
 #include <cstdint>
@@ -201,7 +201,7 @@ enum class KeyType { Integer, Real, Boolean, Text, Choice };
 
 // One documented key of the schema, as the describe() calls declared it.
 struct ConfigKey {
-    std::string path;           // dotted: "stereo.num_disparities"
+    std::string path;  // dotted: "stereo.num_disparities"
     KeyType type = KeyType::Text;
     std::string default_value;  // as written in YAML
     double min = 0, max = 0;    // Integer, Real: inclusive range

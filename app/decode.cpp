@@ -40,8 +40,11 @@ json flags_json(std::uint32_t flags) {
 }
 
 json plane_json(const roomsense_v1_Plane& p) {
-    return {{"normal_x_e4", p.normal_x_e4}, {"normal_y_e4", p.normal_y_e4}, {"normal_z_e4", p.normal_z_e4},
-            {"distance_mm", p.distance_mm}, {"confidence_pct", p.confidence_pct}};
+    return {{"normal_x_e4", p.normal_x_e4},
+            {"normal_y_e4", p.normal_y_e4},
+            {"normal_z_e4", p.normal_z_e4},
+            {"distance_mm", p.distance_mm},
+            {"confidence_pct", p.confidence_pct}};
 }
 
 json descriptor_json(const roomsense_v1_RoomDescriptor& d) {
@@ -50,7 +53,7 @@ json descriptor_json(const roomsense_v1_RoomDescriptor& d) {
               {"capture_t_ns", d.capture_t_ns},
               {"capture_clock", d.capture_clock == roomsense_v1_Clock_CLOCK_SOURCE      ? "source"
                                 : d.capture_clock == roomsense_v1_Clock_CLOCK_MONOTONIC ? "monotonic"
-                                                                                       : "unspecified"},
+                                                                                        : "unspecified"},
               {"emit_t_ns", d.emit_t_ns},
               {"valid", d.valid},
               {"status_flags", flags_json(d.status_flags)},
@@ -63,13 +66,19 @@ json descriptor_json(const roomsense_v1_RoomDescriptor& d) {
     for (pb_size_t i = 0; i < d.walls_count; ++i) walls.push_back(plane_json(d.walls[i]));
     j["walls"] = walls;
     if (d.has_cuboid)
-        j["cuboid"] = {{"width_mm", d.cuboid.width_mm}, {"depth_mm", d.cuboid.depth_mm}, {"height_mm", d.cuboid.height_mm},
+        j["cuboid"] = {{"width_mm", d.cuboid.width_mm},
+                       {"depth_mm", d.cuboid.depth_mm},
+                       {"height_mm", d.cuboid.height_mm},
                        {"yaw_cdeg", d.cuboid.yaw_cdeg}};
     json doors = json::array();
     for (pb_size_t i = 0; i < d.doors_count; ++i) {
         const auto& o = d.doors[i];
-        doors.push_back({{"state", enum_json(roomsense_v1_DoorState_name(o.state), "DOOR_", o.state)}, {"centre_mm", {o.centre_x_mm, o.centre_y_mm, o.centre_z_mm}}, {"width_mm", o.width_mm},
-                         {"height_mm", o.height_mm}, {"confidence_pct", o.confidence_pct}, {"wall", o.wall}});
+        doors.push_back({{"state", enum_json(roomsense_v1_DoorState_name(o.state), "DOOR_", o.state)},
+                         {"centre_mm", {o.centre_x_mm, o.centre_y_mm, o.centre_z_mm}},
+                         {"width_mm", o.width_mm},
+                         {"height_mm", o.height_mm},
+                         {"confidence_pct", o.confidence_pct},
+                         {"wall", o.wall}});
     }
     j["doors"] = doors;
     j["function"] = enum_json(roomsense_v1_RoomFunction_name(d.function), "FUNCTION_", d.function);
@@ -80,11 +89,18 @@ json descriptor_json(const roomsense_v1_RoomDescriptor& d) {
 json status_json(const roomsense_v1_Status& s) {
     json stages = json::array();
     for (pb_size_t i = 0; i < s.stages_count; ++i)
-        stages.push_back({{"stage", enum_json(roomsense_v1_Stage_name(s.stages[i].stage), "STAGE_", s.stages[i].stage)}, {"p50_us", s.stages[i].p50_us}, {"p99_us", s.stages[i].p99_us},
+        stages.push_back({{"stage", enum_json(roomsense_v1_Stage_name(s.stages[i].stage), "STAGE_", s.stages[i].stage)},
+                          {"p50_us", s.stages[i].p50_us},
+                          {"p99_us", s.stages[i].p99_us},
                           {"max_us", s.stages[i].max_us}});
-    return {{"frames", s.frames}, {"invalid_frames", s.invalid_frames}, {"source_drops", s.source_drops},
-            {"overruns", s.overruns}, {"link_drops", s.link_drops}, {"uptime_ms", s.uptime_ms},
-            {"link_reopens", s.link_reopens}, {"stages", stages}};
+    return {{"frames", s.frames},
+            {"invalid_frames", s.invalid_frames},
+            {"source_drops", s.source_drops},
+            {"overruns", s.overruns},
+            {"link_drops", s.link_drops},
+            {"uptime_ms", s.uptime_ms},
+            {"link_reopens", s.link_reopens},
+            {"stages", stages}};
 }
 
 class Printer : public link::StreamDecoder::Sink {
@@ -92,7 +108,9 @@ public:
     explicit Printer(std::filesystem::path payload_dir) : payload_dir_(std::move(payload_dir)) {}
 
     void frame(const link::DecodedFrame& f) override {
-        json line = {{"index", index_}, {"type", link::message_name(f.type)}, {"sequence", f.sequence},
+        json line = {{"index", index_},
+                     {"type", link::message_name(f.type)},
+                     {"sequence", f.sequence},
                      {"payload_bytes", f.payload_bytes}};
         bool ok = false;
         if (f.type == link::MessageType::room_descriptor) {
@@ -156,9 +174,11 @@ int run_decode(const std::string& input, const std::string& payload_dir) {
     decoder->finish();
     std::cout.flush();
     std::fprintf(stderr, "roomsense decode: %llu messages, %llu damaged frames\n",
-                 static_cast<unsigned long long>(printer.messages), static_cast<unsigned long long>(printer.damaged_frames));
+                 static_cast<unsigned long long>(printer.messages),
+                 static_cast<unsigned long long>(printer.damaged_frames));
     if (printer.messages == 0) {  // not a link stream at all, or an empty one: not a success
-        std::fprintf(stderr, "roomsense decode: %s: no valid message in the stream\n", input == "-" ? "stdin" : input.c_str());
+        std::fprintf(stderr, "roomsense decode: %s: no valid message in the stream\n",
+                     input == "-" ? "stdin" : input.c_str());
         return 1;
     }
     return 0;

@@ -19,19 +19,21 @@ cv::Mat scaled_view(const cv::Mat& values, const cv::Mat& invalid, double lo, do
     cv::Mat view(colour.rows + kBarPx, colour.cols, CV_8UC3, cv::Scalar::all(0));
     colour.copyTo(view(cv::Rect(0, 0, colour.cols, colour.rows)));
     cv::Mat ramp(1, colour.cols, CV_8U), ramp_colour;
-    for (int x = 0; x < colour.cols; ++x) ramp.at<std::uint8_t>(0, x) = static_cast<std::uint8_t>(255 * x / std::max(1, colour.cols - 1));
+    for (int x = 0; x < colour.cols; ++x)
+        ramp.at<std::uint8_t>(0, x) = static_cast<std::uint8_t>(255 * x / std::max(1, colour.cols - 1));
     cv::applyColorMap(ramp, ramp_colour, cv::COLORMAP_TURBO);
-    cv::resize(ramp_colour, view(cv::Rect(0, colour.rows, colour.cols, kBarPx / 2)), cv::Size(colour.cols, kBarPx / 2), 0, 0,
-               cv::INTER_NEAREST);
+    cv::resize(ramp_colour, view(cv::Rect(0, colour.rows, colour.cols, kBarPx / 2)), cv::Size(colour.cols, kBarPx / 2),
+               0, 0, cv::INTER_NEAREST);
     char text[64];
     const int baseline_y = colour.rows + kBarPx - 3;
     std::snprintf(text, sizeof text, "%.3g %s", lo, unit);
-    cv::putText(view, text, cv::Point(2, baseline_y), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar::all(255), 1, cv::LINE_AA);
+    cv::putText(view, text, cv::Point(2, baseline_y), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar::all(255), 1,
+                cv::LINE_AA);
     std::snprintf(text, sizeof text, "%.3g %s (black: none)", hi, unit);
     int text_base = 0;
     const cv::Size size = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, &text_base);
-    cv::putText(view, text, cv::Point(std::max(0, colour.cols - size.width - 2), baseline_y), cv::FONT_HERSHEY_SIMPLEX, 0.4,
-                cv::Scalar::all(255), 1, cv::LINE_AA);
+    cv::putText(view, text, cv::Point(std::max(0, colour.cols - size.width - 2), baseline_y), cv::FONT_HERSHEY_SIMPLEX,
+                0.4, cv::Scalar::all(255), 1, cv::LINE_AA);
     return view;
 }
 
@@ -49,7 +51,8 @@ cv::Mat label_view(const cv::Mat& ids) {
         for (int x = 0; x < ids.cols; ++x) {
             // A multiplicative hash spreads neighbouring ids over distant colours; 0 (none) stays black.
             const std::uint32_t h = id[x] == 0 ? 0u : (static_cast<std::uint32_t>(id[x]) * 2654435761u) | 0x404040u;
-            out[x] = cv::Vec3b(static_cast<std::uint8_t>(h), static_cast<std::uint8_t>(h >> 8), static_cast<std::uint8_t>(h >> 16));
+            out[x] = cv::Vec3b(static_cast<std::uint8_t>(h), static_cast<std::uint8_t>(h >> 8),
+                               static_cast<std::uint8_t>(h >> 16));
         }
     }
     return view;

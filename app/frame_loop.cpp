@@ -58,13 +58,13 @@ private:
     JsonLine* current_ = nullptr;
 };
 
-
 // One per-frame JSON line (docs/interface.md). `timing_ms` lists the stages that ran for this frame; `total` runs from
 // the start of acquire to the end of the last stage (emitting this very line is counted under
 // `emit` in the summary, not here).
 void format_frame(JsonLine& line, JsonFields& stage_fields, std::uint64_t index, const hal::StereoFrame& frame,
                   const Pipeline& pipeline, const FrameContext& result, const Telemetry& telemetry,
-                  const LoopOptions& options, bool deadline_miss, std::int64_t work_ns, std::uint64_t heap_allocations) {
+                  const LoopOptions& options, bool deadline_miss, std::int64_t work_ns,
+                  std::uint64_t heap_allocations) {
     line.clear();
     line.begin_object();
     line.field("frame", index);
@@ -88,7 +88,8 @@ void format_frame(JsonLine& line, JsonFields& stage_fields, std::uint64_t index,
     line.field("budget_ms", options.budget_ms, 1);
     line.field("deadline_miss", deadline_miss);
     if (heap_counting_enabled()) line.field("heap_allocs", heap_allocations);
-    else line.null_field("heap_allocs");
+    else
+        line.null_field("heap_allocs");
     line.end_object();
     line.end_line();
     if (line.overflow()) {  // cannot happen with today's fields; never emit a cut line
@@ -106,7 +107,8 @@ void format_frame(JsonLine& line, JsonFields& stage_fields, std::uint64_t index,
 // ones that hold numbers (app/dump_views.hpp). Dump-only: PNG writing allocates anyway.
 class DumpImages final : public algo::ImageSink {
 public:
-    DumpImages(hal::ImageWriter& dump, std::uint64_t index, std::string& error) : dump_(dump), index_(index), error_(error) {}
+    DumpImages(hal::ImageWriter& dump, std::uint64_t index, std::string& error)
+        : dump_(dump), index_(index), error_(error) {}
 
     void image(const char* file, const cv::Mat& image, algo::ImageKind kind) override {
         if (failed_) return;
@@ -124,7 +126,8 @@ public:
                 cv::Mat depth_m;
                 const cv::Mat none = image == 0;
                 image.convertTo(depth_m, CV_32F, 1e-3);
-                write(file, image) && write_view(file, scaled_view(depth_m, none, 0, view_top(depth_m, none, 1.0), "m"));
+                write(file, image) &&
+                    write_view(file, scaled_view(depth_m, none, 0, view_top(depth_m, none, 1.0), "m"));
                 break;
             }
             case ImageKind::region_ids: write(file, image) && write_view(file, label_view(image)); break;
@@ -187,7 +190,8 @@ public:
         const double seconds = static_cast<double>(now_ns - start_ns) / 1e9;
         std::fprintf(stderr, "roomsense: %llu frames in %.0f s (%.1f fps), %llu invalid, %llu deadline misses\n",
                      static_cast<unsigned long long>(t.frames), seconds, static_cast<double>(t.frames) / seconds,
-                     static_cast<unsigned long long>(t.invalid_frames), static_cast<unsigned long long>(t.deadline_misses));
+                     static_cast<unsigned long long>(t.invalid_frames),
+                     static_cast<unsigned long long>(t.deadline_misses));
     }
 
     void finish() const {
@@ -219,7 +223,8 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
     hal::StereoFrame frame;
     static JsonLine line;  // 8 KiB: kept off the stack, allocated once with the program
     static JsonFields stage_fields;
-    static const std::size_t kAcquire = stage_index("acquire"), kEmit = stage_index("emit"), kTotal = stage_index("total");
+    static const std::size_t kAcquire = stage_index("acquire"), kEmit = stage_index("emit"),
+                             kTotal = stage_index("total");
     std::uint64_t heap_mark = heap_allocation_count();
     const std::int64_t loop_start_ns = hal::monotonic_ns();
     std::uint64_t source_drops = 0, last_sequence = 0;
@@ -259,7 +264,7 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
         const std::uint64_t heap_frame = heap_now - heap_mark;
         heap_mark = heap_now;
         (index < static_cast<std::uint64_t>(options.warmup_frames) ? telemetry.warmup_heap_allocations
-                                                                    : telemetry.steady_heap_allocations) += heap_frame;
+                                                                   : telemetry.steady_heap_allocations) += heap_frame;
         ++telemetry.frames;
         if (!result.valid) ++telemetry.invalid_frames;
         if (deadline_miss) ++telemetry.deadline_misses;
@@ -273,7 +278,8 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
         if (outputs.json != nullptr) {
             format_frame(line, stage_fields, index, frame, pipeline, result, telemetry, options, deadline_miss, work_ns,
                          heap_frame);
-            if (std::fwrite(line.data(), 1, line.size(), outputs.json) != line.size() || std::fflush(outputs.json) != 0) {
+            if (std::fwrite(line.data(), 1, line.size(), outputs.json) != line.size() ||
+                std::fflush(outputs.json) != 0) {
                 std::snprintf(outputs.error, sizeof outputs.error, "--json %s: write failed at frame %llu: %s",
                               outputs.json_name, static_cast<unsigned long long>(index), std::strerror(errno));
                 telemetry.stop_reason = StopReason::output_error;
@@ -313,7 +319,7 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
     // The last frame's emit.
     const std::uint64_t tail = heap_allocation_count() - heap_mark;
     (telemetry.frames > static_cast<std::uint64_t>(options.warmup_frames) ? telemetry.steady_heap_allocations
-                                                                            : telemetry.warmup_heap_allocations) += tail;
+                                                                          : telemetry.warmup_heap_allocations) += tail;
 }
 
 }  // namespace roomsense::app

@@ -15,16 +15,16 @@ namespace roomsense::app {
 struct LoopOptions {
     std::uint64_t max_frames = 0;  // 0 = until the source ends or a stop signal
     double budget_ms = 100;
-    int warmup_frames = 3;         // frames whose heap allocations are not held against the steady state
+    int warmup_frames = 3;  // frames whose heap allocations are not held against the steady state
 };
 
 struct LoopOutputs {
-    std::FILE* json = nullptr;           // per-frame JSON lines (docs/interface.md), or none
-    const char* json_name = "";          // its name in messages
-    hal::ImageWriter* dump = nullptr;    // intermediate images, or none
-    link::LinkWriter* link = nullptr;    // the descriptor link, or none
-    bool progress = false;               // a progress line on stderr every few seconds (for a terminal)
-    char error[512] = {};                // set when an output could not be written: the run stopped there
+    std::FILE* json = nullptr;         // per-frame JSON lines (docs/interface.md), or none
+    const char* json_name = "";        // its name in messages
+    hal::ImageWriter* dump = nullptr;  // intermediate images, or none
+    link::LinkWriter* link = nullptr;  // the descriptor link, or none
+    bool progress = false;             // a progress line on stderr every few seconds (for a terminal)
+    char error[512] = {};              // set when an output could not be written: the run stopped there
 };
 
 // Runs until the source ends, max_frames, SIGINT/SIGTERM, or a write to --json or --dump fails (then

@@ -3,8 +3,8 @@
 
 #include <array>
 #include <cinttypes>
-#include <cstdarg>
 #include <cmath>
+#include <cstdarg>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -44,7 +44,8 @@ public:
     void field(const char* key, double v, int decimals) {
         this->key(key);
         if (std::isfinite(v)) appendf("%.*f", decimals, v);
-        else raw("null");
+        else
+            raw("null");
     }
     void field(const char* key, const char* text) {
         this->key(key);
@@ -94,10 +95,14 @@ private:
         for (; *s != '\0'; ++s) {
             const auto c = static_cast<unsigned char>(*s);
             if (c == '"') raw("\\\"");
-            else if (c == '\\') raw("\\\\");
-            else if (c == '\n') raw("\\n");
-            else if (c == '\t') raw("\\t");
-            else if (c < 0x20) appendf("\\u%04x", c);
+            else if (c == '\\')
+                raw("\\\\");
+            else if (c == '\n')
+                raw("\\n");
+            else if (c == '\t')
+                raw("\\t");
+            else if (c < 0x20)
+                appendf("\\u%04x", c);
             else {
                 char one[2] = {static_cast<char>(c), '\0'};
                 raw(one);

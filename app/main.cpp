@@ -8,8 +8,8 @@
 #include "app/session.hpp"
 #include "app/signals.hpp"
 #include "app/version.hpp"
-#include "hal/io/byte_link.hpp"
 #include "hal/calibration/calibration.hpp"
+#include "hal/io/byte_link.hpp"
 #include "hal/io/image_writer.hpp"
 #include "hal/source/sim/capture_writer.hpp"
 
@@ -69,7 +69,8 @@ void check_output_file(const std::string& option, const std::string& path) {
     namespace fs = std::filesystem;
     if (path.empty() || path == "-") return;
     std::error_code ec;
-    if (fs::is_directory(path, ec)) throw std::runtime_error(option + " " + path + ": is a directory (expected a file)");
+    if (fs::is_directory(path, ec))
+        throw std::runtime_error(option + " " + path + ": is a directory (expected a file)");
     const fs::path parent = fs::path(path).parent_path();
     const fs::path folder = parent.empty() ? fs::path(".") : parent;
     if (!fs::is_directory(folder, ec))
@@ -134,9 +135,10 @@ int run_loop(const app::Config& cfg, const std::string& capture, const LoopArgs&
         std::fprintf(stderr,
                      "roomsense: link: %llu messages sent, %llu dropped, %zu unsent at exit, %llu bytes written, "
                      "%llu reopens, %llu write errors, %llu failed opens\n",
-                     static_cast<unsigned long long>(st.frames_sent), static_cast<unsigned long long>(st.frames_dropped),
-                     link->frames_in_queue(), static_cast<unsigned long long>(st.bytes_written),
-                     static_cast<unsigned long long>(st.reopens), static_cast<unsigned long long>(st.write_errors),
+                     static_cast<unsigned long long>(st.frames_sent),
+                     static_cast<unsigned long long>(st.frames_dropped), link->frames_in_queue(),
+                     static_cast<unsigned long long>(st.bytes_written), static_cast<unsigned long long>(st.reopens),
+                     static_cast<unsigned long long>(st.write_errors),
                      static_cast<unsigned long long>(st.failed_opens));
     }
     // A closed or full output ends the run: said last, after the summary, and the exit is not 0.
@@ -202,7 +204,8 @@ int main(int argc, char** argv) {
     run->add_option("--frames", run_args.frames, "stop after N frames (0 = until stopped)")->check(kFrameCount);
     run->add_option("--link", run_args.link, "descriptor link to PATH: tty, pty, FIFO or file (link.path)");
 
-    CLI::App* decode = cli.add_subcommand("decode", "a link stream to JSON lines, one per message; damaged frames reported");
+    CLI::App* decode =
+        cli.add_subcommand("decode", "a link stream to JSON lines, one per message; damaged frames reported");
     std::string decode_input = "-", decode_payloads;
     decode->add_option("INPUT", decode_input, "the stream: a file, or '-' for stdin (default)");
     decode->add_option("--payloads", decode_payloads, "write each payload to DIR/<6-digit index>.<message name>.bin");
@@ -212,7 +215,8 @@ int main(int argc, char** argv) {
     std::string sim_kind, sim_out;
     int sim_frames = 1;
     bool sim_overwrite = false;
-    CLI::App* simulate = cli.add_subcommand("simulate", "write a simulated capture with ground truth (docs/interface.md)");
+    CLI::App* simulate =
+        cli.add_subcommand("simulate", "write a simulated capture with ground truth (docs/interface.md)");
     simulate->add_option("--seed", sim_seed, "room seed (sim.seed)");
     simulate->add_option("--kind", sim_kind, "auto, hall, corridor, kitchen, dining, bedroom or bathroom (sim.kind)");
     simulate->add_option("--frames", sim_frames, "frames; more than 1 writes OUT/000000, OUT/000001, ...")
@@ -233,7 +237,8 @@ int main(int argc, char** argv) {
     bench->add_option("STAGE", bench_stage_args, stage_list + " (default: all)");
     bench->add_option("--size", bench_size, "WxH (default: 320x240 and 640x480)");
     bench->add_flag("--json", bench_json, "one JSON object per row (docs/interface.md)");
-    bench->add_option("--repetitions", bench_reps, "repetitions per row (median and p90 over them)")->check(CLI::Range(3, 1000));
+    bench->add_option("--repetitions", bench_reps, "repetitions per row (median and p90 over them)")
+        ->check(CLI::Range(3, 1000));
     add_config_options(*bench, bench_config);
 
     std::vector<std::string> calib_files;
@@ -286,11 +291,12 @@ int main(int argc, char** argv) {
                 camera, sim_frames, sim_out,
                 sim_overwrite ? hal::sim::ExistingOutput::Overwrite : hal::sim::ExistingOutput::Refuse);
             const auto& scene = camera.scene();
-            std::printf("roomsense: %s: %d frame%s of a %s (%.2f x %.2f x %.2f m, %zu openings, %s), %dx%d, "
-                        "%.3f s per rendered pair\n",
-                        sim_out.c_str(), report.frames, report.frames == 1 ? "" : "s", scene.kind.c_str(), scene.width_m,
-                        scene.depth_m, scene.height_m, scene.openings.size(), scene.dim ? "dim" : "normal light",
-                        cfg.sim.width, cfg.sim.height, report.render_seconds_per_pair);
+            std::printf(
+                "roomsense: %s: %d frame%s of a %s (%.2f x %.2f x %.2f m, %zu openings, %s), %dx%d, "
+                "%.3f s per rendered pair\n",
+                sim_out.c_str(), report.frames, report.frames == 1 ? "" : "s", scene.kind.c_str(), scene.width_m,
+                scene.depth_m, scene.height_m, scene.openings.size(), scene.dim ? "dim" : "normal light", cfg.sim.width,
+                cfg.sim.height, report.render_seconds_per_pair);
             return 0;
         }
         if (bench->parsed()) {

@@ -33,8 +33,9 @@ std::unique_ptr<hal::StereoSource> make_source(const Config& cfg, const std::str
     hal::ReplayOptions opt;
     opt.capture_path = capture_path.empty() ? cfg.replay.path : capture_path;
     if (opt.capture_path.empty())
-        throw ConfigError("config key 'replay.path' is empty: source 'replay' needs a capture directory "
-                          "(--set replay.path=DIR, or 'roomsense replay DIR')");
+        throw ConfigError(
+            "config key 'replay.path' is empty: source 'replay' needs a capture directory "
+            "(--set replay.path=DIR, or 'roomsense replay DIR')");
     if (!cfg.calibration.path.empty()) opt.calibration_files.push_back(cfg.calibration.path);
     if (!cfg.calibration.extrinsics_path.empty()) {
         if (cfg.calibration.path.empty())
@@ -64,15 +65,14 @@ void Session::run(const LoopOptions& options, LoopOutputs& outputs) {
 std::string Session::startup_report() const {
     const auto& g = pipeline_->geometry();
     return hal::format_text(
-                  "roomsense: source: %s\n"
-                  "roomsense: calibration: %s\n"
-                  "roomsense: rectified: %dx%d, fx %.2f fy %.2f cx %.2f cy %.2f, baseline %.4f m%s\n"
-                  "roomsense: memory: arena %.1f of %.1f MiB used\n",
-                  source_->description(), hal::describe(source_->calibration()).c_str(), g.image_size.width,
-                  g.image_size.height, g.fx, g.fy, g.cx, g.cy, g.baseline_m,
-                  g.identity ? " (input already rectified: remap skipped)" : "",
-                  static_cast<double>(pipeline_->arena().used_bytes()) / (1 << 20),
-                  static_cast<double>(pipeline_->arena().capacity_bytes()) / (1 << 20));
+        "roomsense: source: %s\n"
+        "roomsense: calibration: %s\n"
+        "roomsense: rectified: %dx%d, fx %.2f fy %.2f cx %.2f cy %.2f, baseline %.4f m%s\n"
+        "roomsense: memory: arena %.1f of %.1f MiB used\n",
+        source_->description(), hal::describe(source_->calibration()).c_str(), g.image_size.width, g.image_size.height,
+        g.fx, g.fy, g.cx, g.cy, g.baseline_m, g.identity ? " (input already rectified: remap skipped)" : "",
+        static_cast<double>(pipeline_->arena().used_bytes()) / (1 << 20),
+        static_cast<double>(pipeline_->arena().capacity_bytes()) / (1 << 20));
 }
 
 void use_one_thread() { cv::setNumThreads(0); }

@@ -21,8 +21,8 @@ namespace roomsense::app {
 
 struct StageEntry {
     const char* name;
-    roomsense_v1_Stage wire;  // append-only in the .proto; STAGE_UNSPECIFIED: not in Status
-    std::int32_t budget_us;   // recorded for now (the frame budget acts on budget_ms)
+    roomsense_v1_Stage wire;         // append-only in the .proto; STAGE_UNSPECIFIED: not in Status
+    std::int32_t budget_us;          // recorded for now (the frame budget acts on budget_ms)
     bool (*enabled)(const Config&);  // nullptr: always
     std::unique_ptr<algo::Stage> (*make)(const Config&, algo::StageSetup&, algo::Arena&);  // nullptr: a loop phase
 };

@@ -1,8 +1,8 @@
 #include "app/telemetry.hpp"
 
 #include <bit>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 
@@ -65,7 +65,8 @@ std::string Telemetry::summary(bool heap_counted) const {
     out += line;
     switch (stop_reason) {
         case StopReason::signal:
-            std::snprintf(line, sizeof line, "roomsense: stopped by %s\n", stop_signal == SIGTERM ? "SIGTERM" : "SIGINT");
+            std::snprintf(line, sizeof line, "roomsense: stopped by %s\n",
+                          stop_signal == SIGTERM ? "SIGTERM" : "SIGINT");
             out += line;
             break;
         case StopReason::output_error: out += "roomsense: stopped: an output could not be written (below)\n"; break;
@@ -84,7 +85,8 @@ std::string Telemetry::summary(bool heap_counted) const {
         out += line;
     }
     if (work_.count() > 0) {  // the budget's figure: total less the wait for the frame
-        std::snprintf(line, sizeof line, "roomsense: %-10s %9.3f %9.3f %9.3f %8llu  (total less acquire, held against budget_ms)\n",
+        std::snprintf(line, sizeof line,
+                      "roomsense: %-10s %9.3f %9.3f %9.3f %8llu  (total less acquire, held against budget_ms)\n",
                       "work", static_cast<double>(work_.quantile_ns(0.5)) / 1e6,
                       static_cast<double>(work_.quantile_ns(0.99)) / 1e6, static_cast<double>(work_.max_ns()) / 1e6,
                       static_cast<unsigned long long>(work_.count()));

@@ -1,8 +1,8 @@
 #include "app/version.hpp"
 
 #include <libcamera/version.h>
-#include <opencv2/core/version.hpp>
 #include <opencv2/core/utility.hpp>
+#include <opencv2/core/version.hpp>
 
 namespace roomsense::app {
 

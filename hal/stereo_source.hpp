@@ -13,11 +13,11 @@
 namespace roomsense::hal {
 
 struct StereoFrame {
-    cv::Mat left, right;        // raw images as the cameras give them, owned by the source, valid until next()
-    std::int64_t t_ns = 0;      // capture time of the left image (source's clock, see the source)
-    std::int64_t skew_ns = 0;   // right capture time minus left capture time
-    std::uint64_t sequence = 0; // the source's own frame number (e.g. capture row); gaps mean lost frames
-    bool valid = false;         // false: the pair could not be had; `reason` says why
+    cv::Mat left, right;         // raw images as the cameras give them, owned by the source, valid until next()
+    std::int64_t t_ns = 0;       // capture time of the left image (source's clock, see the source)
+    std::int64_t skew_ns = 0;    // right capture time minus left capture time
+    std::uint64_t sequence = 0;  // the source's own frame number (e.g. capture row); gaps mean lost frames
+    bool valid = false;          // false: the pair could not be had; `reason` says why
     char reason[256] = {};
 
     // Marks the pair invalid with a printf-style reason.

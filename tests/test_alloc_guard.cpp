@@ -2,11 +2,11 @@
 // emit) must take no heap memory per frame after warm-up, and must not start a thread.
 // Every stage added to app::Pipeline is covered here without changing this file; add a capture
 // below when a stage needs inputs these do not exercise.
-#include "app/link/descriptor.hpp"
-#include "hal/io/byte_link.hpp"
 #include "app/config.hpp"
 #include "app/heap_counter.hpp"
+#include "app/link/descriptor.hpp"
 #include "app/session.hpp"
+#include "hal/io/byte_link.hpp"
 #include "tests/support/synthetic_capture.hpp"
 #include "tests/support/test_support.hpp"
 

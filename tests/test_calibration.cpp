@@ -67,7 +67,8 @@ TEST(CalibrationRealFiles, RosCameraInfoPair) {
         read_calibration({calib("ros_camera_info_640x480/left.yaml"), calib("ros_camera_info_640x480/right.yaml")}, {});
     EXPECT_EQ(c.format, "ros-camera-info");
     EXPECT_EQ(c.image_size, cv::Size(640, 480));
-    EXPECT_NEAR(c.baseline_m(), 45.30024 / 759.36172, 1e-4);  // the data's figure (calib/PROVENANCE-source.md), 0.0597 m
+    EXPECT_NEAR(c.baseline_m(), 45.30024 / 759.36172,
+                1e-4);  // the data's figure (calib/PROVENANCE-source.md), 0.0597 m
 }
 
 TEST(CalibrationRealFiles, RosSingleCameraAndIniAreRejected) {
@@ -93,9 +94,10 @@ TEST(CalibrationRealFiles, ThaytanExtrinsicsWithInconsistentQIsRejected) {
 
 TEST(CalibrationRealFiles, ThaytanWithoutZeroDisparityIsConsistent) {
     REQUIRE_SHARED_DATA();
-    const StereoCalibration c = read_calibration({calib("opencv_stereo_yml_thaytan/intrinsics.yml"),
-                                                  calib("opencv_stereo_yml_thaytan/extrinsics-without-zero-disparity.yml")},
-                                                 millimetres());
+    const StereoCalibration c =
+        read_calibration({calib("opencv_stereo_yml_thaytan/intrinsics.yml"),
+                          calib("opencv_stereo_yml_thaytan/extrinsics-without-zero-disparity.yml")},
+                         millimetres());
     EXPECT_EQ(c.format, "opencv-intrinsics+extrinsics");
     EXPECT_NEAR(c.baseline_m(), 0.05979, 1e-4);
     EXPECT_TRUE(c.has_Q);
@@ -150,12 +152,16 @@ namespace {
 // A consistent rectified calib.yaml with one entry replaced.
 std::string dev_like(const std::string& m1_data, const std::string& t_data, const std::string& extra = "") {
     return "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"
-           "M1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ " + m1_data + " ]\n"
+           "M1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ " +
+           m1_data +
+           " ]\n"
            "D1: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]\n"
-           "M2: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 400., 0., 319.5, 0., 400., 239.5, 0., 0., 1. ]\n"
+           "M2: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 400., 0., 319.5, 0., 400., 239.5, 0., "
+           "0., 1. ]\n"
            "D2: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]\n"
            "R: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0., 0., 0., 1., 0., 0., 0., 1. ]\n"
-           "T: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ " + t_data + " ]\n" + extra;
+           "T: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ " +
+           t_data + " ]\n" + extra;
 }
 
 const char* kGoodK = "400., 0., 319.5, 0., 400., 239.5, 0., 0., 1.";
@@ -176,39 +182,51 @@ TEST(CalibrationChecks, GoodSyntheticFileIsAccepted) {
 
 TEST(CalibrationChecks, EachProblemIsNamed) {
     ScratchDir d;
-    EXPECT_NE(error_of({write(d, "nan.yaml", dev_like("400., 0., 319.5, 0., .nan, 239.5, 0., 0., 1.", "-0.06, 0., 0."))})
-                  .find("non-finite"),
+    EXPECT_NE(
+        error_of({write(d, "nan.yaml", dev_like("400., 0., 319.5, 0., .nan, 239.5, 0., 0., 1.", "-0.06, 0., 0."))})
+            .find("non-finite"),
+        std::string::npos);
+    EXPECT_NE(error_of({write(d, "zero.yaml", dev_like(kGoodK, "0., 0., 0."))}).find("baseline is 0"),
               std::string::npos);
-    EXPECT_NE(error_of({write(d, "zero.yaml", dev_like(kGoodK, "0., 0., 0."))}).find("baseline is 0"), std::string::npos);
-    EXPECT_NE(error_of({write(d, "neg.yaml", dev_like("-400., 0., 319.5, 0., 400., 239.5, 0., 0., 1.", "-0.06, 0., 0."))})
-                  .find("focal lengths must be positive"),
-              std::string::npos);
+    EXPECT_NE(
+        error_of({write(d, "neg.yaml", dev_like("-400., 0., 319.5, 0., 400., 239.5, 0., 0., 1.", "-0.06, 0., 0."))})
+            .find("focal lengths must be positive"),
+        std::string::npos);
     EXPECT_NE(error_of({write(d, "pp.yaml", dev_like("400., 0., 919.5, 0., 400., 239.5, 0., 0., 1.", "-0.06, 0., 0."))})
                   .find("principal point"),
               std::string::npos);
     EXPECT_NE(error_of({write(d, "mm.yaml", dev_like(kGoodK, "-60., 0., 0."))}).find("looks like millimetres"),
               std::string::npos);
-    const std::string bad_r = "%YAML:1.0\nM1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 400., 0., 319.5, 0., 400., 239.5, 0., 0., 1. ]\n"
-                              "D1: [ 0, 0, 0, 0, 0 ]\nM2: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 400., 0., 319.5, 0., 400., 239.5, 0., 0., 1. ]\n"
-                              "D2: [ 0, 0, 0, 0, 0 ]\nR: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 2., 0., 0., 0., 1., 0., 0., 0., 1. ]\n"
-                              "T: [ -0.06, 0, 0 ]\n";
+    const std::string bad_r =
+        "%YAML:1.0\nM1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 400., 0., 319.5, 0., 400., "
+        "239.5, 0., 0., 1. ]\n"
+        "D1: [ 0, 0, 0, 0, 0 ]\nM2: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 400., 0., 319.5, 0., "
+        "400., 239.5, 0., 0., 1. ]\n"
+        "D2: [ 0, 0, 0, 0, 0 ]\nR: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 2., 0., 0., 0., 1., "
+        "0., 0., 0., 1. ]\n"
+        "T: [ -0.06, 0, 0 ]\n";
     EXPECT_NE(error_of({write(d, "r.yaml", bad_r)}).find("R is not a rotation"), std::string::npos);
     // P2's baseline disagrees with T.
     const std::string rect =
         "R1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0., 0., 0., 1., 0., 0., 0., 1. ]\n"
         "R2: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0., 0., 0., 1., 0., 0., 0., 1. ]\n"
-        "P1: !!opencv-matrix\n   rows: 3\n   cols: 4\n   dt: d\n   data: [ 400., 0., 319.5, 0., 0., 400., 239.5, 0., 0., 0., 1., 0. ]\n"
-        "P2: !!opencv-matrix\n   rows: 3\n   cols: 4\n   dt: d\n   data: [ 400., 0., 319.5, -40., 0., 400., 239.5, 0., 0., 0., 1., 0. ]\n";
-    EXPECT_NE(error_of({write(d, "p2.yaml", dev_like(kGoodK, "-0.06, 0., 0.", rect))}).find("P2 implies a baseline of 0.1"),
+        "P1: !!opencv-matrix\n   rows: 3\n   cols: 4\n   dt: d\n   data: [ 400., 0., 319.5, 0., 0., 400., 239.5, 0., "
+        "0., 0., 1., 0. ]\n"
+        "P2: !!opencv-matrix\n   rows: 3\n   cols: 4\n   dt: d\n   data: [ 400., 0., 319.5, -40., 0., 400., 239.5, 0., "
+        "0., 0., 1., 0. ]\n";
+    EXPECT_NE(
+        error_of({write(d, "p2.yaml", dev_like(kGoodK, "-0.06, 0., 0.", rect))}).find("P2 implies a baseline of 0.1"),
+        std::string::npos);
+    EXPECT_NE(error_of({write(d, "garbage.yaml", "\x01\x02 not yaml at all {{{")}).find("garbage.yaml"),
               std::string::npos);
-    EXPECT_NE(error_of({write(d, "garbage.yaml", "\x01\x02 not yaml at all {{{")}).find("garbage.yaml"), std::string::npos);
     EXPECT_NE(error_of({write(d, "empty.yaml", "")}).find("empty.yaml"), std::string::npos);
     EXPECT_NE(error_of({(d.path() / "missing.yaml").string()}).find("no such file"), std::string::npos);
     const std::string short_d = dev_like(kGoodK, "-0.06, 0., 0.");
     std::string three = short_d;
-    three.replace(three.find("D1: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]"),
-                  std::string("D1: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]").size(),
-                  "D1: [ 0., 0., 0. ]");
+    three.replace(
+        three.find("D1: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]"),
+        std::string("D1: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]").size(),
+        "D1: [ 0., 0., 0. ]");
     EXPECT_NE(error_of({write(d, "d3.yaml", three)}).find("D1 has 3 coefficients"), std::string::npos);
 }
 
@@ -220,7 +238,8 @@ TEST(CalibrationChecks, ImageSizeMustMatchTheFrames) {
         roomsense::hal::check_image_size(c, {752, 480}, "cam0/data/1.png");
         ADD_FAILURE() << "size mismatch accepted";
     } catch (const CalibrationError& e) {
-        EXPECT_NE(std::string(e.what()).find("image size 640x480 does not match the frames, 752x480"), std::string::npos)
+        EXPECT_NE(std::string(e.what()).find("image size 640x480 does not match the frames, 752x480"),
+                  std::string::npos)
             << e.what();
     }
 }
@@ -263,9 +282,9 @@ private:
 TEST(CalibrationChecks, MatrixHeaderThatDoesNotFitItsDataIsRefusedBeforeAllocating) {
     ScratchDir d;
     const std::string d1 = "D1: !!opencv-matrix\n   rows: 1\n   cols: 5\n";
-    for (const std::string header : {"D1: !!opencv-matrix\n   rows: 1\n   cols: u\n",
-                                     "D1: !!opencv-matrix\n   rows: 100000\n   cols: 100000\n",
-                                     "D1: !!opencv-nd-matrix\n   sizes: [ 100000, 100000 ]\n"}) {
+    for (const std::string header :
+         {"D1: !!opencv-matrix\n   rows: 1\n   cols: u\n", "D1: !!opencv-matrix\n   rows: 100000\n   cols: 100000\n",
+          "D1: !!opencv-nd-matrix\n   sizes: [ 100000, 100000 ]\n"}) {
         std::string text = dev_like(kGoodK, "-0.06, 0., 0.");
         text.replace(text.find(d1), d1.size(), header);
         const LargestAllocation allocation;
@@ -280,8 +299,9 @@ TEST(CalibrationChecks, ImageSizeBeyondIntIsRefused) {
     std::string text = dev_like(kGoodK, "-0.06, 0., 0.");
     text.replace(text.find("image_width: 640"), std::string("image_width: 640").size(), "image_width: 1e30");
     EXPECT_NE(error_of({write(d, "w.yaml", text)}).find("image_width 1e+30 is not an image size"), std::string::npos);
-    const std::string orbslam = "%YAML:1.0\nCamera.fx: 400.\nCamera.fy: 400.\nCamera.cx: 319.5\nCamera.cy: 239.5\n"
-                                "Camera.bf: 24.\nCamera.width: 640\nCamera.height: -1e20\n";
+    const std::string orbslam =
+        "%YAML:1.0\nCamera.fx: 400.\nCamera.fy: 400.\nCamera.cx: 319.5\nCamera.cy: 239.5\n"
+        "Camera.bf: 24.\nCamera.width: 640\nCamera.height: -1e20\n";
     EXPECT_NE(error_of({write(d, "o.yaml", orbslam)}).find("Camera.height -1e+20 is not an image size"),
               std::string::npos);
 }

@@ -89,7 +89,8 @@ TEST(Config, UnknownKeyNamesFileLineKeyAndSuggestion) {
 
 TEST(Config, OutOfRangeAndMultipleOf16AreRejected) {
     ScratchDir dir;
-    std::string msg = error_of([&] { ConfigStore().load_file(write_text(dir, "a.yaml", "stereo:\n  num_disparities: 100\n")); });
+    std::string msg =
+        error_of([&] { ConfigStore().load_file(write_text(dir, "a.yaml", "stereo:\n  num_disparities: 100\n")); });
     EXPECT_NE(msg.find("'stereo.num_disparities'"), std::string::npos) << msg;
     EXPECT_NE(msg.find("'100'"), std::string::npos) << msg;
     EXPECT_NE(msg.find("multiple of 16"), std::string::npos) << msg;
@@ -102,7 +103,9 @@ TEST(Config, OutOfRangeAndMultipleOf16AreRejected) {
     EXPECT_NE(msg.find("not an integer"), std::string::npos) << msg;
     msg = error_of([&] { ConfigStore().load_file(write_text(dir, "e.yaml", "source: usb\n")); });
     EXPECT_NE(msg.find("one of sim,replay"), std::string::npos) << msg;
-    msg = error_of([&] { ConfigStore().load_file(write_text(dir, "f.yaml", "rectify:\n  use_calibration_rectification: maybe\n")); });
+    msg = error_of([&] {
+        ConfigStore().load_file(write_text(dir, "f.yaml", "rectify:\n  use_calibration_rectification: maybe\n"));
+    });
     EXPECT_NE(msg.find("true or false"), std::string::npos) << msg;
     msg = error_of([&] { ConfigStore().load_file(write_text(dir, "g.yaml", "budget_ms: [1, 2]\n")); });
     EXPECT_NE(msg.find("got a list or map"), std::string::npos) << msg;
@@ -120,7 +123,8 @@ TEST(Config, SyntaxErrorNamesTheLine) {
 // until the stack ran out. It is an unknown key (the walk stops at the schema's depth), named by path.
 TEST(Config, AliasThatContainsItselfIsAnUnknownKey) {
     ScratchDir dir;
-    std::string msg = error_of([&] { ConfigStore().load_file(write_text(dir, "a.yaml", "stereo: &s\n  again: *s\n")); });
+    std::string msg =
+        error_of([&] { ConfigStore().load_file(write_text(dir, "a.yaml", "stereo: &s\n  again: *s\n")); });
     EXPECT_NE(msg.find("unknown key 'stereo.again.again'"), std::string::npos) << msg;
     msg = error_of([&] { ConfigStore().load_file(write_text(dir, "b.yaml", "texture: &t\n  soft: *t\n")); });
     EXPECT_NE(msg.find("unknown key 'texture.soft.soft'"), std::string::npos) << msg;

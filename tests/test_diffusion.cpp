@@ -2,8 +2,8 @@
 #include "algo/core/arena.hpp"
 #include "algo/dense/diffusion.hpp"
 
-#include <Eigen/Sparse>
 #include <gtest/gtest.h>
+#include <Eigen/Sparse>
 
 #include <algorithm>
 #include <cstdio>
@@ -77,7 +77,8 @@ TEST(Diffusion, RegionsSeparatedByTheMaskNeverMix) {
     diffusion.run(sparse, regions, dense);
     double worst = 0;
     for (int y = 0; y < size.height; ++y)
-        for (int x = 0; x < size.width; ++x) worst = std::max(worst, static_cast<double>(std::abs(dense.at<float>(y, x) - truth.at<float>(y, x))));
+        for (int x = 0; x < size.width; ++x)
+            worst = std::max(worst, static_cast<double>(std::abs(dense.at<float>(y, x) - truth.at<float>(y, x))));
     EXPECT_LT(worst, 0.02) << "the step must survive exactly at the border";
 }
 
@@ -144,7 +145,8 @@ TEST_P(DiffusionBlocks, EqualsADirectSparseSolveOfTheSameSystem) {
                 diag += 1;
                 const int col = index[static_cast<std::size_t>(ny[k] * size.width + nx[k])];
                 if (col >= 0) t.emplace_back(row, col, -1.0);
-                else b[row] += sparse.at<float>(ny[k], nx[k]);
+                else
+                    b[row] += sparse.at<float>(ny[k], nx[k]);
             }
             t.emplace_back(row, row, diag);
         }
@@ -164,7 +166,8 @@ TEST_P(DiffusionBlocks, EqualsADirectSparseSolveOfTheSameSystem) {
 
 // Block sizes 8, 16, 32, 64: the 4-rows-at-once path; 4, 13: the scalar one. Column visits 0: every visit
 // full; 2: the default.
-INSTANTIATE_TEST_SUITE_P(BlockSizes, DiffusionBlocks, ::testing::Combine(::testing::Values(4, 8, 13, 16, 32, 64), ::testing::Values(0, 2)));
+INSTANTIATE_TEST_SUITE_P(BlockSizes, DiffusionBlocks,
+                         ::testing::Combine(::testing::Values(4, 8, 13, 16, 32, 64), ::testing::Values(0, 2)));
 
 TEST(Diffusion, BadSettingsAndInputsAreRejectedByName) {
     // Each bad value is refused at construction with the key it came from; a frame of the wrong size or
@@ -233,7 +236,8 @@ TEST(Diffusion, MemoryIsFixedPerPixelAndTheWorkingSetByTheBlock) {
     const double per_pixel_small = static_cast<double>(small.used_bytes()) / (320 * 240);
     const double per_pixel_large = static_cast<double>(large.used_bytes()) / (640 * 480);
     EXPECT_LT(per_pixel_large, per_pixel_small * 1.01);
-    std::printf("[ measured ] diffusion memory: %.1f bytes per pixel at 320x240, %.1f at 640x480\n", per_pixel_small, per_pixel_large);
+    std::printf("[ measured ] diffusion memory: %.1f bytes per pixel at 320x240, %.1f at 640x480\n", per_pixel_small,
+                per_pixel_large);
     EXPECT_LT(per_pixel_small, 64.0) << "bytes per pixel, all levels";
 }
 
@@ -300,7 +304,8 @@ TEST(Diffusion, SamplesUnderTheSearchFloorGiveNoDepthBeyondIt) {
     EXPECT_EQ(stats.solved_pixels, size.area());
     double lowest = 0, highest = 0;
     cv::minMaxLoc(dense, &lowest, &highest);
-    EXPECT_GE(lowest, 18.0 - 1e-3) << "no dense disparity under the region's accepted samples (the 0.6 px patch is none)";
+    EXPECT_GE(lowest, 18.0 - 1e-3)
+        << "no dense disparity under the region's accepted samples (the 0.6 px patch is none)";
     EXPECT_LE(highest, 18.0 + 0.05 * 58 + 1e-3) << "nor over them";
     EXPECT_NEAR(dense.at<float>(28, 38), 18.0 + 0.05 * 28, 0.3) << "the patch is filled from the floor around it";
 }

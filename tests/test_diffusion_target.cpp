@@ -4,7 +4,6 @@
 #include "algo/dense/diffusion.hpp"
 #include "algo/dense/edge_regions.hpp"
 #include "app/config.hpp"
-#include "app/config.hpp"
 #include "tests/support/disparity_scores.hpp"
 #include "tests/support/middlebury.hpp"
 #include "tests/support/test_support.hpp"
@@ -75,8 +74,9 @@ TEST(DiffusionTarget, NinetyPercentOfTheTruthRemovedComesBack) {
         const double est = mean_squared_error(dense, gt);
         filtering.run(noisy, regions, dense);
         const double filt = mean_squared_error(dense, gt);
-        std::printf("[ measured ] %-8s 90 %% removed: MSE %.3f px^2; noisy (sigma 1 px): estimation %.3f, filtering %.3f\n",
-                    name, clean, est, filt);
+        std::printf(
+            "[ measured ] %-8s 90 %% removed: MSE %.3f px^2; noisy (sigma 1 px): estimation %.3f, filtering %.3f\n",
+            name, clean, est, filt);
         EXPECT_LT(clean, 0.5) << name;
         EXPECT_LT(filt, est) << name << ": filtering must remove noise estimation keeps";
         EXPECT_LT(est, 1.0) << name << ": estimation keeps the samples' noise (1 px^2) only where they are";
@@ -94,14 +94,17 @@ TEST(DiffusionTarget, DenseDepthIsWithinTwoPixelsOnMorePixelsThanSgbm) {
         roomsense::testing::run_pipeline(defaults(), p, run);
         ASSERT_TRUE(run.result->diffused);
         // The reported wall-like share is the mask's (the pipeline takes it from the candidates' areas).
-        EXPECT_DOUBLE_EQ(run.result->wall_fraction,
-                         static_cast<double>(cv::countNonZero(run.result->wall_mask)) / static_cast<double>(run.result->wall_mask.total()))
+        EXPECT_DOUBLE_EQ(run.result->wall_fraction, static_cast<double>(cv::countNonZero(run.result->wall_mask)) /
+                                                        static_cast<double>(run.result->wall_mask.total()))
             << name;
-        const auto dense = roomsense::testing::score_disparity(roomsense::testing::to_x16(run.result->disparity_dense), p.gt16, p.nonocc);
+        const auto dense = roomsense::testing::score_disparity(roomsense::testing::to_x16(run.result->disparity_dense),
+                                                               p.gt16, p.nonocc);
         const auto sgbm = roomsense::testing::score_disparity(
-            roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, defaults().stereo.num_disparities), p.gt16, p.nonocc);
-        std::printf("[ measured ] %-8s dense bad2 (missing = bad) %.2f %% density %.1f %% | SGBM %.2f %% density %.1f %%\n", name,
-                    dense.bad2_all, dense.density, sgbm.bad2_all, sgbm.density);
+            roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, defaults().stereo.num_disparities),
+            p.gt16, p.nonocc);
+        std::printf(
+            "[ measured ] %-8s dense bad2 (missing = bad) %.2f %% density %.1f %% | SGBM %.2f %% density %.1f %%\n",
+            name, dense.bad2_all, dense.density, sgbm.bad2_all, sgbm.density);
         EXPECT_LT(dense.bad2_all, sgbm.bad2_all) << name;
     }
 }

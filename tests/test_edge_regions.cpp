@@ -20,7 +20,8 @@ Scene depth_step(cv::Size size, int step_x) {
     Scene s{cv::Mat(size, CV_8UC1, cv::Scalar(120)), cv::Mat(size, CV_16SC1, cv::Scalar(0))};
     for (int y = 0; y < size.height; ++y)
         for (int x = 0; x < size.width; ++x)
-            if ((x + y) % 3 == 0) s.disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(x < step_x ? 20 * 16 : 35 * 16);
+            if ((x + y) % 3 == 0)
+                s.disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(x < step_x ? 20 * 16 : 35 * 16);
     // Pairs of valid neighbours across the step, so that the step is seen.
     for (int y = 0; y < size.height; ++y) {
         s.disparity.at<std::int16_t>(y, step_x - 1) = 20 * 16;
@@ -71,7 +72,8 @@ TEST(EdgeRegions, LabelsAreDeterministicAndInRasterOrder) {
     const cv::Size size(50, 50);
     cv::Mat gray(size, CV_8UC1), disparity(size, CV_16SC1, cv::Scalar(0));
     for (int y = 0; y < size.height; ++y)
-        for (int x = 0; x < size.width; ++x) gray.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(((x / 10 + y / 10) % 2) * 200);
+        for (int x = 0; x < size.width; ++x)
+            gray.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(((x / 10 + y / 10) % 2) * 200);
     Arena arena(8u << 20, "test");
     EdgeRegions regions_of(EdgeRegionsConfig{}, size, arena);
     cv::Mat a(size, CV_16UC1), b(size, CV_16UC1);

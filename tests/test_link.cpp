@@ -2,8 +2,8 @@
 // resynchronises after garbage, truncation and bit flips, and the serial HAL never blocks the loop.
 #include "app/link/descriptor.hpp"
 #include "app/link/protocol.hpp"
-#include "hal/io/byte_link.hpp"
 #include "hal/clock.hpp"
+#include "hal/io/byte_link.hpp"
 #include "tests/support/test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -109,8 +109,8 @@ TEST(LinkProtocol, ResynchronisesAfterGarbageTruncationAndBitFlips) {
         auto f = frame_bytes(s);
         const int damage = static_cast<int>(rng() % 5);
         if (damage == 1) f[1 + rng() % (f.size() - 2)] ^= static_cast<std::uint8_t>(1u << (rng() % 8));  // a bit flip
-        if (damage == 2) f.resize(f.size() / 2), f.push_back(0);                                        // truncated
-        if (damage == 3) {                                                                               // garbage first
+        if (damage == 2) f.resize(f.size() / 2), f.push_back(0);                                         // truncated
+        if (damage == 3) {  // garbage first
             for (int k = 0; k < 40; ++k) stream.push_back(static_cast<std::uint8_t>(rng()));
             stream.push_back(0);
         }
@@ -119,7 +119,8 @@ TEST(LinkProtocol, ResynchronisesAfterGarbageTruncationAndBitFlips) {
     }
     Collector c;
     lk::StreamDecoder decoder(c);
-    for (std::size_t i = 0; i < stream.size(); i += 37) decoder.feed(stream.data() + i, std::min<std::size_t>(37, stream.size() - i));
+    for (std::size_t i = 0; i < stream.size(); i += 37)
+        decoder.feed(stream.data() + i, std::min<std::size_t>(37, stream.size() - i));
     decoder.finish();
     std::vector<std::uint32_t> expected;
     for (std::uint32_t s = 0; s < 300; ++s)

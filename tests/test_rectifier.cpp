@@ -39,7 +39,8 @@ std::vector<Match> match_features(const cv::Mat& left, const cv::Mat& right) {
     if (!dl.empty() && !dr.empty()) matcher.match(dl, dr, matches);
     std::vector<Match> out;
     for (const auto& m : matches)
-        if (m.distance < 40) out.push_back({kl[static_cast<std::size_t>(m.queryIdx)].pt, kr[static_cast<std::size_t>(m.trainIdx)].pt});
+        if (m.distance < 40)
+            out.push_back({kl[static_cast<std::size_t>(m.queryIdx)].pt, kr[static_cast<std::size_t>(m.trainIdx)].pt});
     return out;
 }
 
@@ -108,8 +109,8 @@ TEST(Remap, MatchesOpenCVWithinOneLevel) {
     roomsense::testing::SyntheticRig rig;
     rig.distorted = true;
     cv::Mat map_xy, map_frac, R1, R2, P1, P2, Q;
-    cv::stereoRectify(rig.K(), rig.dist_left(), rig.K(), rig.dist_right(), rig.size, rig.R(), rig.T(), R1, R2, P1, P2, Q,
-                      cv::CALIB_ZERO_DISPARITY, 0.5);
+    cv::stereoRectify(rig.K(), rig.dist_left(), rig.K(), rig.dist_right(), rig.size, rig.R(), rig.T(), R1, R2, P1, P2,
+                      Q, cv::CALIB_ZERO_DISPARITY, 0.5);
     cv::initUndistortRectifyMap(rig.K(), rig.dist_left(), R1, P1, rig.size, CV_16SC2, map_xy, map_frac);
     for (int type : {CV_8UC1, CV_8UC3}) {
         cv::Mat src(rig.size, type);
@@ -173,9 +174,10 @@ TEST(Rectifier, SyntheticDistortedRigRowsAlignAndDepthIsRight) {
     // Disparities here are 7-12 px: a focal or baseline error of 1 % would bias them by ~0.1 px.
     EXPECT_LT(median(abs_px), 0.2) << "median disparity error (px)";
     EXPECT_LT(std::abs(median(signed_rel)), 0.005) << "median signed relative disparity error";
-    std::printf("[ measured ] synthetic distorted rig: median |dy| %.3f px (raw %.3f), median |d - d_true| %.3f px, "
-                "bias %.4f\n",
-                dy, dy_raw, median(abs_px), median(signed_rel));
+    std::printf(
+        "[ measured ] synthetic distorted rig: median |dy| %.3f px (raw %.3f), median |d - d_true| %.3f px, "
+        "bias %.4f\n",
+        dy, dy_raw, median(abs_px), median(signed_rel));
 }
 
 TEST(Rectifier, EuRoCRowsAlignWithOurAndOrbSlamRectification) {
@@ -201,7 +203,8 @@ TEST(Rectifier, EuRoCRowsAlignWithOurAndOrbSlamRectification) {
 
     const double dy_raw = median_row_error(refine(match_features(frame.left, frame.right), frame.left, frame.right));
     EXPECT_GT(dy_raw, 2 * dy_ours) << "rectification must improve on the raw pair";
-    std::printf("[ measured ] EuRoC frame 0 median |dy|: raw %.3f px, sensor.yaml rectification %.3f px (%zu matches), "
-                "ORB-SLAM2 rectification %.3f px\n",
-                dy_raw, dy_ours, ours_offsets.size(), dy_orb);
+    std::printf(
+        "[ measured ] EuRoC frame 0 median |dy|: raw %.3f px, sensor.yaml rectification %.3f px (%zu matches), "
+        "ORB-SLAM2 rectification %.3f px\n",
+        dy_raw, dy_ours, ours_offsets.size(), dy_orb);
 }

@@ -185,8 +185,8 @@ TEST(Replay, FrameSequenceWithDamage) {
     rig.fx = rig.fy = 110;
     std::string error;
     ASSERT_TRUE(roomsense::testing::write_capture(dir.str(), rig, 6, error)) << error;
-    fs::remove_all(dir.path() / "000002");                                              // a missing frame
-    fs::resize_file(dir.path() / "000003" / "left.png", 200);                            // truncated
+    fs::remove_all(dir.path() / "000002");                                                  // a missing frame
+    fs::resize_file(dir.path() / "000003" / "left.png", 200);                               // truncated
     cv::imwrite((dir.path() / "000004" / "right.png").string(), cv::Mat(60, 80, CV_8UC3));  // wrong size
     ReplayOptions o = options(dir.str());
     o.frame_period_ns = 100'000'000;
@@ -227,8 +227,9 @@ TEST(Replay, StartupErrorsNameTheProblem) {
     ASSERT_TRUE(roomsense::testing::write_capture((dir.path() / "cap").string(), rig, 1, error));
     roomsense::testing::SyntheticRig big;
     ASSERT_TRUE(roomsense::testing::write_calibration((dir.path() / "cap" / "000000" / "calib.yaml").string(), big));
-    EXPECT_NE(message(options((dir.path() / "cap").string())).find("image size 640x480 does not match the frames, 160x120"),
-              std::string::npos);
+    EXPECT_NE(
+        message(options((dir.path() / "cap").string())).find("image size 640x480 does not match the frames, 160x120"),
+        std::string::npos);
     fs::remove(dir.path() / "cap" / "000000" / "calib.yaml");
     EXPECT_NE(message(options((dir.path() / "cap").string())).find("no calibration"), std::string::npos);
 }
@@ -279,7 +280,8 @@ TEST(Replay, AslFrameBeyondMaxSkewSaysHowFarItsNearestImageIs) {
     EXPECT_FALSE(frames[1].valid);
     EXPECT_NE(std::string(frames[1].reason).find("no cam1 image within 1.000 ms of cam0 t_ns"), std::string::npos)
         << frames[1].reason;
-    EXPECT_NE(std::string(frames[1].reason).find("the nearest is 5.000 ms away"), std::string::npos) << frames[1].reason;
+    EXPECT_NE(std::string(frames[1].reason).find("the nearest is 5.000 ms away"), std::string::npos)
+        << frames[1].reason;
     EXPECT_TRUE(frames[2].valid);
 }
 

@@ -37,7 +37,8 @@ std::string mutate(const std::string& in, std::mt19937& rng) {
     std::uniform_int_distribution<std::size_t> pos(0, s.size() - 1);
     switch (rng() % 4) {
         case 0:
-            for (int i = 0; i < 1 + static_cast<int>(rng() % 8); ++i) s[pos(rng)] = static_cast<char>(s[pos(rng)] ^ (1 << (rng() % 8)));
+            for (int i = 0; i < 1 + static_cast<int>(rng() % 8); ++i)
+                s[pos(rng)] = static_cast<char>(s[pos(rng)] ^ (1 << (rng() % 8)));
             break;
         case 1: s.resize(pos(rng)); break;
         case 2: {
@@ -64,7 +65,8 @@ TEST(Robustness, CalibrationParsersAnswerEveryMutation) {
     const std::vector<std::vector<std::filesystem::path>> sets{
         {data_dir() / "dev/d000/calib.yaml"},
         {data_dir() / "calib/orbslam2/EuRoC.yaml"},
-        {data_dir() / "calib/ros_camera_info_640x480/left.yaml", data_dir() / "calib/ros_camera_info_640x480/right.yaml"},
+        {data_dir() / "calib/ros_camera_info_640x480/left.yaml",
+         data_dir() / "calib/ros_camera_info_640x480/right.yaml"},
         {data_dir() / "euroc_v1_01_easy/cam0/sensor.yaml", data_dir() / "euroc_v1_01_easy/cam1/sensor.yaml"},
         {data_dir() / "calib/opencv_stereo_yml_thaytan/intrinsics.yml",
          data_dir() / "calib/opencv_stereo_yml_thaytan/extrinsics-without-zero-disparity.yml"}};
@@ -78,7 +80,8 @@ TEST(Robustness, CalibrationParsersAnswerEveryMutation) {
                 std::string name = std::to_string(i);
                 name += files[i].extension().string();
                 const auto p = dir.path() / name;
-                write_bytes(p, i == static_cast<std::size_t>(trial) % files.size() ? mutate(originals[i], rng) : originals[i]);
+                write_bytes(
+                    p, i == static_cast<std::size_t>(trial) % files.size() ? mutate(originals[i], rng) : originals[i]);
                 paths.push_back(p.string());
             }
             try {

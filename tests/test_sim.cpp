@@ -56,8 +56,8 @@ Frame simulate(const ScratchDir& dir, std::uint32_t seed, const std::string& kin
 }
 
 cv::Vec3d back_project(const json& s, int x, int y, double z_m) {
-    return {(x - s["cx"].get<double>()) / s["fx"].get<double>() * z_m, (y - s["cy"].get<double>()) / s["fy"].get<double>() * z_m,
-            z_m};
+    return {(x - s["cx"].get<double>()) / s["fx"].get<double>() * z_m,
+            (y - s["cy"].get<double>()) / s["fy"].get<double>() * z_m, z_m};
 }
 
 double plane_residual(const json& plane, const cv::Vec3d& X) {
@@ -140,8 +140,9 @@ TEST(Sim, PairIsStereoConsistent) {
         EXPECT_LT(err_true, 0.8 * err_shift) << "seed " << seed << ": true " << err_true << " shifted " << err_shift;
         sum_true += err_true;
         sum_shift += err_shift;
-        std::printf("[ measured ] seed %u: mean |left - warped right| %.2f DN with the true disparity, %.2f DN shifted 3 px\n",
-                    seed, err_true, err_shift);
+        std::printf(
+            "[ measured ] seed %u: mean |left - warped right| %.2f DN with the true disparity, %.2f DN shifted 3 px\n",
+            seed, err_true, err_shift);
     }
     EXPECT_LT(sum_true, 0.5 * sum_shift);
 }
@@ -191,8 +192,8 @@ TEST(Sim, LabelsAgreeWithGeometry) {
                 const int label = f.labels.at<std::uint8_t>(y, x);
                 const double z = f.depth.at<std::uint16_t>(y, x) / 1000.0;
                 const cv::Vec3d X = back_project(s, x, y, z);
-                const double zr = T[2][0].get<double>() * X[0] + T[2][1].get<double>() * X[1] + T[2][2].get<double>() * X[2] +
-                                  T[2][3].get<double>();
+                const double zr = T[2][0].get<double>() * X[0] + T[2][1].get<double>() * X[1] +
+                                  T[2][2].get<double>() * X[2] + T[2][3].get<double>();
                 if (label == 2) ++floor_n, floor_bad += std::abs(zr) > 0.012;
                 if (label == 3) ++ceiling_n, ceiling_bad += std::abs(zr - height) > 0.012;
                 if (label == 4) {

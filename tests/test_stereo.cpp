@@ -2,10 +2,10 @@
 // filter on planted outliers, and the target of issue 4 on the Middlebury pairs.
 #include "algo/core/arena.hpp"
 #include "algo/depth/block_matcher.hpp"
+#include "algo/depth/depth_stage.hpp"
 #include "algo/depth/disparity_filters.hpp"
 #include "algo/depth/hysteresis_filter.hpp"
 #include "algo/depth/stereo_matcher.hpp"
-#include "algo/depth/depth_stage.hpp"
 #include "app/config.hpp"
 #include "app/stage_table.hpp"
 #include "tests/support/disparity_scores.hpp"
@@ -56,8 +56,8 @@ TEST(StereoTarget, FilteredDepthBeatsSgbmWhereItKeepsAPixel) {
             ->compute(left, right, sgbm);
         const auto f = roomsense::testing::score_disparity(filtered, gt, mask);
         const auto s = roomsense::testing::score_disparity(sgbm, gt, mask);
-        std::printf("[ measured ] %-8s filtered bad2 %.2f %% density %.1f %% | SGBM bad2 %.2f %% density %.1f %%\n", name,
-                    f.bad2, f.density, s.bad2, s.density);
+        std::printf("[ measured ] %-8s filtered bad2 %.2f %% density %.1f %% | SGBM bad2 %.2f %% density %.1f %%\n",
+                    name, f.bad2, f.density, s.bad2, s.density);
         EXPECT_LE(f.bad2, s.bad2) << name;
         EXPECT_GE(f.density, 0.5 * s.density) << name;
     }
@@ -91,8 +91,7 @@ TEST(BlockMatcher, RecoversTheDisparityOfAKnownWall) {
     EXPECT_LT(gross / static_cast<double>(err.size()), 0.01);
     // Confidence is 0 exactly where there is no disparity.
     for (int y = 0; y < left.rows; ++y)
-        for (int x = 0; x < left.cols; ++x)
-            ASSERT_EQ(disp.at<std::int16_t>(y, x) > 0, conf.at<std::uint8_t>(y, x) > 0);
+        for (int x = 0; x < left.cols; ++x) ASSERT_EQ(disp.at<std::int16_t>(y, x) > 0, conf.at<std::uint8_t>(y, x) > 0);
 }
 
 TEST(BlockMatcher, AgreesWithOpenCvStereoBmOnRealPairs) {
@@ -178,10 +177,10 @@ TEST(HysteresisFilter, RemovesPlantedOutliersAndKeepsTheSurface) {
 TEST(HysteresisFilter, BlockSizesFollowTheSeed) {
     Arena arena(64u << 20, "test");
     roomsense::algo::HysteresisFilter f640(roomsense::algo::HysteresisConfig{}, {640, 480}, arena);
-    EXPECT_EQ(f640.core_block_px(), 8);   // round(sqrt(640 / 10))
+    EXPECT_EQ(f640.core_block_px(), 8);    // round(sqrt(640 / 10))
     EXPECT_EQ(f640.macro_block_px(), 64);  // 640 / 10
     roomsense::algo::HysteresisFilter f500(roomsense::algo::HysteresisConfig{}, {500, 400}, arena);
-    EXPECT_EQ(f500.core_block_px(), 7);   // the seed's typical 7 x 7 and 50 x 50
+    EXPECT_EQ(f500.core_block_px(), 7);  // the seed's typical 7 x 7 and 50 x 50
     EXPECT_EQ(f500.macro_block_px(), 50);
 }
 

@@ -21,7 +21,8 @@ TEST(LatencyHistogram, QuantilesWithinTwoPercentOfExact) {
     }
     std::sort(values.begin(), values.end());
     for (double q : {0.5, 0.9, 0.99}) {
-        const auto exact = static_cast<double>(values[static_cast<std::size_t>(std::ceil(q * static_cast<double>(values.size()))) - 1]);
+        const auto exact = static_cast<double>(
+            values[static_cast<std::size_t>(std::ceil(q * static_cast<double>(values.size()))) - 1]);
         EXPECT_NEAR(static_cast<double>(h.quantile_ns(q)), exact, 0.02 * exact) << "q " << q;
     }
     EXPECT_EQ(h.max_ns(), values.back());

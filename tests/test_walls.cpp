@@ -5,7 +5,6 @@
 #include "algo/image/segmenter.hpp"
 #include "algo/image/texture.hpp"
 #include "app/config.hpp"
-#include "app/config.hpp"
 #include "tests/support/test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -116,7 +115,8 @@ TEST(Segmenter, ColourStepsAtEqualBrightnessAreBordersAndTheRegionCountIsBounded
     Arena arena(32u << 20, "test");
     ReflectanceGradients gradients(ReflectanceConfig{}, size, arena);
     gradients.run(img);
-    const cv::Mat &gx = gradients.gradient_x(), &gy = gradients.gradient_y(), &r = gradients.chroma_r(), &g = gradients.chroma_g();
+    const cv::Mat &gx = gradients.gradient_x(), &gy = gradients.gradient_y(), &r = gradients.chroma_r(),
+                  &g = gradients.chroma_g();
     cv::Mat regions(size, CV_16UC1);
     SegmenterConfig free_cfg;
     free_cfg.merge_scale = 1;
@@ -202,7 +202,9 @@ TEST(WallsTarget, MaskMislabelsFewerPixelsThanFelzenszwalbHuttenlocher) {
         ASSERT_FALSE(bgr.empty() || labels.empty()) << name;
         const cv::Mat truth = (labels == 1) | (labels == 2) | (labels == 3);
         Arena arena(64u << 20, "test");
-        auto mislabelled = [&](const cv::Mat& mask) { return static_cast<long>(cv::countNonZero((mask != 0) != truth)); };
+        auto mislabelled = [&](const cv::Mat& mask) {
+            return static_cast<long>(cv::countNonZero((mask != 0) != truth));
+        };
         for (const bool only : {true, false}) {
             auto rc = cfg.reflectance;
             rc.reflectance_only = only;
@@ -215,7 +217,8 @@ TEST(WallsTarget, MaskMislabelsFewerPixelsThanFelzenszwalbHuttenlocher) {
             t.run(r.smoothed_gray(), regions, st.regions, mask);
             (only ? ours : full) += mislabelled(mask);
             if (!only) continue;
-            auto seg = cv::ximgproc::segmentation::createGraphSegmentation(0.5, 300, static_cast<int>(0.0005 * 307200) + 1);
+            auto seg =
+                cv::ximgproc::segmentation::createGraphSegmentation(0.5, 300, static_cast<int>(0.0005 * 307200) + 1);
             cv::Mat labels32, fh_regions, fh_mask(bgr.size(), CV_8UC1);
             seg->processImage(bgr, labels32);
             labels32.convertTo(fh_regions, CV_16U, 1, 1);
@@ -226,8 +229,8 @@ TEST(WallsTarget, MaskMislabelsFewerPixelsThanFelzenszwalbHuttenlocher) {
             fh += mislabelled(fh_mask);
         }
     }
-    std::printf("[ measured ] dev mislabelled: ours %ld, full gradients %ld, FH + texture %ld (ours / FH %.2f)\n", ours, full, fh,
-                static_cast<double>(ours) / static_cast<double>(fh));
+    std::printf("[ measured ] dev mislabelled: ours %ld, full gradients %ld, FH + texture %ld (ours / FH %.2f)\n", ours,
+                full, fh, static_cast<double>(ours) / static_cast<double>(fh));
     EXPECT_LT(ours, 0.85 * static_cast<double>(fh));
     EXPECT_LT(ours, 0.95 * static_cast<double>(full));
 }

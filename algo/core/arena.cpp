@@ -1,7 +1,7 @@
 #include "algo/core/arena.hpp"
 
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 
 namespace roomsense::algo {
 

@@ -14,7 +14,6 @@ inline constexpr std::size_t kMaxStages = 24;
 inline constexpr int kMaxImageSide = 4096;
 
 static_assert(kMaxStages >= 16, "the interface names 15 stages plus total");
-static_assert(static_cast<long long>(kMaxImageSide) * kMaxImageSide < (1LL << 31),
-              "pixel indices must fit in int");
+static_assert(static_cast<long long>(kMaxImageSide) * kMaxImageSide < (1LL << 31), "pixel indices must fit in int");
 
 }  // namespace roomsense::algo

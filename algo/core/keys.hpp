@@ -35,10 +35,13 @@ public:
     explicit KeyChecker(const char* section) : section_(section) {}
     void operator()(const char* name, const int& v, Range r, const char*, const char*) const {
         check_number(name, v, r);
-        if (r.multiple_of > 0 && v % r.multiple_of != 0) fail(name, std::to_string(v), "a multiple of " + std::to_string(r.multiple_of));
+        if (r.multiple_of > 0 && v % r.multiple_of != 0)
+            fail(name, std::to_string(v), "a multiple of " + std::to_string(r.multiple_of));
         if (r.odd && v % 2 == 0) fail(name, std::to_string(v), "odd");
     }
-    void operator()(const char* name, const double& v, Range r, const char*, const char*) const { check_number(name, v, r); }
+    void operator()(const char* name, const double& v, Range r, const char*, const char*) const {
+        check_number(name, v, r);
+    }
     void operator()(const char*, const bool&, const char*) const {}
     void operator()(const char*, const bool&, Choices, const char*) const {}
     void operator()(const char*, const std::string&, const char*) const {}

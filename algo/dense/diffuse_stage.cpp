@@ -8,7 +8,9 @@ namespace roomsense::algo {
 
 DiffuseStage::DiffuseStage(const EdgeRegionsConfig& regions_cfg, const DiffusionConfig& cfg, StageSetup& setup,
                            Arena& arena)
-    : regions_(regions_cfg, setup.frame_size, arena), diffusion_(cfg, setup.frame_size, arena), geometry_(setup.geometry) {
+    : regions_(regions_cfg, setup.frame_size, arena),
+      diffusion_(cfg, setup.frame_size, arena),
+      geometry_(setup.geometry) {
     const cv::Size size = setup.frame_size;
     region_map_ = arena.mat(size, CV_16UC1, "diffusion regions");
     dense_px_ = arena.mat(size, CV_32FC1, "dense disparity");

@@ -90,7 +90,9 @@ DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv:
     if (sparse.size() != size || sparse.type() != CV_32FC1 || regions.size() != size || regions.type() != CV_16UC1 ||
         dense.size() != size || dense.type() != CV_32FC1 ||
         (confidence != nullptr && (confidence->size() != size || confidence->type() != CV_8UC1)))
-        throw std::invalid_argument("diffusion: expected CV_32FC1 sparse and dense, CV_16UC1 regions, CV_8UC1 confidence, of the configured size");
+        throw std::invalid_argument(
+            "diffusion: expected CV_32FC1 sparse and dense, CV_16UC1 regions, CV_8UC1 confidence, of the configured "
+            "size");
     DiffusionStats stats;
     // Samples under the search floor are unknown (so every estimate, a mean of samples, is at or above it).
     const float floor_px = std::max(static_cast<float>(cfg_.min_disparity_px), std::numeric_limits<float>::min());
@@ -207,9 +209,11 @@ int Diffusion::support(cv::Mat& confidence) {
             std::uint8_t c = 0;
             const float change = std::abs(l.value[p] - v);
             if (!estimated(p)) c = 0;
-            else if (d == 0) c = 255;
+            else if (d == 0)
+                c = 255;
             else if (d <= radius && change <= max_change)
-                c = static_cast<std::uint8_t>(1.0f + 253.0f * (1.0f - d / radius) * (1.0f - change / max_change) + 0.5f);
+                c = static_cast<std::uint8_t>(1.0f + 253.0f * (1.0f - d / radius) * (1.0f - change / max_change) +
+                                              0.5f);
             out[x] = c;
             supported += c > 0;
         }

@@ -5,8 +5,8 @@
 // allocates nothing. The method: docs/method.md, "diffuse".
 #pragma once
 
-#include "algo/core/keys.hpp"
 #include "algo/core/arena.hpp"
+#include "algo/core/keys.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -15,24 +15,24 @@
 namespace roomsense::algo {
 
 struct DiffusionConfig {
-    bool enabled = true;  // the stage runs (the pipeline skips it otherwise)
-    bool filtering = false;        // false: estimation (known values fixed); true: known values smoothed too
-    double data_weight = 1.0;      // filtering mode: weight of a known value against its 4 neighbours
-    double abs_err_tol_px = 0.01;  // stop when the largest residual |A u - B| / diag is below this (seed:
-                                   // AbsErr <= AbsErrTol; the seed's comparison converges to 0.01). A block's
-                                   // sweep change bounds its residual, so this is also the seed's EpsTol.
-    int max_iterations = 500;      // passes over the dirty blocks per level (seed: MaxItr)
-    int levels = 4;                // multigrid levels (1 = none)
-    int block_px = 16;             // side of a block (the working set of one visit)
+    bool enabled = true;                   // the stage runs (the pipeline skips it otherwise)
+    bool filtering = false;                // false: estimation (known values fixed); true: known values smoothed too
+    double data_weight = 1.0;              // filtering mode: weight of a known value against its 4 neighbours
+    double abs_err_tol_px = 0.01;          // stop when the largest residual |A u - B| / diag is below this (seed:
+                                           // AbsErr <= AbsErrTol; the seed's comparison converges to 0.01). A block's
+                                           // sweep change bounds its residual, so this is also the seed's EpsTol.
+    int max_iterations = 500;              // passes over the dirty blocks per level (seed: MaxItr)
+    int levels = 4;                        // multigrid levels (1 = none)
+    int block_px = 16;                     // side of a block (the working set of one visit)
     double coarse_tolerance_factor = 2.0;  // level k (0 = finest) is solved to abs_err_tol_px * factor^k
     double visit_change_factor = 3.0;      // a block is due again while a visit moves it (or its neighbour's
                                            // border) by more than this times the level's tolerance; only
                                            // the exact residual check decides convergence
     int column_visits = 2;                 // after each full visit of a block (rows, then columns) this many
                                            // visits solve its columns only (half the work)
-    double min_disparity_px = 1.0;  // samples under this are unknown (the matcher's search floor: its first
-                                    // candidate, 0, never wins, so under 1 px its sub-pixel fit leans on a
-                                    // disparity it cannot confirm; such depths lie beyond fx * B / 1 px)
+    double min_disparity_px = 1.0;         // samples under this are unknown (the matcher's search floor: its first
+                                           // candidate, 0, never wins, so under 1 px its sub-pixel fit leans on a
+                                           // disparity it cannot confirm; such depths lie beyond fx * B / 1 px)
     // Confidence of the dense map. A diffused pixel is supported by the nearest sample of its region
     // (distance along the region). It is guessed (confidence 0) when that sample is farther than
     // support_radius_px, or when its value differs from that sample's by more than support_change_px: the
@@ -115,20 +115,20 @@ private:
     // (y + 1) * stride + x + 1.
     struct Level {
         int width = 0, height = 0, stride = 0;
-        float* known = nullptr;          // known value, <= 0 none
+        float* known = nullptr;  // known value, <= 0 none
         std::uint16_t* region = nullptr;
-        float* value = nullptr;          // current solution
+        float* value = nullptr;  // current solution
         // The matrix, set up once per run (the seed's InitializeMatrixComputation): per pixel its
         // couplings (bits), the right-hand side's data term, and the pivots G of the line recurrences of
         // the row and of the column systems, restarted at block borders. The recurrences' other factors
         // follow from G and the couplings (Q = -G c, G a), so they are not stored.
-        std::uint8_t* links = nullptr;   // kLeft | kRight | kUp | kDown | kFree
-        float* data = nullptr;           // not free: the value; free: the data term of B (w * known, filtering)
+        std::uint8_t* links = nullptr;  // kLeft | kRight | kUp | kDown | kFree
+        float* data = nullptr;          // not free: the value; free: the data term of B (w * known, filtering)
         float* g_row = nullptr;
         float* g_col = nullptr;
-        float* inv_diag = nullptr;       // free: 1 / the diagonal (for the residual); not free: 1
+        float* inv_diag = nullptr;  // free: 1 / the diagonal (for the residual); not free: 1
         int blocks_x = 0, blocks_y = 0;
-        std::uint8_t* dirty = nullptr;   // per block
+        std::uint8_t* dirty = nullptr;     // per block
         std::uint8_t* has_free = nullptr;  // per block: 1 if any of its pixels is free (else never visited)
         int at(int x, int y) const { return (y + 1) * stride + x + 1; }
     };
@@ -154,9 +154,9 @@ private:
     int level_count_ = 1;
     // The components of a level's region map, as runs of one region along a row joined by union-find
     // (sized for the finest level: a row has at most width runs).
-    std::int32_t* row_runs_ = nullptr;    // first run of each row, and the end (height + 1)
-    std::int32_t* run_x0_ = nullptr;      // first pixel of a run
-    std::int32_t* run_x1_ = nullptr;      // one past its last pixel
+    std::int32_t* row_runs_ = nullptr;  // first run of each row, and the end (height + 1)
+    std::int32_t* run_x0_ = nullptr;    // first pixel of a run
+    std::int32_t* run_x1_ = nullptr;    // one past its last pixel
     std::uint16_t* run_region_ = nullptr;
     std::int32_t* run_parent_ = nullptr;  // union-find; the root is the component's smallest run
     float* run_known_ = nullptr;          // known pixels of the run (of the component at its root)

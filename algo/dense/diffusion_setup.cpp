@@ -31,7 +31,8 @@ inline void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
     a = find_root(parent, a);
     b = find_root(parent, b);
     if (a < b) parent[b] = a;
-    else if (b < a) parent[a] = b;
+    else if (b < a)
+        parent[a] = b;
 }
 
 // 1 / n for the weight sums of the prolongation and the restriction (0..16; of[0] = 0): a multiplication
@@ -68,16 +69,19 @@ void Diffusion::setup(Level& l) {
         for (; x + 8 <= W; x += 8) {
             const int p = row + x;
             const cv::v_uint16x8 r = cv::v_load(region + p);
-            const cv::v_uint16x8 m = ((cv::v_load(region + p - 1) == r) & left16) | ((cv::v_load(region + p + 1) == r) & right16) |
-                                     ((cv::v_load(region + p - S) == r) & up16) | ((cv::v_load(region + p + S) == r) & down16);
+            const cv::v_uint16x8 m =
+                ((cv::v_load(region + p - 1) == r) & left16) | ((cv::v_load(region + p + 1) == r) & right16) |
+                ((cv::v_load(region + p - S) == r) & up16) | ((cv::v_load(region + p + S) == r) & down16);
             cv::v_pack_store(links + p, cv::v_select(r == zero16, zero16, m));
         }
 #endif
         for (int p = row + x; p < row + W; ++p) {
             const std::uint16_t r = region[p];
-            links[p] = r == 0 ? std::uint8_t{0}
-                              : static_cast<std::uint8_t>((region[p - 1] == r ? kLeft : 0) | (region[p + 1] == r ? kRight : 0) |
-                                                          (region[p - S] == r ? kUp : 0) | (region[p + S] == r ? kDown : 0));
+            links[p] =
+                r == 0
+                    ? std::uint8_t{0}
+                    : static_cast<std::uint8_t>((region[p - 1] == r ? kLeft : 0) | (region[p + 1] == r ? kRight : 0) |
+                                                (region[p - S] == r ? kUp : 0) | (region[p + S] == r ? kDown : 0));
         }
     }
     // The components of the region map (4-connected, one label): runs of one region along each row,
@@ -167,7 +171,8 @@ void Diffusion::setup(Level& l) {
         std::fill(row_start_, row_start_ + W, 0.0f);
         for (int run = row_runs_[y]; run < row_runs_[y + 1]; ++run) {
             const std::int32_t root = run_parent_[run];
-            if (run_known_[root] > 0) std::fill(row_start_ + run_x0_[run], row_start_ + run_x1_[run], run_sum_[root] / run_known_[root]);
+            if (run_known_[root] > 0)
+                std::fill(row_start_ + run_x0_[run], row_start_ + run_x1_[run], run_sum_[root] / run_known_[root]);
         }
         // Estimation: a known pixel is a fixed row (u = known, no couplings); filtering: every pixel is
         // free, a known one with the data term w * known. No branches: known pixels are scattered.
@@ -179,7 +184,8 @@ void Diffusion::setup(Level& l) {
         const bool line_start = y % T == 0;
         int x = 0;
 #if CV_SIMD128
-        const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f), scale4 = cv::v_setall_f32(data_scale);
+        const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f),
+                              scale4 = cv::v_setall_f32(data_scale);
         const cv::v_float32x4 kw = cv::v_setall_f32(known_weight);
         const cv::v_float32x4 fixes = cv::v_reinterpret_as_f32(cv::v_setall_u32(cfg_.filtering ? 0u : ~0u));
         const cv::v_uint32x4 free_bit = cv::v_setall_u32(kFree);
@@ -188,7 +194,8 @@ void Diffusion::setup(Level& l) {
             for (int half = 0; half < 2; ++half) {
                 const int p = row + x + 4 * half;
                 const cv::v_float32x4 k = cv::v_load(known + p), start = cv::v_load(row_start_ + x + 4 * half);
-                const cv::v_float32x4 has = cv::v_reinterpret_as_f32(k > zero), estimated = cv::v_reinterpret_as_f32(start > zero);
+                const cv::v_float32x4 has = cv::v_reinterpret_as_f32(k > zero),
+                                      estimated = cv::v_reinterpret_as_f32(start > zero);
                 const cv::v_float32x4 fixed = has & fixes & estimated, free = estimated & ~fixed;
                 cv::v_store(l.data + p, (scale4 * k) & has & estimated);
                 cv::v_store(l.value + p, cv::v_select(fixed, k, start));
@@ -244,7 +251,8 @@ void Diffusion::setup(Level& l) {
                 for (int k = 0; k < 4; ++k) {
                     const int p = row + k * S;
                     diag[k] = cv::v_load(l.g_row + p);
-                    joined[k] = lanes_with(load_links4(links + p), kLeft) & lanes_with(load_links4(links + p - 1), kRight);
+                    joined[k] =
+                        lanes_with(load_links4(links + p), kLeft) & lanes_with(load_links4(links + p - 1), kRight);
                 }
                 cv::v_float32x4 b0, b1, b2, b3, j0, j1, j2, j3;
                 cv::v_transpose4x4(diag[0], diag[1], diag[2], diag[3], b0, b1, b2, b3);
@@ -343,7 +351,8 @@ void Diffusion::restrict_level(const Level& fine, Level& coarse) {
             cv::v_uint16x8 top_even, top_odd, bottom_even, bottom_odd;
             cv::v_load_deinterleave(fine.region + f, top_even, top_odd);
             cv::v_load_deinterleave(fine.region + f + S, bottom_even, bottom_odd);
-            const int agree = cv::v_signmask((top_even == top_odd) & (top_even == bottom_even) & (top_even == bottom_odd));
+            const int agree =
+                cv::v_signmask((top_even == top_odd) & (top_even == bottom_even) & (top_even == bottom_odd));
             const int c = coarse.at(X, Y);
             cv::v_store(coarse.region + c, top_even);
             cv::v_int32x4 in_region[2];
@@ -353,8 +362,10 @@ void Diffusion::restrict_level(const Level& fine, Level& coarse) {
                 cv::v_load_deinterleave(fine.known + f + 8 * h, k0, k1);
                 cv::v_load_deinterleave(fine.known + f + S + 8 * h, k2, k3);
                 const cv::v_float32x4 region_mask = cv::v_reinterpret_as_f32(in_region[h]);
-                const cv::v_float32x4 m0 = cv::v_reinterpret_as_f32(k0 > zero), m1 = cv::v_reinterpret_as_f32(k1 > zero);
-                const cv::v_float32x4 m2 = cv::v_reinterpret_as_f32(k2 > zero), m3 = cv::v_reinterpret_as_f32(k3 > zero);
+                const cv::v_float32x4 m0 = cv::v_reinterpret_as_f32(k0 > zero),
+                                      m1 = cv::v_reinterpret_as_f32(k1 > zero);
+                const cv::v_float32x4 m2 = cv::v_reinterpret_as_f32(k2 > zero),
+                                      m3 = cv::v_reinterpret_as_f32(k3 > zero);
                 const cv::v_float32x4 count = ((one & m0) + (one & m1) + (one & m2) + (one & m3)) & region_mask;
                 const cv::v_float32x4 sum = (k0 & m0) + (k1 & m1) + (k2 & m2) + (k3 & m3);
                 const cv::v_float32x4 has = cv::v_reinterpret_as_f32(count > zero);
@@ -375,7 +386,8 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
     // with none of them, from any coarse neighbour of its region; with none at all it keeps its
     // component's mean (setup). The block sweeps do the rest. The coarse level's region map holds 0
     // where it has no estimate (run, after its solve), so one comparison tells both.
-    static constexpr int kOffsets[9][2] = {{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
+    static constexpr int kOffsets[9][2] = {{0, 0},   {-1, 0}, {1, 0},  {0, -1}, {0, 1},
+                                           {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
     const int CS = coarse.stride, CW = coarse.width;
     const std::uint16_t* coarse_region = coarse.region;
     const float* coarse_value = coarse.value;
@@ -401,7 +413,8 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
         // 8 fine pixels from 4 coarse columns: the nearer coarse column of fine pixels 2k and 2k + 1 is k
         // (a zip of the coarse row with itself), the farther k - 1 and k + 1 (a zip of the row shifted
         // left and right).
-        const cv::v_float32x4 one = cv::v_setall_f32(1.0f), three = cv::v_setall_f32(3.0f), nine = cv::v_setall_f32(9.0f);
+        const cv::v_float32x4 one = cv::v_setall_f32(1.0f), three = cv::v_setall_f32(3.0f),
+                              nine = cv::v_setall_f32(9.0f);
         const cv::v_float32x4 zero = cv::v_setzero_f32();
         for (; x + 8 <= fine.width; x += 8) {
             const int p = row + x, near = coarse_row + x / 2, far = near + dy;
@@ -409,7 +422,8 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
             auto same = [&](const std::uint16_t* c, bool far_x, cv::v_float32x4& lo, cv::v_float32x4& hi) {
                 cv::v_uint16x8 z0, z1;
                 if (far_x) cv::v_zip(cv::v_load_low(c - 1), cv::v_load_low(c + 1), z0, z1);
-                else cv::v_zip(cv::v_load_low(c), cv::v_load_low(c), z0, z1);
+                else
+                    cv::v_zip(cv::v_load_low(c), cv::v_load_low(c), z0, z1);
                 cv::v_int32x4 m0, m1;
                 cv::v_expand(cv::v_reinterpret_as_s16(z0 == r), m0, m1);
                 lo = cv::v_reinterpret_as_f32(m0);
@@ -417,9 +431,11 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
             };
             auto values = [&](const float* c, bool far_x, cv::v_float32x4& lo, cv::v_float32x4& hi) {
                 if (far_x) cv::v_zip(cv::v_load(c - 1), cv::v_load(c + 1), lo, hi);
-                else cv::v_zip(cv::v_load(c), cv::v_load(c), lo, hi);
+                else
+                    cv::v_zip(cv::v_load(c), cv::v_load(c), lo, hi);
             };
-            cv::v_float32x4 m[4][2], v[4][2];  // near-near (9), near row far column (3), far row near column (3), far-far (1)
+            cv::v_float32x4 m[4][2],
+                v[4][2];  // near-near (9), near row far column (3), far row near column (3), far-far (1)
             same(coarse_region + near, false, m[0][0], m[0][1]);
             same(coarse_region + near, true, m[1][0], m[1][1]);
             same(coarse_region + far, false, m[2][0], m[2][1]);
@@ -430,7 +446,8 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
             values(coarse_value + far, true, v[3][0], v[3][1]);
             bool any_fallback = false;
             for (int h = 0; h < 2; ++h) {
-                const cv::v_float32x4 weight = (nine & m[0][h]) + (three & m[1][h]) + (three & m[2][h]) + (one & m[3][h]);
+                const cv::v_float32x4 weight =
+                    (nine & m[0][h]) + (three & m[1][h]) + (three & m[2][h]) + (one & m[3][h]);
                 const cv::v_float32x4 sum = ((nine * v[0][h]) & m[0][h]) + ((three * v[1][h]) & m[1][h]) +
                                             ((three * v[2][h]) & m[2][h]) + (v[3][h] & m[3][h]);
                 const cv::v_float32x4 has = cv::v_reinterpret_as_f32(weight > zero);
@@ -444,8 +461,8 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
                     const int q = p + k;
                     const int base = coarse_row + (x + k) / 2, dx = (x + k) % 2 == 0 ? -1 : 1;
                     const std::uint16_t rk = fine_region[q];
-                    const bool none = coarse_region[base] != rk && coarse_region[base + dx] != rk && coarse_region[base + dy] != rk &&
-                                      coarse_region[base + dx + dy] != rk;
+                    const bool none = coarse_region[base] != rk && coarse_region[base + dx] != rk &&
+                                      coarse_region[base + dy] != rk && coarse_region[base + dx + dy] != rk;
                     if ((fine_links[q] & kFree) && none) fallback(x + k);
                 }
         }
@@ -463,9 +480,11 @@ void Diffusion::prolong(const Level& coarse, Level& fine) {
                 fallback(x);
                 continue;
             }
-            fine_value[p] = (static_cast<float>(w0) * coarse_value[base] + static_cast<float>(w1) * coarse_value[base + dx] +
-                             static_cast<float>(w2) * coarse_value[base + dy] + static_cast<float>(w3) * coarse_value[base + dx + dy]) *
-                            kInverse.of[weight];
+            fine_value[p] =
+                (static_cast<float>(w0) * coarse_value[base] + static_cast<float>(w1) * coarse_value[base + dx] +
+                 static_cast<float>(w2) * coarse_value[base + dy] +
+                 static_cast<float>(w3) * coarse_value[base + dx + dy]) *
+                kInverse.of[weight];
         }
     }
 }

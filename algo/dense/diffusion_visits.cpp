@@ -34,8 +34,8 @@ namespace {
 // before and after the block, where the coupling B' or C is G or 0.
 // top: the block's first pixel; the colour's rows are parity + 2 r, r = 4 g + k.
 template <int kGroups>
-void row_recurrences(const float* g_row, const std::uint8_t* links, const float* data, float* value, int top, int S, int bw,
-                     int parity, int runtime_groups, float* ta, float* tc) {
+void row_recurrences(const float* g_row, const std::uint8_t* links, const float* data, float* value, int top, int S,
+                     int bw, int parity, int runtime_groups, float* ta, float* tc) {
     constexpr int kCap = kGroups > 0 ? kGroups : Diffusion::kMaxBlock / 8;
     const int G = kGroups > 0 ? kGroups : runtime_groups, rows = 4 * G;
     cv::v_float32x4 carry[kCap];
@@ -81,7 +81,8 @@ void row_recurrences(const float* g_row, const std::uint8_t* links, const float*
             cv::v_float32x4 r0, r1, r2, r3;
             cv::v_transpose4x4(column[0], column[1], column[2], column[3], r0, r1, r2, r3);
             float* out = value + top + (parity + 8 * g) * S + i;
-            cv::v_store(out, r0), cv::v_store(out + 2 * S, r1), cv::v_store(out + 4 * S, r2), cv::v_store(out + 6 * S, r3);
+            cv::v_store(out, r0), cv::v_store(out + 2 * S, r1), cv::v_store(out + 4 * S, r2),
+                cv::v_store(out + 6 * S, r3);
         }
     }
 }
@@ -159,11 +160,20 @@ void Diffusion::rows_simd(Level& l, const Block& b) {
     const int top = l.at(b.x0, b.y0);
     for (int parity = 0; parity < 2; ++parity) {
         switch (groups) {
-            case 1: row_recurrences<1>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_); break;
-            case 2: row_recurrences<2>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_); break;
-            case 4: row_recurrences<4>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_); break;
-            case 8: row_recurrences<8>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_); break;
-            default: row_recurrences<0>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_);
+            case 1:
+                row_recurrences<1>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_);
+                break;
+            case 2:
+                row_recurrences<2>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_);
+                break;
+            case 4:
+                row_recurrences<4>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_);
+                break;
+            case 8:
+                row_recurrences<8>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_);
+                break;
+            default:
+                row_recurrences<0>(l.g_row, l.links, l.data, l.value, top, S, bw, parity, groups, block_a_, block_c_);
         }
     }
 }
@@ -171,13 +181,13 @@ void Diffusion::rows_simd(Level& l, const Block& b) {
 
 Diffusion::Change Diffusion::visit(Level& l, const Block& b, bool rows) {
     // One IBS iteration on a block (the seed's ForwardSubstitution, BackwardSubstitution), first along
-    // its rows (unless `rows` is false: a columns-only visit), then along its columns. With the pivots G set up once, M = G (B + a M_prev) and
-    // X = M + G c X_next (a, c: the couplings to the previous and next pixel of the line, 0 or 1); B
-    // holds the data term and the couplings to the fringes (the neighbouring lines, and across the block
-    // border the neighbouring blocks, with their latest values). The parts that do not wait on the
-    // previous pixel are computed first for the whole block, 4 pixels at a time, into A = G B (B' = G a
-    // folded into the forward pass for the rows) and C = G c, so the recurrences themselves are one multiply-add per pixel. Pixels that are not free
-    // have G = 1, no couplings and B = their value, so they come out unchanged.
+    // its rows (unless `rows` is false: a columns-only visit), then along its columns. With the pivots G set up once, M
+    // = G (B + a M_prev) and X = M + G c X_next (a, c: the couplings to the previous and next pixel of the line, 0 or
+    // 1); B holds the data term and the couplings to the fringes (the neighbouring lines, and across the block border
+    // the neighbouring blocks, with their latest values). The parts that do not wait on the previous pixel are computed
+    // first for the whole block, 4 pixels at a time, into A = G B (B' = G a folded into the forward pass for the rows)
+    // and C = G c, so the recurrences themselves are one multiply-add per pixel. Pixels that are not free have G = 1,
+    // no couplings and B = their value, so they come out unchanged.
     const int S = l.stride, bw = b.x1 - b.x0, bh = b.y1 - b.y0;
     float* value = l.value;
     const float* data = l.data;
@@ -237,8 +247,8 @@ Diffusion::Change Diffusion::visit(Level& l, const Block& b, bool rows) {
             const int p = row + i;
             const std::uint8_t m = links[p];
             const float g = l.g_col[p];
-            const float rhs = data[p] + bit(m, kLeft) * value[p - 1] + bit(m, kRight) * value[p + 1] + bit(m, kUp) * above[i] +
-                              (last ? bit(m, kDown) * value[p + S] : 0.0f);
+            const float rhs = data[p] + bit(m, kLeft) * value[p - 1] + bit(m, kRight) * value[p + 1] +
+                              bit(m, kUp) * above[i] + (last ? bit(m, kDown) * value[p + S] : 0.0f);
             m_row[i] = g * rhs;
             c_row[i] = g * bit(m, kDown);
         }
@@ -314,7 +324,8 @@ float Diffusion::residual(const Level& l, const Block& b) const {
         for (; p + 4 <= row + b.x1; p += 4) {
             const cv::v_uint32x4 m = load_links4(l.links + p);
             const cv::v_float32x4 sum = cv::v_load(l.data + p) + (cv::v_load(u + p - 1) & lanes_with(m, kLeft)) +
-                                        (cv::v_load(u + p + 1) & lanes_with(m, kRight)) + (cv::v_load(u + p - S) & lanes_with(m, kUp)) +
+                                        (cv::v_load(u + p + 1) & lanes_with(m, kRight)) +
+                                        (cv::v_load(u + p - S) & lanes_with(m, kUp)) +
                                         (cv::v_load(u + p + S) & lanes_with(m, kDown));
             worst4 = cv::v_max(worst4, cv::v_abs(cv::v_load(u + p) - sum * cv::v_load(l.inv_diag + p)));
         }
@@ -322,8 +333,8 @@ float Diffusion::residual(const Level& l, const Block& b) const {
 #endif
         for (; p < row + b.x1; ++p) {
             const std::uint8_t m = l.links[p];
-            const float sum = l.data[p] + bit(m, kLeft) * u[p - 1] + bit(m, kRight) * u[p + 1] + bit(m, kUp) * u[p - S] +
-                              bit(m, kDown) * u[p + S];
+            const float sum = l.data[p] + bit(m, kLeft) * u[p - 1] + bit(m, kRight) * u[p + 1] +
+                              bit(m, kUp) * u[p - S] + bit(m, kDown) * u[p + S];
             worst = std::max(worst, std::abs(u[p] - sum * l.inv_diag[p]));
         }
     }
@@ -370,10 +381,11 @@ void Diffusion::solve_level(Level& l, float tol, DiffusionStats* stats) {
             updates += (b.x1 - b.x0) * (b.y1 - b.y0);
             l.dirty[k] = c.all > visit_tol;
             stale_[k] = 1;
-            const bool has_up = k >= BX, has_down = k + BX < n, has_left = k % BX > 0, has_right = k % BX + 1 < BX;
+            const bool has_up = k >= BX, has_down = k + BX<n, has_left = k % BX> 0, has_right = k % BX + 1 < BX;
             // A neighbour without a free pixel keeps residual 0 whatever its fringe does.
             if (has_up && c.top > 0 && has_free[k - BX]) stale_[k - BX] = 1, l.dirty[k - BX] |= c.top > visit_tol;
-            if (has_down && c.bottom > 0 && has_free[k + BX]) stale_[k + BX] = 1, l.dirty[k + BX] |= c.bottom > visit_tol;
+            if (has_down && c.bottom > 0 && has_free[k + BX])
+                stale_[k + BX] = 1, l.dirty[k + BX] |= c.bottom > visit_tol;
             if (has_left && c.left > 0 && has_free[k - 1]) stale_[k - 1] = 1, l.dirty[k - 1] |= c.left > visit_tol;
             if (has_right && c.right > 0 && has_free[k + 1]) stale_[k + 1] = 1, l.dirty[k + 1] |= c.right > visit_tol;
             any = true;

@@ -14,11 +14,13 @@ EdgeRegions::EdgeRegions(const EdgeRegionsConfig& cfg, cv::Size size, Arena& are
     border_ = arena.array<std::uint8_t>(n, "edge regions");
 }
 
-EdgeRegionsStats EdgeRegions::run(const cv::Mat& gray, const cv::Mat& disparity, cv::Mat& regions, const cv::Mat* segment_regions) {
+EdgeRegionsStats EdgeRegions::run(const cv::Mat& gray, const cv::Mat& disparity, cv::Mat& regions,
+                                  const cv::Mat* segment_regions) {
     if (gray.size() != size_ || gray.type() != CV_8UC1 || disparity.size() != size_ || disparity.type() != CV_16SC1 ||
         regions.size() != size_ || regions.type() != CV_16UC1 ||
         (segment_regions != nullptr && (segment_regions->size() != size_ || segment_regions->type() != CV_16UC1)))
-        throw std::invalid_argument("edge regions: expected CV_8UC1 grey, CV_16SC1 disparity, CV_16UC1 regions of the configured size");
+        throw std::invalid_argument(
+            "edge regions: expected CV_8UC1 grey, CV_16SC1 disparity, CV_16UC1 regions of the configured size");
     const int W = size_.width, H = size_.height;
     const int jump16 = static_cast<int>(cfg_.depth_jump_px * 16.0);
     EdgeRegionsStats stats;

@@ -4,8 +4,8 @@
 // (algo/dense/region_labels.hpp). The method: docs/method.md, "diffuse".
 #pragma once
 
-#include "algo/core/keys.hpp"
 #include "algo/core/arena.hpp"
+#include "algo/core/keys.hpp"
 #include "algo/dense/region_labels.hpp"
 
 #include <opencv2/core.hpp>
@@ -15,8 +15,8 @@
 namespace roomsense::algo {
 
 struct EdgeRegionsConfig {
-    double depth_jump_px = 1.0;   // a disparity step larger than this between valid neighbours is a border
-    int gradient_threshold = 100; // |Gx| + |Gy| of the 3x3 Sobel (0..2040) at or above which a pixel is a border
+    double depth_jump_px = 1.0;    // a disparity step larger than this between valid neighbours is a border
+    int gradient_threshold = 100;  // |Gx| + |Gy| of the 3x3 Sobel (0..2040) at or above which a pixel is a border
 };
 
 // Its config keys (algo/core/keys.hpp): the section "regions" of the app config.

@@ -20,7 +20,8 @@ void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
     a = find_root(parent, a);
     b = find_root(parent, b);
     if (a < b) parent[b] = a;
-    else if (b < a) parent[a] = b;
+    else if (b < a)
+        parent[a] = b;
 }
 
 }  // namespace
@@ -84,7 +85,8 @@ RegionLabelStats RegionLabeller::run(const std::uint8_t* border, const cv::Mat& 
             const std::int32_t r = parent_[p];  // the root (flattened above), or p itself
             if (r == p) {
                 if (area_[p] >= cut_size && next < max_regions_) parent_[p] = -(++next);
-                else parent_[p] = -(65536);  // not a region
+                else
+                    parent_[p] = -(65536);  // not a region
             }
             const int label = -parent_[r];
             out[x] = label <= 65535 ? static_cast<std::uint16_t>(label) : 0;

@@ -42,8 +42,8 @@ private:
     cv::Size size_;
     int max_regions_, min_region_px_;
     std::int32_t* parent_ = nullptr;
-    std::int32_t* area_ = nullptr;     // per root: pixels, then per component slot
-    std::int32_t* order_ = nullptr;    // components by size (counting sort scratch)
+    std::int32_t* area_ = nullptr;   // per root: pixels, then per component slot
+    std::int32_t* order_ = nullptr;  // components by size (counting sort scratch)
     RegionFiller filler_;
 };
 

@@ -13,9 +13,9 @@
 namespace roomsense::algo {
 
 struct BlockMatcherConfig {
-    int num_disparities = 64;  // multiple of 16
-    int block_size = 9;        // odd, 3..21
-    int prefilter_cap = 31;    // x-Sobel response clipped to +-cap (StereoBM's XSOBEL prefilter)
+    int num_disparities = 64;    // multiple of 16
+    int block_size = 9;          // odd, 3..21
+    int prefilter_cap = 31;      // x-Sobel response clipped to +-cap (StereoBM's XSOBEL prefilter)
     int texture_threshold = 10;  // sum of |prefiltered| over the window below this: no match
     int uniqueness_ratio = 15;   // percent
 };
@@ -37,8 +37,8 @@ private:
     cv::Mat pre_left_, pre_right_;  // CV_8UC1, x-Sobel clipped and offset by the cap
     // Layout [x][d], so the per-pixel loops over disparities run on contiguous memory. Signed 16 bits
     // hold any window cost (62 * 21 * 21 < 32768) and vectorise best (min and compare on 8 lanes).
-    std::int16_t* column_sum_ = nullptr;  // SAD summed over the window's rows
-    std::int16_t* cost_ = nullptr;        // SAD over the whole window, this row
+    std::int16_t* column_sum_ = nullptr;      // SAD summed over the window's rows
+    std::int16_t* cost_ = nullptr;            // SAD over the whole window, this row
     std::int32_t* texture_column_ = nullptr;  // [x] texture summed over the window's rows
     std::uint8_t* reversed_row_ = nullptr;    // one right-image row, mirrored
     std::int16_t* right_cost_ = nullptr;      // right view: best cost so far, mirrored

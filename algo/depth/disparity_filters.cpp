@@ -23,7 +23,8 @@ void mode_filter(const cv::Mat& disparity, cv::Mat& out, int window, int min_vot
                     const int v = disparity.at<std::int16_t>(yy, xx);
                     if (v <= 0) continue;
                     const int bin = std::min((v + 8) / 16, 4095);
-                    if (++votes[static_cast<std::size_t>(bin)] > best_votes) best_votes = votes[static_cast<std::size_t>(bin)], best = bin;
+                    if (++votes[static_cast<std::size_t>(bin)] > best_votes)
+                        best_votes = votes[static_cast<std::size_t>(bin)], best = bin;
                 }
             for (int yy = std::max(y - r, 0); yy <= std::min(y + r, H - 1); ++yy)
                 for (int xx = std::max(x - r, 0); xx <= std::min(x + r, W - 1); ++xx) {

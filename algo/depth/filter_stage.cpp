@@ -23,6 +23,8 @@ void FilterStage::images(const FrameContext& frame, ImageSink& sink) const {
     sink.image("disparity_filtered.png", frame.disparity_filtered, ImageKind::disparity_x16);
 }
 
-void FilterStage::facts(const FrameContext& frame, DescriptorFacts& facts) const { facts.depth = frame.filtered_pixels > 0; }
+void FilterStage::facts(const FrameContext& frame, DescriptorFacts& facts) const {
+    facts.depth = frame.filtered_pixels > 0;
+}
 
 }  // namespace roomsense::algo

@@ -16,9 +16,12 @@ int blocks_along(int length, int block) { return (length + block - 1) / block; }
 HysteresisFilter::HysteresisFilter(const HysteresisConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg), size_(size) {
     check_keys(cfg, "filter");
     // Seed 000, step 1: block sizes from the image width (expected spans of surfaces at mean range).
-    core_ = cfg.core_block_px > 0 ? cfg.core_block_px : std::max(3, static_cast<int>(std::lround(std::sqrt(size.width / 10.0))));
-    macro_ = cfg.macro_block_px > 0 ? cfg.macro_block_px : std::max(8, static_cast<int>(std::lround(size.width / 10.0)));
-    if (macro_ < core_) throw std::invalid_argument("filter.macro_block_px must not be smaller than filter.core_block_px");
+    core_ = cfg.core_block_px > 0 ? cfg.core_block_px
+                                  : std::max(3, static_cast<int>(std::lround(std::sqrt(size.width / 10.0))));
+    macro_ =
+        cfg.macro_block_px > 0 ? cfg.macro_block_px : std::max(8, static_cast<int>(std::lround(size.width / 10.0)));
+    if (macro_ < core_)
+        throw std::invalid_argument("filter.macro_block_px must not be smaller than filter.core_block_px");
     core_bx_ = blocks_along(size.width, core_);
     core_by_ = blocks_along(size.height, core_);
     macro_bx_ = blocks_along(size.width, macro_);
@@ -28,8 +31,8 @@ HysteresisFilter::HysteresisFilter(const HysteresisConfig& cfg, cv::Size size, A
     current_ = arena.mat(size, CV_16SC1, "filter working map");
     component_ = arena.mat(size, CV_32SC1, "filter components");
     // Indexed by pixel index (row stride of component_): one counter per possible root.
-    component_size_ = arena.array<std::int32_t>(component_.step1() * static_cast<std::size_t>(size.height),
-                                                "filter component sizes");
+    component_size_ =
+        arena.array<std::int32_t>(component_.step1() * static_cast<std::size_t>(size.height), "filter component sizes");
     queue_ = arena.array<std::int32_t>(static_cast<std::size_t>(size.area()), "filter queue");
     dirty_ = arena.array<std::uint8_t>(static_cast<std::size_t>(macro_bx_ * macro_by_), "filter dirty blocks");
     removed_in_ = arena.array<std::uint8_t>(static_cast<std::size_t>(macro_bx_ * macro_by_), "filter removals");
@@ -69,7 +72,8 @@ void HysteresisFilter::block_statistics(const cv::Mat& current, const cv::Mat& c
             BlockStats& s = out[by * bx_count + bx];
             const bool use_high = nh >= 3;
             const double n = use_high ? nh : na;
-            const double sum = static_cast<double>(use_high ? sh : sa), sum2 = static_cast<double>(use_high ? ssh : ssa);
+            const double sum = static_cast<double>(use_high ? sh : sa),
+                         sum2 = static_cast<double>(use_high ? ssh : ssa);
             s.count = na;
             s.density = static_cast<double>(na) / ((x1 - x0) * (y1 - y0));
             if (n < 3) {
@@ -152,7 +156,8 @@ int HysteresisFilter::reconstruct(const cv::Mat& original, cv::Mat& marker) {
         const auto* od = y + 1 < H ? original.ptr<std::int16_t>(y + 1) : nullptr;
         for (int x = 0; x < W; ++x) {
             if (m[x] <= 0) continue;
-            const bool grow = (x > 0 && o[x - 1] > 0 && m[x - 1] <= 0) || (x + 1 < W && o[x + 1] > 0 && m[x + 1] <= 0) ||
+            const bool grow = (x > 0 && o[x - 1] > 0 && m[x - 1] <= 0) ||
+                              (x + 1 < W && o[x + 1] > 0 && m[x + 1] <= 0) ||
                               (mu != nullptr && ou[x] > 0 && mu[x] <= 0) || (md != nullptr && od[x] > 0 && md[x] <= 0);
             if (grow) queue_[tail++] = y * W + x;
         }
@@ -197,17 +202,21 @@ HysteresisStats HysteresisFilter::run(const cv::Mat& disparity, const cv::Mat& c
             for (int bx = 0; bx < macro_bx_; ++bx) {
                 BlockStats& m = macro_stats_[by * macro_bx_ + bx];
                 if (!dirty_[by * macro_bx_ + bx]) continue;
-                m.tolerance = m.count < 3 ? -1.0f : static_cast<float>(cfg_.macro_threshold / std::max(m.density, 0.01) * std::max(m.sigma, floor));
+                m.tolerance = m.count < 3 ? -1.0f
+                                          : static_cast<float>(cfg_.macro_threshold / std::max(m.density, 0.01) *
+                                                               std::max(m.sigma, floor));
             }
         for (int by = 0; by < core_by_; ++by)
             for (int bx = 0; bx < core_bx_; ++bx) {
                 BlockStats& c = core_stats_[by * core_bx_ + bx];
                 const int x0 = bx * core_, y0 = by * core_;
-                if (!dirty_pixel_range(x0, y0, std::min(x0 + core_, size_.width), std::min(y0 + core_, size_.height))) continue;
+                if (!dirty_pixel_range(x0, y0, std::min(x0 + core_, size_.width), std::min(y0 + core_, size_.height)))
+                    continue;
                 const BlockStats& m = macro_stats_[(y0 / macro_) * macro_bx_ + x0 / macro_];
-                c.tolerance = c.count >= 3
-                                  ? static_cast<float>(cfg_.core_threshold / std::max(m.density, 0.01) * std::max(c.sigma, floor))
-                                  : -1.0f;
+                c.tolerance =
+                    c.count >= 3
+                        ? static_cast<float>(cfg_.core_threshold / std::max(m.density, 0.01) * std::max(c.sigma, floor))
+                        : -1.0f;
             }
         macro_components(current_);
         std::fill(removed_in_, removed_in_ + blocks, std::uint8_t{0});

@@ -6,8 +6,8 @@
 // of a morphological reconstruction under the original map (the mask).
 #pragma once
 
-#include "algo/core/keys.hpp"
 #include "algo/core/arena.hpp"
+#include "algo/core/keys.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -16,17 +16,17 @@
 namespace roomsense::algo {
 
 struct HysteresisConfig {
-    bool enabled = true;  // the stage runs (the pipeline skips it otherwise)
-    int core_block_px = 0;        // 0 = round(sqrt(Iw / 10)) (seed: sqrt(Iw/10), typical 7)
-    int macro_block_px = 0;       // 0 = round(Iw / 10) (seed: Iw/10, typical 50)
-    double macro_threshold = 0.25;  // T_macro = macro_threshold / P, P = pixel density (seed: 0.25/P)
-    double core_threshold = 0.175;  // T_core = core_threshold / P (seed: 0.175/P)
-    double neighbour_limit_px = 1.0;  // neighbours differ by at most this (seed: 300 of the 16-bit depth range)
+    bool enabled = true;                // the stage runs (the pipeline skips it otherwise)
+    int core_block_px = 0;              // 0 = round(sqrt(Iw / 10)) (seed: sqrt(Iw/10), typical 7)
+    int macro_block_px = 0;             // 0 = round(Iw / 10) (seed: Iw/10, typical 50)
+    double macro_threshold = 0.25;      // T_macro = macro_threshold / P, P = pixel density (seed: 0.25/P)
+    double core_threshold = 0.175;      // T_core = core_threshold / P (seed: 0.175/P)
+    double neighbour_limit_px = 1.0;    // neighbours differ by at most this (seed: 300 of the 16-bit depth range)
     double min_region_fraction = 0.02;  // significant neighbourhood: this share of a macro block
-    int high_confidence = 128;    // confidence (0..255) of pixels that make the statistics
+    int high_confidence = 128;          // confidence (0..255) of pixels that make the statistics
     int max_iterations = 2;
     double convergence_fraction = 0.001;  // stop when fewer pixels than this share become noise
-    bool reconstruct = true;      // step 8
+    bool reconstruct = true;              // step 8
 };
 
 // Its config keys (algo/core/keys.hpp): the section "filter" of the app config.
@@ -82,7 +82,8 @@ private:
         int count = 0;
     };
     // Statistics of the blocks (side `block`) that meet a dirty macro block.
-    void block_statistics(const cv::Mat& current, const cv::Mat& confidence, int block, BlockStats* out, int bx, int by);
+    void block_statistics(const cv::Mat& current, const cv::Mat& confidence, int block, BlockStats* out, int bx,
+                          int by);
     void macro_components(const cv::Mat& current);
     bool dirty_pixel_range(int x0, int y0, int x1, int y1) const;
     int reconstruct(const cv::Mat& original, cv::Mat& marker);
@@ -93,8 +94,8 @@ private:
     int core_bx_ = 0, core_by_ = 0, macro_bx_ = 0, macro_by_ = 0;
     BlockStats* core_stats_ = nullptr;
     BlockStats* macro_stats_ = nullptr;
-    cv::Mat current_;              // CV_16SC1: pixels still in
-    cv::Mat component_;            // CV_32SC1: component id per pixel (within its macro block)
+    cv::Mat current_;    // CV_16SC1: pixels still in
+    cv::Mat component_;  // CV_32SC1: component id per pixel (within its macro block)
     std::int32_t* component_size_ = nullptr;
     std::int32_t* queue_ = nullptr;  // BFS queue, one entry per pixel
     // Macro blocks to look at in this pass: all in the first, then those next to a removal in the

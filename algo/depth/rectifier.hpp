@@ -2,8 +2,8 @@
 // seed 000 assumes a rectified pair; this is the stage that makes one from any calibrated head.
 #pragma once
 
-#include "algo/core/keys.hpp"
 #include "algo/core/arena.hpp"
+#include "algo/core/keys.hpp"
 #include "algo/depth/stereo_rig.hpp"
 
 #include <opencv2/core.hpp>
@@ -35,9 +35,7 @@ public:
 
     // Rectifies one view into `out` (same size and type as `in`, preallocated). No allocation.
     void rectify_left(const cv::Mat& in, cv::Mat& out) const { remap_view(in, out, left_map_xy_, left_map_frac_); }
-    void rectify_right(const cv::Mat& in, cv::Mat& out) const {
-        remap_view(in, out, right_map_xy_, right_map_frac_);
-    }
+    void rectify_right(const cv::Mat& in, cv::Mat& out) const { remap_view(in, out, right_map_xy_, right_map_frac_); }
 
 private:
     void remap_view(const cv::Mat& in, cv::Mat& out, const cv::Mat& map_xy, const cv::Mat& map_frac) const;

@@ -65,7 +65,8 @@ void StereoMatcher::discontinuity_guard(cv::Mat& disparity, cv::Mat& confidence)
     if (guard <= 0 || reach <= 0) return;
     const int jump = static_cast<int>(std::lround(cfg_.discontinuity_jump_px * kDisparityScale));
     const int W = disparity.cols, H = disparity.rows;
-    for (int y = 0; y < H; ++y) std::fill(guard_.ptr<std::uint8_t>(y), guard_.ptr<std::uint8_t>(y) + W, std::uint8_t{0});
+    for (int y = 0; y < H; ++y)
+        std::fill(guard_.ptr<std::uint8_t>(y), guard_.ptr<std::uint8_t>(y) + W, std::uint8_t{0});
     // Marks `guard` pixels starting at (x, y) and stepping by (sx, sy): the near side of a jump.
     auto mark = [&](int x, int y, int sx, int sy) {
         for (int s = 0; s < guard; ++s, x += sx, y += sy) {
@@ -81,13 +82,15 @@ void StereoMatcher::discontinuity_guard(cv::Mat& disparity, cv::Mat& confidence)
             for (int k = 1; k <= reach; ++k) {
                 if (x + k < W && d[x + k] > 0 && std::abs(d[x + k] - a) > jump) {
                     if (d[x + k] > a) mark(x + k, y, 1, 0);  // near surface on the right
-                    else mark(x, y, -1, 0);
+                    else
+                        mark(x, y, -1, 0);
                 }
                 if (y + k < H) {
                     const int b = disparity.at<std::int16_t>(y + k, x);
                     if (b > 0 && std::abs(b - a) > jump) {
                         if (b > a) mark(x, y + k, 0, 1);
-                        else mark(x, y, 0, -1);
+                        else
+                            mark(x, y, 0, -1);
                     }
                 }
             }
@@ -107,7 +110,8 @@ void StereoMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::Mat& 
     if (bm) {
         block_matcher_->compute(left, right, raw_left_, raw_right_, texture_);
         if (cfg_.speckle_window > 0)
-            cv::filterSpeckles(raw_left_, 0, cfg_.speckle_window, cfg_.speckle_range * kDisparityScale, speckle_buffer_);
+            cv::filterSpeckles(raw_left_, 0, cfg_.speckle_window, cfg_.speckle_range * kDisparityScale,
+                               speckle_buffer_);
     } else {
         sgbm_->compute(left, right, raw_left_);
     }

@@ -5,8 +5,8 @@
 // hysteresis filter's statistics.
 #pragma once
 
-#include "algo/core/keys.hpp"
 #include "algo/core/arena.hpp"
+#include "algo/core/keys.hpp"
 #include "algo/depth/block_matcher.hpp"
 
 #include <opencv2/calib3d.hpp>
@@ -94,10 +94,10 @@ private:
     StereoMatcherConfig cfg_;
     std::unique_ptr<BlockMatcher> block_matcher_;
     cv::Ptr<cv::StereoSGBM> sgbm_;
-    cv::Mat raw_left_, raw_right_;   // CV_16S: left disparity, right view's disparity
-    cv::Mat texture_;                // CV_16U: mean |x-gradient| x16 (block matcher)
-    cv::Mat speckle_buffer_;         // cv::filterSpeckles' working memory, kept across frames
-    cv::Mat guard_;                  // CV_8UC1: pixels dropped by the discontinuity guard
+    cv::Mat raw_left_, raw_right_;  // CV_16S: left disparity, right view's disparity
+    cv::Mat texture_;               // CV_16U: mean |x-gradient| x16 (block matcher)
+    cv::Mat speckle_buffer_;        // cv::filterSpeckles' working memory, kept across frames
+    cv::Mat guard_;                 // CV_8UC1: pixels dropped by the discontinuity guard
 
     void discontinuity_guard(cv::Mat& disparity, cv::Mat& confidence);
 };

@@ -9,9 +9,9 @@ namespace roomsense::algo {
 struct StereoRig {
     cv::Size image_size;
     cv::Matx33d K_left = cv::Matx33d::eye(), K_right = cv::Matx33d::eye();
-    cv::Mat dist_left, dist_right;      // 1xN CV_64F, OpenCV's order (k1 k2 p1 p2 [k3 ...]); empty = none
-    cv::Matx33d R = cv::Matx33d::eye(); // X_right = R * X_left + T (stereoCalibrate's convention)
-    cv::Vec3d T;                        // metres
+    cv::Mat dist_left, dist_right;       // 1xN CV_64F, OpenCV's order (k1 k2 p1 p2 [k3 ...]); empty = none
+    cv::Matx33d R = cv::Matx33d::eye();  // X_right = R * X_left + T (stereoCalibrate's convention)
+    cv::Vec3d T;                         // metres
     // A rectification already given by the calibration (R1 R2 P1 P2). When absent, or when the
     // config asks for it, the rectifier computes its own with cv::stereoRectify.
     bool has_rectification = false;

@@ -68,6 +68,8 @@ void StereoStage::images(const FrameContext& frame, ImageSink& sink) const {
     sink.image("disparity.png", frame.disparity, ImageKind::disparity_x16);
 }
 
-void StereoStage::facts(const FrameContext& frame, DescriptorFacts& facts) const { facts.depth = frame.filtered_pixels > 0; }
+void StereoStage::facts(const FrameContext& frame, DescriptorFacts& facts) const {
+    facts.depth = frame.filtered_pixels > 0;
+}
 
 }  // namespace roomsense::algo

@@ -76,7 +76,9 @@ ReflectanceStats ReflectanceGradients::run(const cv::Mat& left) {
         for (int X = 0; X < P; ++X) {
             const int c = s0[X];
             down[X] = near_weight_[std::abs(s1[X] - c)];
-            if (X + 1 < P) right[X] = near_weight_[std::abs(s0[X + 1] - c)], down_right[X] = diagonal_weight_[std::abs(s1[X + 1] - c)];
+            if (X + 1 < P)
+                right[X] = near_weight_[std::abs(s0[X + 1] - c)],
+                down_right[X] = diagonal_weight_[std::abs(s1[X + 1] - c)];
             if (X > 0) down_left[X] = diagonal_weight_[std::abs(s1[X - 1] - c)];
         }
     };
@@ -106,8 +108,8 @@ ReflectanceStats ReflectanceGradients::run(const cv::Mat& left) {
             const float* w_up_right = above[3];  // the pair (Y - 1, X + 1) - (Y, X)
             float* inverse = inverse_row_;
             for (int X = 1; X <= W; ++X)
-                inverse[X] = 1.0f / (1.0f + w_right[X - 1] + w_right[X] + w_up[X] + w_down[X] + w_up_left[X - 1] + w_up_right[X + 1] +
-                                     w_down_left[X] + w_down_right[X]);
+                inverse[X] = 1.0f / (1.0f + w_right[X - 1] + w_right[X] + w_up[X] + w_down[X] + w_up_left[X - 1] +
+                                     w_up_right[X + 1] + w_down_left[X] + w_down_right[X]);
             for (int ch = 0; ch < 3; ++ch) {
                 const float* c = planes[ch] + Y * P;
                 const float* u = c - P;
@@ -117,17 +119,18 @@ ReflectanceStats ReflectanceGradients::run(const cv::Mat& left) {
 #if CV_SIMD128
                 auto at = [](const float* row, int i) { return cv::v_load(row + i); };
                 for (; X + 4 <= W + 1; X += 4) {
-                    const cv::v_float32x4 acc = at(c, X) + at(w_right, X - 1) * at(c, X - 1) + at(w_right, X) * at(c, X + 1) +
-                                                at(w_up, X) * at(u, X) + at(w_down, X) * at(d, X) + at(w_up_left, X - 1) * at(u, X - 1) +
-                                                at(w_up_right, X + 1) * at(u, X + 1) + at(w_down_left, X) * at(d, X - 1) +
-                                                at(w_down_right, X) * at(d, X + 1);
+                    const cv::v_float32x4 acc = at(c, X) + at(w_right, X - 1) * at(c, X - 1) +
+                                                at(w_right, X) * at(c, X + 1) + at(w_up, X) * at(u, X) +
+                                                at(w_down, X) * at(d, X) + at(w_up_left, X - 1) * at(u, X - 1) +
+                                                at(w_up_right, X + 1) * at(u, X + 1) +
+                                                at(w_down_left, X) * at(d, X - 1) + at(w_down_right, X) * at(d, X + 1);
                     cv::v_store(out + X, acc * at(inverse, X));
                 }
 #endif
                 for (; X <= W; ++X) {
-                    const float acc = c[X] + w_right[X - 1] * c[X - 1] + w_right[X] * c[X + 1] + w_up[X] * u[X] + w_down[X] * d[X] +
-                                      w_up_left[X - 1] * u[X - 1] + w_up_right[X + 1] * u[X + 1] + w_down_left[X] * d[X - 1] +
-                                      w_down_right[X] * d[X + 1];
+                    const float acc = c[X] + w_right[X - 1] * c[X - 1] + w_right[X] * c[X + 1] + w_up[X] * u[X] +
+                                      w_down[X] * d[X] + w_up_left[X - 1] * u[X - 1] + w_up_right[X + 1] * u[X + 1] +
+                                      w_down_left[X] * d[X - 1] + w_down_right[X] * d[X + 1];
                     out[X] = acc * inverse[X];
                 }
             }
@@ -135,9 +138,11 @@ ReflectanceStats ReflectanceGradients::run(const cv::Mat& left) {
         int x = 0;
 #if CV_SIMD128
         // The same as below, 4 pixels at a time (the log a table look-up per pixel).
-        const cv::v_float32x4 half = cv::v_setall_f32(0.5f), one = cv::v_setall_f32(1.0f), three = cv::v_setall_f32(3.0f);
+        const cv::v_float32x4 half = cv::v_setall_f32(0.5f), one = cv::v_setall_f32(1.0f),
+                              three = cv::v_setall_f32(3.0f);
         for (; x + 4 <= W; x += 4) {
-            const cv::v_int32x4 b = cv::v_trunc(cv::v_load(filtered[0] + x + 1) + half), g = cv::v_trunc(cv::v_load(filtered[1] + x + 1) + half),
+            const cv::v_int32x4 b = cv::v_trunc(cv::v_load(filtered[0] + x + 1) + half),
+                                g = cv::v_trunc(cv::v_load(filtered[1] + x + 1) + half),
                                 r = cv::v_trunc(cv::v_load(filtered[2] + x + 1) + half);
             const cv::v_int32x4 sum = b + g + r;
             alignas(16) std::int32_t sums[4];
@@ -193,9 +198,11 @@ ReflectanceStats ReflectanceGradients::run(const cv::Mat& left) {
             if (classify) {
                 // Also across the three pixels around the step: an antialiased or slightly blurred
                 // boundary spreads its change over two pixels.
-                const float chroma_x = std::max(std::abs(r[xr] - r[x]) + std::abs(g[xr] - g[x]), std::abs(r[xr2] - r[xl]) + std::abs(g[xr2] - g[xl]));
+                const float chroma_x = std::max(std::abs(r[xr] - r[x]) + std::abs(g[xr] - g[x]),
+                                                std::abs(r[xr2] - r[xl]) + std::abs(g[xr2] - g[xl]));
                 const float step_x = std::max(std::abs(dx), std::abs(li[xr2] - li[xl]));
-                const float chroma_y = std::max(std::abs(r_down[x] - r[x]) + std::abs(g_down[x] - g[x]), std::abs(r_down2[x] - r_up[x]) + std::abs(g_down2[x] - g_up[x]));
+                const float chroma_y = std::max(std::abs(r_down[x] - r[x]) + std::abs(g_down[x] - g[x]),
+                                                std::abs(r_down2[x] - r_up[x]) + std::abs(g_down2[x] - g_up[x]));
                 const float step_y = std::max(std::abs(dy), std::abs(li_down2[x] - li_up[x]));
                 dx = chroma_x < tau && step_x < step ? 0.0f : dx;
                 dy = chroma_y < tau && step_y < step ? 0.0f : dy;
@@ -211,17 +218,23 @@ ReflectanceStats ReflectanceGradients::run(const cv::Mat& left) {
         if (classify) {
             // The same as one(), 4 pixels at a time.
             const cv::v_float32x4 tau4 = cv::v_setall_f32(tau), step4 = cv::v_setall_f32(step);
-            auto d = [](const float* a, const float* b, int i) { return cv::v_abs(cv::v_load(a + i) - cv::v_load(b + i)); };
+            auto d = [](const float* a, const float* b, int i) {
+                return cv::v_abs(cv::v_load(a + i) - cv::v_load(b + i));
+            };
             for (; x + 6 <= W; x += 4) {
                 const cv::v_float32x4 here = cv::v_load(li + x);
                 const cv::v_float32x4 dx = cv::v_load(li + x + 1) - here, dy = cv::v_load(li_down + x) - here;
                 cv::v_store(all + x, cv::v_abs(dx) + cv::v_abs(dy));
-                const cv::v_float32x4 chroma_x = cv::v_max(d(r + 1, r, x) + d(g + 1, g, x), d(r + 2, r - 1, x) + d(g + 2, g - 1, x));
+                const cv::v_float32x4 chroma_x =
+                    cv::v_max(d(r + 1, r, x) + d(g + 1, g, x), d(r + 2, r - 1, x) + d(g + 2, g - 1, x));
                 const cv::v_float32x4 step_x = cv::v_max(cv::v_abs(dx), d(li + 2, li - 1, x));
-                const cv::v_float32x4 chroma_y = cv::v_max(d(r_down, r, x) + d(g_down, g, x), d(r_down2, r_up, x) + d(g_down2, g_up, x));
+                const cv::v_float32x4 chroma_y =
+                    cv::v_max(d(r_down, r, x) + d(g_down, g, x), d(r_down2, r_up, x) + d(g_down2, g_up, x));
                 const cv::v_float32x4 step_y = cv::v_max(cv::v_abs(dy), d(li_down2, li_up, x));
-                const cv::v_float32x4 kept_x = cv::v_reinterpret_as_f32(~cv::v_reinterpret_as_u32((chroma_x < tau4) & (step_x < step4))) & dx;
-                const cv::v_float32x4 kept_y = cv::v_reinterpret_as_f32(~cv::v_reinterpret_as_u32((chroma_y < tau4) & (step_y < step4))) & dy;
+                const cv::v_float32x4 kept_x =
+                    cv::v_reinterpret_as_f32(~cv::v_reinterpret_as_u32((chroma_x < tau4) & (step_x < step4))) & dx;
+                const cv::v_float32x4 kept_y =
+                    cv::v_reinterpret_as_f32(~cv::v_reinterpret_as_u32((chroma_y < tau4) & (step_y < step4))) & dy;
                 cv::v_store(gx + x, kept_x);
                 cv::v_store(gy + x, kept_y);
                 cv::v_store(m + x, cv::v_abs(kept_x) + cv::v_abs(kept_y));

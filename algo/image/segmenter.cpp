@@ -9,7 +9,8 @@ namespace {
 
 // A weight as its bin (the last bin holds everything above).
 inline std::uint16_t bin_of(float weight) {
-    return static_cast<std::uint16_t>(std::min(static_cast<float>(Segmenter::kBins - 1), weight * (1.0f / Segmenter::kBinWidth)));
+    return static_cast<std::uint16_t>(
+        std::min(static_cast<float>(Segmenter::kBins - 1), weight * (1.0f / Segmenter::kBinWidth)));
 }
 
 }  // namespace
@@ -80,7 +81,8 @@ int Segmenter::merge_small(int min_px) {
         for (int p = 0; p < grid_.area(); ++p) {
             if (parent_[p] != p) continue;
             const double half_perimeter = 0.5 * perimeter_[p], area = area_[p];
-            const double width = 0.5 * (half_perimeter - std::sqrt(std::max(0.0, half_perimeter * half_perimeter - 4.0 * area)));
+            const double width =
+                0.5 * (half_perimeter - std::sqrt(std::max(0.0, half_perimeter * half_perimeter - 4.0 * area)));
             absorb_[p] = area_[p] < min_px || (perimeter_[p] > 0 && width < min_width_cells);
             any |= absorb_[p] != 0;
         }
@@ -179,11 +181,12 @@ int Segmenter::write_labels(cv::Mat& regions) {
     return next;
 }
 
-SegmentStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradient_y, const cv::Mat& chroma_r, const cv::Mat& chroma_g,
-                           cv::Mat& regions, cv::Mat* fine_regions) {
+SegmentStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradient_y, const cv::Mat& chroma_r,
+                            const cv::Mat& chroma_g, cv::Mat& regions, cv::Mat* fine_regions) {
     for (const cv::Mat* m : {&gradient_x, &gradient_y, &chroma_r, &chroma_g})
         if (m->size() != size_ || m->type() != CV_32FC1)
-            throw std::invalid_argument("segmenter: expected CV_32FC1 gradients and chromaticities of the configured size");
+            throw std::invalid_argument(
+                "segmenter: expected CV_32FC1 gradients and chromaticities of the configured size");
     if (regions.size() != size_ || regions.type() != CV_16UC1 ||
         (fine_regions != nullptr && (fine_regions->size() != size_ || fine_regions->type() != CV_16UC1)))
         throw std::invalid_argument("segmenter: expected CV_16UC1 regions of the configured size");
@@ -207,7 +210,9 @@ SegmentStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradient_y
         }
     }
     const float chroma_weight = static_cast<float>(cfg_.chroma_weight);
-    auto chroma_step = [&](int a, int b) { return chroma_weight * (std::abs(cell_r_[a] - cell_r_[b]) + std::abs(cell_g_[a] - cell_g_[b])); };
+    auto chroma_step = [&](int a, int b) {
+        return chroma_weight * (std::abs(cell_r_[a] - cell_r_[b]) + std::abs(cell_g_[a] - cell_g_[b]));
+    };
     for (int Y = 0; Y < H; ++Y) {
         const float* g0 = row_of(gradient_x, 2 * Y);
         const float* g1 = row_of(gradient_x, 2 * Y + 1);
@@ -215,7 +220,8 @@ SegmentStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradient_y
         for (int X = 0; X + 1 < W; ++X) {
             const int xa = 2 * X, xb = std::min(2 * X + 1, width - 1), xc = std::min(2 * X + 2, width - 1);
             const float cells = 0.25f * (g0[xa] + 2.0f * g0[xb] + g0[xc] + g1[xa] + 2.0f * g1[xb] + g1[xc]);
-            right[2 * X] = bin_of(std::max({std::abs(g0[xb]), std::abs(g1[xb]), std::abs(cells)}) + chroma_step(Y * W + X, Y * W + X + 1));
+            right[2 * X] = bin_of(std::max({std::abs(g0[xb]), std::abs(g1[xb]), std::abs(cells)}) +
+                                  chroma_step(Y * W + X, Y * W + X + 1));
         }
         right[2 * (W - 1)] = kBins;  // past the last column
     }
@@ -231,7 +237,8 @@ SegmentStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradient_y
         for (int X = 0; X < W; ++X) {
             const int x0 = 2 * X, x1 = std::min(2 * X + 1, width - 1);
             const float cells = 0.25f * (ga[x0] + 2.0f * gb[x0] + gc[x0] + ga[x1] + 2.0f * gb[x1] + gc[x1]);
-            down[2 * X] = bin_of(std::max({std::abs(gb[x0]), std::abs(gb[x1]), std::abs(cells)}) + chroma_step(Y * W + X, (Y + 1) * W + X));
+            down[2 * X] = bin_of(std::max({std::abs(gb[x0]), std::abs(gb[x1]), std::abs(cells)}) +
+                                 chroma_step(Y * W + X, (Y + 1) * W + X));
         }
     }
     // Boundaries of weight 0 (bin 0: no reflectance step) join their cells whatever the sizes: first,
@@ -257,7 +264,8 @@ SegmentStats Segmenter::run(const cv::Mat& gradient_x, const cv::Mat& gradient_y
         for (int p = y * W; p < (y + 1) * W; ++p) {
             if (bin_[2 * p + 1] != 0) continue;
             // Already joined through the pixel before when both runs go on from it.
-            if (p > y * W && bin_[2 * (p - 1) + 1] == 0 && bin_[2 * (p - 1)] == 0 && bin_[2 * (p - 1 + W)] == 0) continue;
+            if (p > y * W && bin_[2 * (p - 1) + 1] == 0 && bin_[2 * (p - 1)] == 0 && bin_[2 * (p - 1 + W)] == 0)
+                continue;
             const std::int32_t a = find(p), b = find(p + W);
             if (a != b) unite(a, b, 0.0f);
         }

@@ -5,8 +5,8 @@
 // keeps to (fine_merge_scale). The method: docs/method.md, "segment".
 #pragma once
 
-#include "algo/core/keys.hpp"
 #include "algo/core/arena.hpp"
+#include "algo/core/keys.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -20,9 +20,9 @@ struct SegmentStats {
 };
 
 struct SegmenterConfig {
-    bool enabled = true;  // the stage runs (the pipeline skips it otherwise)
-    double merge_scale = 100.0;           // log intensity x pixels
-    double fine_merge_scale = 20.0;       // the fine map's (the diffusion's region map)
+    bool enabled = true;             // the stage runs (the pipeline skips it otherwise)
+    double merge_scale = 100.0;      // log intensity x pixels
+    double fine_merge_scale = 20.0;  // the fine map's (the diffusion's region map)
     int max_regions = 256;
     double min_region_fraction = 0.0005;  // of the image's pixels
     double min_width_px = 6;              // narrower regions join a neighbour
@@ -54,7 +54,7 @@ void describe(SegmenterConfig& c, V& v) {
 
 class Segmenter {
 public:
-    static constexpr int kBins = 1024;             // weight bins of the counting sort
+    static constexpr int kBins = 1024;              // weight bins of the counting sort
     static constexpr float kBinWidth = 1.0f / 512;  // log intensity per bin (the last bin holds the rest)
 
     Segmenter(const SegmenterConfig& cfg, cv::Size size, Arena& arena);
@@ -64,8 +64,8 @@ public:
     // pixel gets a region).
     // fine_regions (optional, CV_16UC1): the map at fine_merge_scale, whose regions keep the borders
     // of objects that the one at merge_scale lets go.
-    SegmentStats run(const cv::Mat& gradient_x, const cv::Mat& gradient_y, const cv::Mat& chroma_r, const cv::Mat& chroma_g,
-                     cv::Mat& regions, cv::Mat* fine_regions = nullptr);
+    SegmentStats run(const cv::Mat& gradient_x, const cv::Mat& gradient_y, const cv::Mat& chroma_r,
+                     const cv::Mat& chroma_g, cv::Mat& regions, cv::Mat* fine_regions = nullptr);
 
 private:
     std::int32_t find(std::int32_t p);
@@ -75,21 +75,21 @@ private:
     int write_labels(cv::Mat& regions);
 
     SegmenterConfig cfg_;
-    cv::Size size_, grid_;  // the image; its 2x2 cells
-    std::uint16_t* bin_ = nullptr;    // per boundary (2 per pixel: right, down)
-    std::int32_t* order_ = nullptr;   // boundaries sorted by weight
+    cv::Size size_, grid_;                  // the image; its 2x2 cells
+    std::uint16_t* bin_ = nullptr;          // per boundary (2 per pixel: right, down)
+    std::int32_t* order_ = nullptr;         // boundaries sorted by weight
     const std::int32_t* sorted_ = nullptr;  // the part of order_ in bins 1 .. kBins - 1
-    std::int32_t* parent_ = nullptr;  // union-find over the pixels
-    std::int32_t* area_ = nullptr;    // at a root: its region's pixels
-    float* inside_ = nullptr;         // at a root: its strongest inner boundary merged (FH's internal difference)
-    float* threshold_ = nullptr;      // at a root, while merging: inside + the scale over the area
-    std::int32_t* candidate_ = nullptr;  // the boundaries of the regions to absorb, by weight
-    std::int32_t* label_ = nullptr;   // at a root: its label
-    std::int32_t* perimeter_ = nullptr;  // at a root: its boundaries to other regions
-    std::uint8_t* absorb_ = nullptr;     // at a root: to join a neighbour
+    std::int32_t* parent_ = nullptr;        // union-find over the pixels
+    std::int32_t* area_ = nullptr;          // at a root: its region's pixels
+    float* inside_ = nullptr;               // at a root: its strongest inner boundary merged (FH's internal difference)
+    float* threshold_ = nullptr;            // at a root, while merging: inside + the scale over the area
+    std::int32_t* candidate_ = nullptr;     // the boundaries of the regions to absorb, by weight
+    std::int32_t* label_ = nullptr;         // at a root: its label
+    std::int32_t* perimeter_ = nullptr;     // at a root: its boundaries to other regions
+    std::uint8_t* absorb_ = nullptr;        // at a root: to join a neighbour
     std::int32_t* start_parent_ = nullptr;  // the unions across zero-weight boundaries, kept for the second map
     std::int32_t* start_area_ = nullptr;
-    float* cell_r_ = nullptr;            // per cell: mean chromaticity r, g
+    float* cell_r_ = nullptr;  // per cell: mean chromaticity r, g
     float* cell_g_ = nullptr;
     std::int32_t bin_count_[kBins + 1] = {};
     int boundaries_ = 0;

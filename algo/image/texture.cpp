@@ -69,7 +69,8 @@ int WallTexture::run(const cv::Mat& gray, const cv::Mat& regions, int max_label,
         }
         std::uint64_t seen = 0;
         int median = 0;
-        for (; median < 255 && seen + histogram[median] < static_cast<std::uint64_t>(W) * H / 2; ++median) seen += histogram[median];
+        for (; median < 255 && seen + histogram[median] < static_cast<std::uint64_t>(W) * H / 2; ++median)
+            seen += histogram[median];
         grey_scale = 128.0 / std::max(median, 1);
     }
     // Co-occurrences of horizontal neighbours inside one region.
@@ -117,13 +118,16 @@ int WallTexture::run(const cv::Mat& gray, const cv::Mat& regions, int max_label,
         const auto& hd = cfg_.hard;
         const auto& ws = cfg_.soft_weight;
         const auto& wh = cfg_.hard_weight;
-        c.score = feature_score(c.homogeneity, true, sf.homogeneity_min, hd.homogeneity_min, ws.homogeneity, wh.homogeneity) +
-                  feature_score(c.contrast, false, sf.contrast_max, hd.contrast_max, ws.contrast, wh.contrast) +
-                  feature_score(c.energy, true, sf.energy_min, hd.energy_min, ws.energy, wh.energy) +
-                  feature_score(c.entropy, false, sf.entropy_max, hd.entropy_max, ws.entropy, wh.entropy);
+        c.score =
+            feature_score(c.homogeneity, true, sf.homogeneity_min, hd.homogeneity_min, ws.homogeneity, wh.homogeneity) +
+            feature_score(c.contrast, false, sf.contrast_max, hd.contrast_max, ws.contrast, wh.contrast) +
+            feature_score(c.energy, true, sf.energy_min, hd.energy_min, ws.energy, wh.energy) +
+            feature_score(c.entropy, false, sf.entropy_max, hd.entropy_max, ws.entropy, wh.entropy);
         // Correlation: the seed counts a uniform region (undefined) or a negative one as meeting it.
         if (!c.correlation_defined || c.correlation < 0) c.score += ws.correlation;
-        else c.score += feature_score(c.correlation, true, sf.correlation_min, hd.correlation_min, ws.correlation, wh.correlation);
+        else
+            c.score += feature_score(c.correlation, true, sf.correlation_min, hd.correlation_min, ws.correlation,
+                                     wh.correlation);
         c.wall_like = c.score > cfg_.score_threshold && c.mean_grey * grey_scale > cfg_.min_mean_grey;
         wall_[c.label] = c.wall_like ? 255 : 0;
     }

@@ -6,8 +6,8 @@
 // one; a region is wall-like when its score exceeds `score_threshold` (seed: 3.0 of 4.0).
 #pragma once
 
-#include "algo/core/keys.hpp"
 #include "algo/core/arena.hpp"
+#include "algo/core/keys.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -31,8 +31,8 @@ struct TextureConfig {
     double score_threshold = 3.0;
     double min_span_fraction = 1.0 / 15.0;  // of the image (seed: Iw * Ih / 15)
     double min_mean_grey = 100.0;           // of 255 (seed: 100 / 255)
-    int levels = 8;                          // grey levels of the co-occurrence matrix
-    bool normalise_exposure = true;          // judge grey levels as if the image median were 128
+    int levels = 8;                         // grey levels of the co-occurrence matrix
+    bool normalise_exposure = true;         // judge grey levels as if the image median were 128
 };
 
 // Its config keys (algo/core/keys.hpp): the section "texture" of the app config.
@@ -118,11 +118,11 @@ public:
 private:
     TextureConfig cfg_;
     cv::Size size_;
-    std::int32_t* area_ = nullptr;       // per label
-    std::int64_t* grey_sum_ = nullptr;   // per label
-    std::int16_t* slot_ = nullptr;       // per label: candidate index or -1
-    std::uint8_t* wall_ = nullptr;       // per label
-    std::uint32_t* glcm_ = nullptr;      // kMaxCandidates x levels x levels
+    std::int32_t* area_ = nullptr;      // per label
+    std::int64_t* grey_sum_ = nullptr;  // per label
+    std::int16_t* slot_ = nullptr;      // per label: candidate index or -1
+    std::uint8_t* wall_ = nullptr;      // per label
+    std::uint32_t* glcm_ = nullptr;     // kMaxCandidates x levels x levels
     RegionTexture candidates_[kMaxCandidates];
 };
 

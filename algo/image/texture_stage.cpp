@@ -31,6 +31,8 @@ void TextureStage::images(const FrameContext& frame, ImageSink& sink) const {
     sink.image("wall_mask.png", frame.wall_mask, ImageKind::mask);
 }
 
-void TextureStage::facts(const FrameContext& frame, DescriptorFacts& facts) const { facts.wall_fraction = frame.wall_fraction; }
+void TextureStage::facts(const FrameContext& frame, DescriptorFacts& facts) const {
+    facts.wall_fraction = frame.wall_fraction;
+}
 
 }  // namespace roomsense::algo

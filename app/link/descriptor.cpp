@@ -6,9 +6,13 @@
 namespace roomsense::app::link {
 namespace {
 
-std::uint32_t to_us(std::int64_t ns) { return static_cast<std::uint32_t>(std::clamp<std::int64_t>(ns / 1000, 0, 0xFFFFFFFF)); }
+std::uint32_t to_us(std::int64_t ns) {
+    return static_cast<std::uint32_t>(std::clamp<std::int64_t>(ns / 1000, 0, 0xFFFFFFFF));
+}
 
-std::uint32_t permille(double fraction) { return static_cast<std::uint32_t>(std::lround(std::clamp(fraction, 0.0, 1.0) * 1000)); }
+std::uint32_t permille(double fraction) {
+    return static_cast<std::uint32_t>(std::lround(std::clamp(fraction, 0.0, 1.0) * 1000));
+}
 
 }  // namespace
 
@@ -59,13 +63,15 @@ void LinkWriter::frame(const hal::StereoFrame& frame, bool valid, const algo::De
                        const FrameFacts& facts, const Telemetry& telemetry, std::uint64_t source_drops,
                        std::int64_t uptime_ns) {
     fill_descriptor(frame, valid, stages, facts, descriptor_);
-    const std::size_t n = encode_frame(MessageType::room_descriptor, sequence_++, &descriptor_, buffer_, sizeof buffer_);
+    const std::size_t n =
+        encode_frame(MessageType::room_descriptor, sequence_++, &descriptor_, buffer_, sizeof buffer_);
     if (n > 0) link_.send(buffer_, n, facts.emit_ns);
     if (status_every_ > 0 && (facts.frame + 1) % static_cast<std::uint64_t>(status_every_) == 0)
         status(telemetry, source_drops, uptime_ns, facts.emit_ns);
 }
 
-void LinkWriter::status(const Telemetry& telemetry, std::uint64_t source_drops, std::int64_t uptime_ns, std::int64_t now_ns) {
+void LinkWriter::status(const Telemetry& telemetry, std::uint64_t source_drops, std::int64_t uptime_ns,
+                        std::int64_t now_ns) {
     fill_status(telemetry, link_.stats(), source_drops, uptime_ns, status_);
     const std::size_t n = encode_frame(MessageType::status, sequence_++, &status_, buffer_, sizeof buffer_);
     if (n > 0) link_.send(buffer_, n, now_ns);

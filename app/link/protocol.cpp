@@ -91,7 +91,8 @@ void StreamDecoder::feed(const std::uint8_t* data, std::size_t n) {
             continue;
         }
         if (length_ < sizeof encoded_) encoded_[length_++] = data[i];
-        else overflow_ = true;
+        else
+            overflow_ = true;
     }
 }
 
@@ -118,7 +119,8 @@ void StreamDecoder::end_of_frame() {
     for (int k = 0; k < 4; ++k) crc |= static_cast<std::uint32_t>(raw_[body + static_cast<std::size_t>(k)]) << (8 * k);
     if (crc != crc32_iso_hdlc(raw_, body)) return sink_.damaged("CRC mismatch", n);
     if (raw_[0] != kVersion) return sink_.damaged("unknown version", n);
-    if (raw_[1] != static_cast<std::uint8_t>(MessageType::room_descriptor) && raw_[1] != static_cast<std::uint8_t>(MessageType::status))
+    if (raw_[1] != static_cast<std::uint8_t>(MessageType::room_descriptor) &&
+        raw_[1] != static_cast<std::uint8_t>(MessageType::status))
         return sink_.damaged("unknown message type", n);
     DecodedFrame f;
     f.type = static_cast<MessageType>(raw_[1]);

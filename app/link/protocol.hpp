@@ -15,8 +15,9 @@ namespace roomsense::app::link {
 inline constexpr std::uint8_t kVersion = 1;
 enum class MessageType : std::uint8_t { room_descriptor = 1, status = 2 };
 inline constexpr std::size_t kHeaderBytes = 6, kCrcBytes = 4;
-inline constexpr std::size_t kMaxPayloadBytes =
-    roomsense_v1_RoomDescriptor_size > roomsense_v1_Status_size ? roomsense_v1_RoomDescriptor_size : roomsense_v1_Status_size;
+inline constexpr std::size_t kMaxPayloadBytes = roomsense_v1_RoomDescriptor_size > roomsense_v1_Status_size
+                                                    ? roomsense_v1_RoomDescriptor_size
+                                                    : roomsense_v1_Status_size;
 inline constexpr std::size_t kMaxRawBytes = kHeaderBytes + kMaxPayloadBytes + kCrcBytes;
 // COBS adds one byte per 254 and one more; then the delimiter.
 inline constexpr std::size_t kMaxFrameBytes = kMaxRawBytes + kMaxRawBytes / 254 + 2;

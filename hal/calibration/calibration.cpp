@@ -4,8 +4,8 @@
 #include "hal/calibration/calibration_internal.hpp"
 #include "hal/format.hpp"
 
-#include <opencv2/core/persistence.hpp>
 #include <yaml-cpp/yaml.h>
+#include <opencv2/core/persistence.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -46,8 +46,9 @@ void refuse_what_opencv_cannot_read(const std::string& path) {
         const std::size_t rest = line.find_first_not_of(' ', first + 3);
         if (ended || first < indent ||
             (first == indent && line.compare(first, 3, "...") == 0 && rest != std::string::npos && line[rest] != '#'))
-            fail(path, "line " + std::to_string(number) + ": more after the end of the YAML document (a '...' line or "
-                       "one indented less than the first): a calibration file holds one document");
+            fail(path, "line " + std::to_string(number) +
+                           ": more after the end of the YAML document (a '...' line or "
+                           "one indented less than the first): a calibration file holds one document");
         ended = first == indent && line.compare(first, 3, "...") == 0;
     }
 }
@@ -60,8 +61,7 @@ bool is_filestorage(const std::string& path) {
         return false;
     } catch (const std::exception& e) {
         // OpenCV's parser lets others out too: std::length_error for an empty key in a flow map.
-        fail(path,
-             std::string("not readable as OpenCV FileStorage YAML/XML (the parser failed: ") + e.what() + ")");
+        fail(path, std::string("not readable as OpenCV FileStorage YAML/XML (the parser failed: ") + e.what() + ")");
     }
 }
 
@@ -83,13 +83,15 @@ StereoCalibration read_any(const std::vector<std::string>& paths) {
         } else if (ks.has("M1") || ks.has("K1") || ks.has("R")) {
             c = read_opencv(ks);
         } else if (ks.has("camera_matrix")) {
-            fail(ks.joined(), "a single-camera calibration (camera_matrix), not a stereo one: "
-                              "expected M1 D1 M2 D2 R T");
+            fail(ks.joined(),
+                 "a single-camera calibration (camera_matrix), not a stereo one: "
+                 "expected M1 D1 M2 D2 R T");
         } else if (ks.has("imagelist") || ks.has("images")) {
             fail(ks.joined(), "an image list, not a calibration");
         } else {
-            fail(ks.joined(), "no stereo calibration found: expected M1 D1 M2 D2 R T (OpenCV stereo calibration), "
-                              "T_BS + intrinsics (ASL sensor.yaml), LEFT.K/RIGHT.K (ORB-SLAM2) or ROS camera_info");
+            fail(ks.joined(),
+                 "no stereo calibration found: expected M1 D1 M2 D2 R T (OpenCV stereo calibration), "
+                 "T_BS + intrinsics (ASL sensor.yaml), LEFT.K/RIGHT.K (ORB-SLAM2) or ROS camera_info");
         }
     }
     return c;
@@ -107,16 +109,17 @@ StereoCalibration read_calibration(const std::vector<std::string>& paths, const 
         std::string what = e.err.empty() ? std::string("unreadable") : e.err;
         fail(paths.size() == 1 ? paths[0] : paths[0] + " + " + paths[1], "malformed file (" + what + ")");
     } catch (const YAML::Exception& e) {
-        fail(paths.size() == 1 ? paths[0] : paths[0] + " + " + paths[1], std::string("malformed YAML (") + e.what() + ")");
+        fail(paths.size() == 1 ? paths[0] : paths[0] + " + " + paths[1],
+             std::string("malformed YAML (") + e.what() + ")");
     }
     return finish(std::move(c), options);
 }
 
 std::string describe(const StereoCalibration& c) {
-    return format_text(
-                  "%s (%s): %dx%d, fx %.2f fy %.2f, baseline %.4f m, %zu+%zu distortion coefficients, %s", c.source.c_str(),
-                  c.format.c_str(), c.image_size.width, c.image_size.height, c.M1(0, 0), c.M1(1, 1), c.baseline_m(),
-                  c.D1.total(), c.D2.total(), c.has_rectification ? "rectification given" : "rectification computed");
+    return format_text("%s (%s): %dx%d, fx %.2f fy %.2f, baseline %.4f m, %zu+%zu distortion coefficients, %s",
+                       c.source.c_str(), c.format.c_str(), c.image_size.width, c.image_size.height, c.M1(0, 0),
+                       c.M1(1, 1), c.baseline_m(), c.D1.total(), c.D2.total(),
+                       c.has_rectification ? "rectification given" : "rectification computed");
 }
 
 }  // namespace roomsense::hal

@@ -18,14 +18,14 @@ public:
 };
 
 struct StereoCalibration {
-    std::string source;  // the file(s) it was read from, for messages
-    std::string format;  // "opencv-stereo", "opencv-intrinsics+extrinsics", "asl-sensor", "orbslam2", ...
-    cv::Size image_size; // 0x0 when the file does not say (the frames then decide)
+    std::string source;   // the file(s) it was read from, for messages
+    std::string format;   // "opencv-stereo", "opencv-intrinsics+extrinsics", "asl-sensor", "orbslam2", ...
+    cv::Size image_size;  // 0x0 when the file does not say (the frames then decide)
     cv::Matx33d M1 = cv::Matx33d::eye(), M2 = cv::Matx33d::eye();
-    cv::Mat D1, D2;      // 1xN CV_64F, N in {0, 4, 5, 8, 12, 14}
+    cv::Mat D1, D2;                      // 1xN CV_64F, N in {0, 4, 5, 8, 12, 14}
     cv::Matx33d R = cv::Matx33d::eye();  // X_right = R * X_left + T
-    cv::Vec3d T;                          // metres, after CalibrationOptions::translation_scale_to_m
-    bool has_rectification = false;       // R1 R2 P1 P2 given by the file
+    cv::Vec3d T;                         // metres, after CalibrationOptions::translation_scale_to_m
+    bool has_rectification = false;      // R1 R2 P1 P2 given by the file
     cv::Matx33d R1 = cv::Matx33d::eye(), R2 = cv::Matx33d::eye();
     cv::Matx34d P1, P2;
     bool has_Q = false;

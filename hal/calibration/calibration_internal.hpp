@@ -48,8 +48,8 @@ public:
                 fail(p, std::string("not readable as OpenCV FileStorage YAML/XML (") + e.err + ")");
             } catch (const std::exception& e) {
                 // OpenCV's parser lets others out too: std::length_error for an empty key in a flow map.
-                fail(p, std::string("not readable as OpenCV FileStorage YAML/XML (the parser failed: ") + e.what() +
-                            ")");
+                fail(p,
+                     std::string("not readable as OpenCV FileStorage YAML/XML (the parser failed: ") + e.what() + ")");
             }
             if (!opened) fail(p, "cannot open or not an OpenCV FileStorage file");
             files_.push_back(std::move(fs));

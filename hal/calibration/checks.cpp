@@ -79,7 +79,8 @@ std::vector<std::string> consistency_problems(const StereoCalibration& c) {
         } else {
             const double tx = c.P2(0, 3) / c.P2(0, 0);
             if (std::abs(c.P2(1, 3)) > 1e-6 * std::abs(c.P2(0, 3)) + 1e-9)
-                problems.push_back("P2 has a vertical offset (a vertical stereo rig): only left-right rigs are supported");
+                problems.push_back(
+                    "P2 has a vertical offset (a vertical stereo rig): only left-right rigs are supported");
             if (std::abs(c.P1(0, 3)) > 1e-9 || std::abs(c.P1(1, 3)) > 1e-9)
                 problems.push_back("P1 has a translation: P1 must be the left (reference) camera");
             if (std::abs(c.P1(1, 2) - c.P2(1, 2)) > 1e-3 || std::abs(c.P1(1, 1) - c.P2(1, 1)) > 1e-3)
@@ -87,7 +88,8 @@ std::vector<std::string> consistency_problems(const StereoCalibration& c) {
             if (std::abs(std::abs(tx) - baseline) > 0.01 * baseline)
                 problems.push_back("P2 implies a baseline of " + fmt("%.6g", std::abs(tx)) + " but |T| is " +
                                    fmt("%.6g", baseline));
-            if (tx >= 0) problems.push_back("P2[0][3] must be negative for a left-right rig (right camera on the right)");
+            if (tx >= 0)
+                problems.push_back("P2[0][3] must be negative for a left-right rig (right camera on the right)");
             // Rectified cameras share one orientation: R2 * R * R1^T is the identity.
             if (rotation_error(c.R1) < 1e-3 && rotation_error(c.R2) < 1e-3) {
                 const double angle = rotation_angle_deg(c.R2 * c.R * c.R1.t());
@@ -124,9 +126,9 @@ std::vector<std::string> consistency_problems(const StereoCalibration& c) {
         for (const auto* K : {&c.M1, &c.M2}) {
             const double cx = (*K)(0, 2), cy = (*K)(1, 2);
             if (cx <= 0 || cy <= 0 || cx >= c.image_size.width || cy >= c.image_size.height) {
-                problems.push_back("principal point (" + fmt("%.1f", cx) + ", " + fmt("%.1f", cy) + ") lies outside the " +
-                                   std::to_string(c.image_size.width) + "x" + std::to_string(c.image_size.height) +
-                                   " image");
+                problems.push_back("principal point (" + fmt("%.1f", cx) + ", " + fmt("%.1f", cy) +
+                                   ") lies outside the " + std::to_string(c.image_size.width) + "x" +
+                                   std::to_string(c.image_size.height) + " image");
                 break;
             }
         }

@@ -21,8 +21,7 @@ AslCamera read_asl_camera(const KeySource& ks, std::size_t file) {
     const std::string dist_model = ks.text(file, "distortion_model");
     AslCamera cam;
     const cv::Mat intr = one.require("intrinsics", 1, 4);
-    cam.K = cv::Matx33d(intr.at<double>(0), 0, intr.at<double>(2), 0, intr.at<double>(1), intr.at<double>(3), 0, 0,
-                        1);
+    cam.K = cv::Matx33d(intr.at<double>(0), 0, intr.at<double>(2), 0, intr.at<double>(1), intr.at<double>(3), 0, 0, 1);
     const cv::Mat d = one.require("distortion_coefficients", 0, 0);
     if (dist_model == "radial-tangential" || dist_model == "radtan" || dist_model == "plumb_bob") {
         cam.D = distortion_row(d, path, "distortion_coefficients");

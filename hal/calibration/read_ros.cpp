@@ -31,7 +31,8 @@ RosCamera read_ros_camera(const std::string& path) {
         root = YAML::LoadFile(path);
     } catch (const YAML::Exception& e) {
         fail(path, std::string("not a calibration file: neither OpenCV FileStorage (YAML/XML) nor ROS camera_info "
-                               "YAML (") + e.what() + ")");
+                               "YAML (") +
+                       e.what() + ")");
     }
     if (!root.IsMap() || !root["camera_matrix"] || !root["projection_matrix"])
         fail(path, "not a calibration: expected OpenCV FileStorage or ROS camera_info keys");
@@ -40,8 +41,8 @@ RosCamera read_ros_camera(const std::string& path) {
         cam.K = mat33(ros_matrix(root, "camera_matrix", 3, 3, path));
         cam.R = mat33(ros_matrix(root, "rectification_matrix", 3, 3, path));
         cam.P = mat34(ros_matrix(root, "projection_matrix", 3, 4, path));
-        cam.D = distortion_row(ros_matrix(root, "distortion_coefficients", 0, 0, path), path,
-                               "distortion_coefficients");
+        cam.D =
+            distortion_row(ros_matrix(root, "distortion_coefficients", 0, 0, path), path, "distortion_coefficients");
         const std::string model = root["distortion_model"] ? root["distortion_model"].as<std::string>() : "plumb_bob";
         if (model != "plumb_bob" && model != "rational_polynomial")
             fail(path, "distortion_model '" + model + "' is not supported, expected plumb_bob or rational_polynomial");

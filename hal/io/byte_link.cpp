@@ -9,8 +9,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <csignal>
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <memory>
 #include <stdexcept>
@@ -55,7 +55,8 @@ ByteLink::ByteLink(const ByteLinkOptions& options) : options_(options), device_p
     if (exists && S_ISDIR(st.st_mode))
         throw std::runtime_error("link " + options.path + ": is a directory (expected a tty, a pty, a FIFO or a file)");
     if (exists && device_path_ && S_ISREG(st.st_mode))
-        throw std::runtime_error("link " + options.path + ": is a regular file where a device is expected (left by an "
+        throw std::runtime_error("link " + options.path +
+                                 ": is a regular file where a device is expected (left by an "
                                  "earlier run?): remove it, the serial device appears there when plugged in");
     // A reader that leaves must cost an EPIPE from write(), not the process: wherever a link is made.
     std::signal(SIGPIPE, SIG_IGN);
@@ -78,7 +79,8 @@ std::string ByteLink::describe() const {
         case Kind::device_absent: return options_.path + " (device absent: retried until it appears)";
         case Kind::fifo: return options_.path + (fd_ >= 0 ? " (FIFO)" : " (FIFO, no reader yet)");
         case Kind::character:
-            return options_.path + (serial_ ? " (serial, " + std::to_string(options_.baud) + " 8N1 raw)" : " (character device)");
+            return options_.path +
+                   (serial_ ? " (serial, " + std::to_string(options_.baud) + " 8N1 raw)" : " (character device)");
         case Kind::file: return options_.path + (fd_ >= 0 ? " (file)" : " (not open)");
     }
     return options_.path;
@@ -124,7 +126,7 @@ void ByteLink::try_open(std::int64_t now_ns) {
     opened_once_ = true;
     serial_ = character && ::isatty(fd_);
     if (serial_) {
-        termios t {};
+        termios t{};
         if (::tcgetattr(fd_, &t) == 0) {
             ::cfmakeraw(&t);  // raw: no echo, no line editing, no translation
             t.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CSIZE);

@@ -23,12 +23,12 @@ struct ByteLinkOptions {
 };
 
 struct ByteLinkStats {
-    std::uint64_t frames_sent = 0;      // written whole: their last byte left for the reader
-    std::uint64_t frames_dropped = 0;   // did not fit the queue, the link was closed, or lost in the queue at a close
+    std::uint64_t frames_sent = 0;     // written whole: their last byte left for the reader
+    std::uint64_t frames_dropped = 0;  // did not fit the queue, the link was closed, or lost in the queue at a close
     std::uint64_t bytes_written = 0;
-    std::uint64_t reopens = 0;          // opens that succeeded after a close or a failed first open
-    std::uint64_t write_errors = 0;     // writes that closed the port (EIO, EPIPE, ENOSPC, a hang-up)
-    std::uint64_t failed_opens = 0;     // open attempts that failed (no reader, device absent)
+    std::uint64_t reopens = 0;       // opens that succeeded after a close or a failed first open
+    std::uint64_t write_errors = 0;  // writes that closed the port (EIO, EPIPE, ENOSPC, a hang-up)
+    std::uint64_t failed_opens = 0;  // open attempts that failed (no reader, device absent)
 };
 
 class ByteLink {

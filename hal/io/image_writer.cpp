@@ -33,8 +33,10 @@ ImageWriter::ImageWriter(std::string root, const std::string& option) : root_(st
         if (!dir.has_filename()) dir = dir.parent_path();  // "out/" names out
         const fs::path parent = dir.parent_path();
         if (!parent.empty() && !fs::is_directory(parent, ec))
-            throw std::runtime_error(what + "folder " + parent.string() + " does not exist (only the last level is created)");
-        if (!fs::create_directory(root_, ec) && ec) throw std::runtime_error(what + "cannot create directory: " + ec.message());
+            throw std::runtime_error(what + "folder " + parent.string() +
+                                     " does not exist (only the last level is created)");
+        if (!fs::create_directory(root_, ec) && ec)
+            throw std::runtime_error(what + "cannot create directory: " + ec.message());
     }
     if (::access(root_.c_str(), W_OK) != 0) throw std::runtime_error(what + "is not writable");
 }

@@ -2,12 +2,12 @@
 
 #include <png.h>
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <cerrno>
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
-#include <fcntl.h>
-#include <unistd.h>
 #include <vector>
 
 namespace roomsense::hal {
@@ -23,9 +23,9 @@ const char* describe_image_type(int cv_type) {
 }
 
 struct PngReader::Decoder {
-    std::vector<unsigned char> scratch;   // libpng's heap, reset for every file
+    std::vector<unsigned char> scratch;  // libpng's heap, reset for every file
     std::size_t scratch_used = 0;
-    std::vector<png_bytep> rows;          // row pointers into the destination image
+    std::vector<png_bytep> rows;  // row pointers into the destination image
     int fd = -1;
     const char* path = nullptr;
     char message[200] = {};
@@ -182,9 +182,8 @@ bool PngReader::read(const char* path, cv::Mat& dst, char* error, std::size_t er
         PngInfo info;
         configure(png, info_ptr, info);
         if (info.width != dst.cols || info.height != dst.rows || info.cv_type() != dst.type()) {
-            std::snprintf(d.message, sizeof d.message, "image is %dx%d %s, expected %dx%d %s", info.width,
-                          info.height, describe_image_type(info.cv_type()), dst.cols, dst.rows,
-                          describe_image_type(dst.type()));
+            std::snprintf(d.message, sizeof d.message, "image is %dx%d %s, expected %dx%d %s", info.width, info.height,
+                          describe_image_type(info.cv_type()), dst.cols, dst.rows, describe_image_type(dst.type()));
             png_error(png, d.message);
         }
         if (static_cast<std::size_t>(info.height) > d.rows.size()) png_error(png, "image taller than configured");

@@ -13,8 +13,8 @@ namespace roomsense::hal {
 struct PngInfo {
     int width = 0;
     int height = 0;
-    int channels = 0;    // after decoding: 1 (grey) or 3 (BGR); alpha is dropped, palettes expanded
-    int bit_depth = 0;   // 8 or 16
+    int channels = 0;   // after decoding: 1 (grey) or 3 (BGR); alpha is dropped, palettes expanded
+    int bit_depth = 0;  // 8 or 16
     int cv_type() const { return CV_MAKETYPE(bit_depth == 16 ? CV_16U : CV_8U, channels); }
 };
 

@@ -52,10 +52,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (ec || fs::exists(path, ec)) continue;
         const std::string name = rel.filename().string();
         if (name == "calib.yaml") fuzz::write_file(path, fuzz::calib_yaml());
-        else if (name == "intrinsics.yml") fuzz::write_file(path, fuzz::filestorage(fuzz::kIntrinsicKeys));
-        else if (name == "extrinsics.yml") fuzz::write_file(path, fuzz::filestorage(fuzz::kExtrinsicKeys));
-        else if (rel.extension() == ".png") fuzz::put_image(path, kind);
-        else fs::create_directory(path, ec);
+        else if (name == "intrinsics.yml")
+            fuzz::write_file(path, fuzz::filestorage(fuzz::kIntrinsicKeys));
+        else if (name == "extrinsics.yml")
+            fuzz::write_file(path, fuzz::filestorage(fuzz::kExtrinsicKeys));
+        else if (rel.extension() == ".png")
+            fuzz::put_image(path, kind);
+        else
+            fs::create_directory(path, ec);
     }
     fuzz::replay_first_frames(root);
     return 0;

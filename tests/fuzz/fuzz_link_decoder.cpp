@@ -13,7 +13,8 @@ struct Sink : roomsense::app::link::StreamDecoder::Sink {
         roomsense_v1_RoomDescriptor d = roomsense_v1_RoomDescriptor_init_zero;
         roomsense_v1_Status s = roomsense_v1_Status_init_zero;
         if (f.type == roomsense::app::link::MessageType::room_descriptor) roomsense::app::link::decode_payload(f, &d);
-        else roomsense::app::link::decode_payload(f, &s);
+        else
+            roomsense::app::link::decode_payload(f, &s);
     }
     void damaged(const char*, std::size_t) override {}
 };

@@ -20,10 +20,10 @@ namespace roomsense::testing {
 struct MiddleburyPair {
     std::string name;
     std::filesystem::path dir;
-    cv::Mat left, right;            // as stored (BGR)
+    cv::Mat left, right;  // as stored (BGR)
     cv::Mat left_gray, right_gray;
-    cv::Mat gt16;                   // CV_16UC1, disparity x16, 0 = unknown
-    cv::Mat nonocc, all;            // CV_8UC1 evaluation masks (255 = evaluated)
+    cv::Mat gt16;         // CV_16UC1, disparity x16, 0 = unknown
+    cv::Mat nonocc, all;  // CV_8UC1 evaluation masks (255 = evaluated)
 };
 
 inline bool load_middlebury(const std::filesystem::path& dir, MiddleburyPair& p) {

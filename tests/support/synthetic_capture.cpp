@@ -78,7 +78,8 @@ void render_view(const SyntheticRig& rig, bool right_camera, int frame, cv::Mat&
             if (rig.colour) {
                 cv::Vec3b& px = image.at<cv::Vec3b>(y, x);
                 for (int c = 0; c < 3; ++c)
-                    px[c] = seen ? cv::saturate_cast<std::uint8_t>(35 + 190 * texture(s, u, 7u + 13u * static_cast<std::uint32_t>(c)))
+                    px[c] = seen ? cv::saturate_cast<std::uint8_t>(
+                                       35 + 190 * texture(s, u, 7u + 13u * static_cast<std::uint32_t>(c)))
                                  : 0;
             } else {
                 image.at<std::uint8_t>(y, x) = seen ? cv::saturate_cast<std::uint8_t>(35 + 190 * texture(s, u, 7u)) : 0;

@@ -16,9 +16,7 @@ struct SyntheticRig {
     bool distorted = false;  // radial-tangential distortion and a small rotation of the right camera
     bool colour = true;      // BGR images (false: grey)
 
-    cv::Matx33d K() const {
-        return {fx, 0, (size.width - 1) / 2.0, 0, fy, (size.height - 1) / 2.0, 0, 0, 1};
-    }
+    cv::Matx33d K() const { return {fx, 0, (size.width - 1) / 2.0, 0, fy, (size.height - 1) / 2.0, 0, 0, 1}; }
     cv::Mat dist_left() const;
     cv::Mat dist_right() const;
     cv::Matx33d R() const;  // X_right = R X_left + T

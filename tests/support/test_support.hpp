@@ -37,8 +37,8 @@ private:
 }  // namespace roomsense::testing
 
 // Skips a test that needs ../shared/data when it is not there (a bare clone).
-#define REQUIRE_SHARED_DATA()                                                                   \
-    do {                                                                                        \
-        if (!std::filesystem::is_directory(::roomsense::testing::data_dir()))                   \
-            GTEST_SKIP() << "shared data not found at " << ::roomsense::testing::data_dir();    \
+#define REQUIRE_SHARED_DATA()                                                                \
+    do {                                                                                     \
+        if (!std::filesystem::is_directory(::roomsense::testing::data_dir()))                \
+            GTEST_SKIP() << "shared data not found at " << ::roomsense::testing::data_dir(); \
     } while (0)

@@ -13,7 +13,6 @@
 #include "algo/dense/diffusion.hpp"
 #include "algo/depth/stereo_matcher.hpp"
 #include "app/config.hpp"
-#include "app/config.hpp"
 #include "tests/support/middlebury.hpp"
 
 #include <opencv2/core/utility.hpp>
@@ -65,7 +64,8 @@ Figures figures(const cv::Mat& depth, const cv::Mat& gt, const cv::Mat& mask) {
 
 // Where the wild pixels come from. Per region of the diffusion's map: its samples (filtered
 // disparities), their spread, and per wild diffused pixel the distance to the nearest sample.
-void diagnose(const app::FrameContext& r, const cv::Mat& gt, double fx_b_mm, const algo::DiffusionConfig& diffusion_cfg) {
+void diagnose(const app::FrameContext& r, const cv::Mat& gt, double fx_b_mm,
+              const algo::DiffusionConfig& diffusion_cfg) {
     const cv::Mat& regions = r.diffusion_regions;
     double max_label = 0;
     cv::minMaxLoc(regions, nullptr, &max_label);
@@ -86,7 +86,8 @@ void diagnose(const app::FrameContext& r, const cv::Mat& gt, double fx_b_mm, con
     cv::Mat no_sample = r.disparity_filtered <= 0, distance;
     cv::distanceTransform(no_sample, distance, cv::DIST_L2, 3);
     long wild_measured = 0, wild_diffused = 0, measured = 0, diffused = 0;
-    long few = 0, spread = 0, far_away = 0, tiny = 0, wild_tiny_sample = 0, trusted_wild_measured = 0, trusted_wild_diffused = 0;
+    long few = 0, spread = 0, far_away = 0, tiny = 0, wild_tiny_sample = 0, trusted_wild_measured = 0,
+         trusted_wild_diffused = 0;
     for (int y = 0; y < gt.rows; ++y)
         for (int x = 0; x < gt.cols; ++x) {
             const int z = r.depth_dense_mm.at<std::uint16_t>(y, x), g = gt.at<std::uint16_t>(y, x);
@@ -109,11 +110,13 @@ void diagnose(const app::FrameContext& r, const cv::Mat& gt, double fx_b_mm, con
             far_away += distance.at<float>(y, x) > 20.0f;
             tiny += r.disparity_dense.at<float>(y, x) < 1.0f;
         }
-    std::printf("      measured %ld px (%ld wild, %ld of those at a sample under 1 px), diffused %ld px (%ld wild: region with < 20 "
-                "samples %ld, samples spread > 1.5x %ld, > 20 px from a sample %ld, dense disparity < 1 px %ld)\n",
-                measured, wild_measured, wild_tiny_sample, diffused, wild_diffused, few, spread, far_away, tiny);
-    std::printf("      wild pixels the confidence trusts: %ld samples (255), %ld diffused (1..254)\n", trusted_wild_measured,
-                trusted_wild_diffused);
+    std::printf(
+        "      measured %ld px (%ld wild, %ld of those at a sample under 1 px), diffused %ld px (%ld wild: region with "
+        "< 20 "
+        "samples %ld, samples spread > 1.5x %ld, > 20 px from a sample %ld, dense disparity < 1 px %ld)\n",
+        measured, wild_measured, wild_tiny_sample, diffused, wild_diffused, few, spread, far_away, tiny);
+    std::printf("      wild pixels the confidence trusts: %ld samples (255), %ld diffused (1..254)\n",
+                trusted_wild_measured, trusted_wild_diffused);
     // The samples themselves: how many are under 1 px (beyond fx B / 1 px), and the smallest.
     long under_one = 0;
     double smallest = 1e9;
@@ -132,13 +135,14 @@ void diagnose(const app::FrameContext& r, const cv::Mat& gt, double fx_b_mm, con
         for (int y = 0; y < gt.rows; ++y)
             for (int x = 0; x < gt.cols; ++x) {
                 const int d = r.disparity_filtered.at<std::int16_t>(y, x), g = gt.at<std::uint16_t>(y, x);
-                if (d > 0 && g > 0 && std::abs(fx_b_mm * 16.0 / d - g) <= 500) sparse.at<float>(y, x) = static_cast<float>(d) / 16.0f;
+                if (d > 0 && g > 0 && std::abs(fx_b_mm * 16.0 / d - g) <= 500)
+                    sparse.at<float>(y, x) = static_cast<float>(d) / 16.0f;
             }
         solver.run(sparse, regions, dense);
         algo::disparity_px_to_depth_mm(dense, fx_b_mm / 1000.0, 1.0, depth);
         const Figures f = figures(depth, gt, cv::Mat());
-        std::printf("      right samples only: dense %.1f %%, off %.1f %%, under %.1f %%, max %.1f m\n", 100 * f.fraction, 100 * f.off,
-                    100 * f.under, f.max_m);
+        std::printf("      right samples only: dense %.1f %%, off %.1f %%, under %.1f %%, max %.1f m\n",
+                    100 * f.fraction, 100 * f.off, 100 * f.under, f.max_m);
     }
     {
         // Error rate of the diffused pixels by their distance to the nearest sample (px, any region).
@@ -155,7 +159,9 @@ void diagnose(const app::FrameContext& r, const cv::Mat& gt, double fx_b_mm, con
                 bad[b] += std::abs(z - g) > 500;
             }
         std::printf("      diffused, by distance to a sample:");
-        for (int b = 0; b < 7; ++b) std::printf("  <%g: %ld px %.0f %%", edges[b + 1], n[b], 100.0 * static_cast<double>(bad[b]) / static_cast<double>(std::max(n[b], 1L)));
+        for (int b = 0; b < 7; ++b)
+            std::printf("  <%g: %ld px %.0f %%", edges[b + 1], n[b],
+                        100.0 * static_cast<double>(bad[b]) / static_cast<double>(std::max(n[b], 1L)));
         std::printf("\n");
     }
     {
@@ -164,7 +170,8 @@ void diagnose(const app::FrameContext& r, const cv::Mat& gt, double fx_b_mm, con
         for (int y = 0; y < gt.rows; ++y)
             for (int x = 0; x < gt.cols; ++x) {
                 const auto id = regions.at<std::uint16_t>(y, x);
-                if ((x + 1 < gt.cols && regions.at<std::uint16_t>(y, x + 1) != id) || (y + 1 < gt.rows && regions.at<std::uint16_t>(y + 1, x) != id))
+                if ((x + 1 < gt.cols && regions.at<std::uint16_t>(y, x + 1) != id) ||
+                    (y + 1 < gt.rows && regions.at<std::uint16_t>(y + 1, x) != id))
                     inner.at<std::uint8_t>(y, x) = 0;
             }
         cv::Mat to_border;
@@ -182,10 +189,12 @@ void diagnose(const app::FrameContext& r, const cv::Mat& gt, double fx_b_mm, con
             }
         std::printf("      samples, by distance to a region border:");
         for (int b = 0; b < 4; ++b)
-            std::printf("  <%g: %ld px %.0f %% wrong", edges[b + 1], n[b], 100.0 * static_cast<double>(bad[b]) / static_cast<double>(std::max(n[b], 1L)));
+            std::printf("  <%g: %ld px %.0f %% wrong", edges[b + 1], n[b],
+                        100.0 * static_cast<double>(bad[b]) / static_cast<double>(std::max(n[b], 1L)));
         std::printf("\n");
     }
-    std::printf("      filtered samples under 1 px: %ld; smallest %.4f px (%.1f m)\n", under_one, smallest, fx_b_mm / smallest / 1000.0);
+    std::printf("      filtered samples under 1 px: %ld; smallest %.4f px (%.1f m)\n", under_one, smallest,
+                fx_b_mm / smallest / 1000.0);
     // The largest wild regions by their wild pixels.
     std::vector<long> wild_of(labels, 0);
     for (int y = 0; y < gt.rows; ++y)
@@ -198,8 +207,8 @@ void diagnose(const app::FrameContext& r, const cv::Mat& gt, double fx_b_mm, con
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return wild_of[a] > wild_of[b]; });
     for (std::size_t k = 0; k < std::min<std::size_t>(5, labels) && wild_of[order[k]] > 0; ++k) {
         const auto id = order[k];
-        std::printf("      region %5zu: %6d px, %5ld wild, %5d samples, disparity %.3f..%.3f px (%.2f..%.2f m)\n", id, area[id],
-                    wild_of[id], samples[id], samples[id] ? lo[id] : 0.0, hi[id],
+        std::printf("      region %5zu: %6d px, %5ld wild, %5d samples, disparity %.3f..%.3f px (%.2f..%.2f m)\n", id,
+                    area[id], wild_of[id], samples[id], samples[id] ? lo[id] : 0.0, hi[id],
                     samples[id] ? fx_b_mm / hi[id] / 1000.0 : 0.0, samples[id] ? fx_b_mm / lo[id] / 1000.0 : 0.0);
     }
 }
@@ -218,7 +227,8 @@ int main(int argc, char** argv) {
         for (int i = 2; i < argc; ++i) {
             const std::string a = argv[i];
             if (a == "--set" && i + 1 < argc) store.apply_set(argv[++i]);
-            else if (a == "--diagnose") want_diagnosis = true;
+            else if (a == "--diagnose")
+                want_diagnosis = true;
             else {
                 std::fprintf(stderr, "roomsense_dense_eval: unknown or incomplete option '%s'\n", a.c_str());
                 return 2;
@@ -229,11 +239,12 @@ int main(int argc, char** argv) {
         for (const auto& e : fs::directory_iterator(argv[1]))
             if (e.is_directory() && fs::exists(e.path() / "depth.png")) rooms.push_back(e.path());
         std::sort(rooms.begin(), rooms.end());
-        std::printf("dense depth, num_disparities %d: dense %% of the image; of the dense pixels with a truth: %% off > 0.5 m, "
-                    "%% under half the truth; max dense vs the truth's max (m)\n",
-                    cfg.stereo.num_disparities);
-        std::printf("%-5s %7s %7s %7s %7s %7s | %9s %7s %7s %7s\n", "room", "dense", "off", "under", "max", "truth", "confident",
-                    "off", "under", "max");
+        std::printf(
+            "dense depth, num_disparities %d: dense %% of the image; of the dense pixels with a truth: %% off > 0.5 m, "
+            "%% under half the truth; max dense vs the truth's max (m)\n",
+            cfg.stereo.num_disparities);
+        std::printf("%-5s %7s %7s %7s %7s %7s | %9s %7s %7s %7s\n", "room", "dense", "off", "under", "max", "truth",
+                    "confident", "off", "under", "max");
         Figures mean, mean_confident;
         for (const auto& dir : rooms) {
             testing::MiddleburyPair p;  // the same files: left, right, calib.yaml
@@ -251,18 +262,20 @@ int main(int argc, char** argv) {
             const Figures all = figures(r.depth_dense_mm, gt, cv::Mat());
             const Figures sure = figures(r.depth_dense_mm, gt, r.depth_confidence);
             mean.fraction += all.fraction, mean.off += all.off, mean.under += all.under;
-            mean_confident.fraction += sure.fraction, mean_confident.off += sure.off, mean_confident.under += sure.under;
-            std::printf("%-5s %6.1f%% %6.1f%% %6.1f%% %7.1f %7.1f | %8.1f%% %6.1f%% %6.1f%% %7.1f\n", p.name.c_str(), 100 * all.fraction,
-                        100 * all.off, 100 * all.under, all.max_m, truth_max / 1000.0, 100 * sure.fraction, 100 * sure.off, 100 * sure.under,
-                        sure.max_m);
+            mean_confident.fraction += sure.fraction, mean_confident.off += sure.off,
+                mean_confident.under += sure.under;
+            std::printf("%-5s %6.1f%% %6.1f%% %6.1f%% %7.1f %7.1f | %8.1f%% %6.1f%% %6.1f%% %7.1f\n", p.name.c_str(),
+                        100 * all.fraction, 100 * all.off, 100 * all.under, all.max_m, truth_max / 1000.0,
+                        100 * sure.fraction, 100 * sure.off, 100 * sure.under, sure.max_m);
             if (want_diagnosis) {
                 const auto& g = run.pipeline->geometry();
                 diagnose(r, gt, g.fx * g.baseline_m * 1000.0, cfg.diffusion);
             }
         }
         const double n = static_cast<double>(std::max<std::size_t>(rooms.size(), 1));
-        std::printf("%-5s %6.1f%% %6.1f%% %6.1f%% %15s | %8.1f%% %6.1f%% %6.1f%%\n", "mean", 100 * mean.fraction / n, 100 * mean.off / n,
-                    100 * mean.under / n, "", 100 * mean_confident.fraction / n, 100 * mean_confident.off / n, 100 * mean_confident.under / n);
+        std::printf("%-5s %6.1f%% %6.1f%% %6.1f%% %15s | %8.1f%% %6.1f%% %6.1f%%\n", "mean", 100 * mean.fraction / n,
+                    100 * mean.off / n, 100 * mean.under / n, "", 100 * mean_confident.fraction / n,
+                    100 * mean_confident.off / n, 100 * mean_confident.under / n);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "roomsense_dense_eval: %s\n", e.what());
         return 2;

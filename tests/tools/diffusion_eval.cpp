@@ -11,7 +11,6 @@
 #include "algo/dense/edge_regions.hpp"
 #include "algo/depth/stereo_matcher.hpp"
 #include "app/config.hpp"
-#include "app/config.hpp"
 #include "tests/support/depth_scores.hpp"
 #include "tests/support/disparity_scores.hpp"
 #include "tests/support/middlebury.hpp"
@@ -123,7 +122,8 @@ void removal(const app::Config& cfg, const Pair& p) {
     std::normal_distribution<double> noise(0, 2.0);
     for (int y = 0; y < noisy.rows; ++y)
         for (int x = 0; x < noisy.cols; ++x)
-            if (noisy.at<float>(y, x) > 0) noisy.at<float>(y, x) = std::max(0.01f, noisy.at<float>(y, x) + static_cast<float>(noise(rng)));
+            if (noisy.at<float>(y, x) > 0)
+                noisy.at<float>(y, x) = std::max(0.01f, noisy.at<float>(y, x) + static_cast<float>(noise(rng)));
     cv::Mat sampled;
     cv::compare(noisy, 0, sampled, cv::CMP_GT);
     const double e_noisy = mse(noisy, p.gt, sampled, nullptr);
@@ -142,17 +142,21 @@ void pipeline(const app::Config& cfg, const fs::path& dir, int& wins) {
     roomsense::testing::run_pipeline(cfg, p, run);
     const app::FrameContext& r = *run.result;
     const cv::Mat dense16 = roomsense::testing::to_x16(r.disparity_dense);
-    const cv::Mat peer = roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, cfg.stereo.num_disparities);
+    const cv::Mat peer =
+        roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, cfg.stereo.num_disparities);
     const auto f_no = roomsense::testing::score_disparity(r.disparity_filtered, p.gt16, p.nonocc);
     const auto d_no = roomsense::testing::score_disparity(dense16, p.gt16, p.nonocc);
     const auto s_no = roomsense::testing::score_disparity(peer, p.gt16, p.nonocc);
     const auto d_all = roomsense::testing::score_disparity(dense16, p.gt16, p.all);
     const auto s_all = roomsense::testing::score_disparity(peer, p.gt16, p.all);
     const auto& st = r.diffusion_stats;
-    std::printf("%-8s regions %5d  filtered bad2-all %6.2f %% (dens %5.1f)  dense bad2-all %6.2f %% (dens %5.1f, bad2 kept %5.2f)"
-                "  SGBM bad2-all %6.2f %% (dens %5.1f)  | all-mask: dense %6.2f vs SGBM %6.2f  residual %.4f%s\n",
-                p.name.c_str(), r.region_stats.regions, f_no.bad2_all, f_no.density, d_no.bad2_all, d_no.density, d_no.bad2,
-                s_no.bad2_all, s_no.density, d_all.bad2_all, s_all.bad2_all, st.max_residual_px, st.converged ? "" : " (not converged)");
+    std::printf(
+        "%-8s regions %5d  filtered bad2-all %6.2f %% (dens %5.1f)  dense bad2-all %6.2f %% (dens %5.1f, bad2 kept "
+        "%5.2f)"
+        "  SGBM bad2-all %6.2f %% (dens %5.1f)  | all-mask: dense %6.2f vs SGBM %6.2f  residual %.4f%s\n",
+        p.name.c_str(), r.region_stats.regions, f_no.bad2_all, f_no.density, d_no.bad2_all, d_no.density, d_no.bad2,
+        s_no.bad2_all, s_no.density, d_all.bad2_all, s_all.bad2_all, st.max_residual_px,
+        st.converged ? "" : " (not converged)");
     wins += d_no.bad2_all < s_no.bad2_all;
     // What stopping at the residual tolerance leaves: the same system solved to 1e-5 px, compared.
     algo::DiffusionConfig tight = cfg.diffusion;
@@ -168,10 +172,11 @@ void pipeline(const app::Config& cfg, const fs::path& dir, int& wins) {
     double largest = 0;
     cv::minMaxLoc(difference, nullptr, &largest);
     const auto t_no = roomsense::testing::score_disparity(roomsense::testing::to_x16(exact), p.gt16, p.nonocc);
-    std::printf("%-8s   vs the same system solved to %.0e px (reached %.1e): mean |difference| %.3f px, largest %.2f px, "
-                "%.2f %% of pixels over 0.5 px; its bad2-all %.2f %%\n",
-                p.name.c_str(), tight.abs_err_tol_px, tight_stats.max_residual_px, cv::mean(difference)[0], largest,
-                100.0 * cv::countNonZero(difference > 0.5) / static_cast<double>(difference.total()), t_no.bad2_all);
+    std::printf(
+        "%-8s   vs the same system solved to %.0e px (reached %.1e): mean |difference| %.3f px, largest %.2f px, "
+        "%.2f %% of pixels over 0.5 px; its bad2-all %.2f %%\n",
+        p.name.c_str(), tight.abs_err_tol_px, tight_stats.max_residual_px, cv::mean(difference)[0], largest,
+        100.0 * cv::countNonZero(difference > 0.5) / static_cast<double>(difference.total()), t_no.bad2_all);
 }
 
 // The rendered rooms of DATA_DIR/dev: depth error |Z - Z_gt| in mm over the pixels with a depth, and
@@ -180,10 +185,12 @@ void dev(const app::Config& cfg_in, const fs::path& root) {
     app::Config cfg = cfg_in;
     cfg.stereo.num_disparities = std::max(cfg.stereo.num_disparities, 128);  // surfaces from 0.5 m
     std::vector<fs::path> scenes;
-    for (const auto& e : fs::directory_iterator(root)) if (e.is_directory()) scenes.push_back(e.path());
+    for (const auto& e : fs::directory_iterator(root))
+        if (e.is_directory()) scenes.push_back(e.path());
     std::sort(scenes.begin(), scenes.end());
-    std::printf("\n3. dev scenes (num_disparities %d): median |Z - Z_gt| mm / density %% of filtered, dense, StereoSGBM\n",
-                cfg.stereo.num_disparities);
+    std::printf(
+        "\n3. dev scenes (num_disparities %d): median |Z - Z_gt| mm / density %% of filtered, dense, StereoSGBM\n",
+        cfg.stereo.num_disparities);
     roomsense::testing::SceneSummary summary[3];
     summary[0].method = "filtered", summary[1].method = "dense", summary[2].method = "sgbm";
     for (const auto& dir : scenes) {
@@ -199,7 +206,8 @@ void dev(const app::Config& cfg_in, const fs::path& root) {
         roomsense::testing::PipelineRun run;
         roomsense::testing::run_pipeline(cfg, p, run);
         const app::FrameContext& r = *run.result;
-        const cv::Mat peer = roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, cfg.stereo.num_disparities);
+        const cv::Mat peer =
+            roomsense::testing::sgbm_sample_disparity(p.left_gray, p.right_gray, cfg.stereo.num_disparities);
         cv::Mat peer_mm(gt.size(), CV_16UC1);
         const auto& g = run.pipeline->geometry();
         algo::disparity_to_depth_mm(peer, g.fx, g.baseline_m, peer_mm);
@@ -233,11 +241,14 @@ int main(int argc, char** argv) {
         for (const char* name : {"tsukuba", "venus", "teddy", "cones"}) {
             Pair p;
             if (load(root / name, p)) pairs.push_back(std::move(p));
-            else std::printf("%-8s missing files\n", name);
+            else
+                std::printf("%-8s missing files\n", name);
         }
         std::printf("1. Removal (region map from the truth's discontinuities; MSE over the truth's pixels)\n");
         for (const auto& p : pairs) removal(cfg, p);
-        std::printf("\n2. Pipeline: dense disparity vs StereoSGBM, bad-2 with missing pixels counted as bad (non-occluded mask)\n");
+        std::printf(
+            "\n2. Pipeline: dense disparity vs StereoSGBM, bad-2 with missing pixels counted as bad (non-occluded "
+            "mask)\n");
         int wins = 0;
         for (const auto& p : pairs) pipeline(cfg, root / p.name, wins);
         std::printf("dense beats StereoSGBM on %d of %zu pairs\n", wins, pairs.size());

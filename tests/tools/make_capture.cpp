@@ -30,12 +30,14 @@ int main(int argc, char** argv) {
         } else if (!a.empty() && a[0] != '-' && out.empty()) {
             out = a;
         } else {
-            std::fprintf(stderr, "usage: roomsense_make_capture OUT_DIR [--frames N] [--size WxH] [--distorted] [--grey]\n");
+            std::fprintf(stderr,
+                         "usage: roomsense_make_capture OUT_DIR [--frames N] [--size WxH] [--distorted] [--grey]\n");
             return 2;
         }
     }
     if (out.empty() || frames < 1) {
-        std::fprintf(stderr, "usage: roomsense_make_capture OUT_DIR [--frames N] [--size WxH] [--distorted] [--grey]\n");
+        std::fprintf(stderr,
+                     "usage: roomsense_make_capture OUT_DIR [--frames N] [--size WxH] [--distorted] [--grey]\n");
         return 2;
     }
     std::string error;

@@ -8,7 +8,6 @@
 #include "algo/depth/hysteresis_filter.hpp"
 #include "algo/depth/stereo_matcher.hpp"
 #include "app/config.hpp"
-#include "app/config.hpp"
 #include "hal/calibration/calibration.hpp"
 #include "tests/support/depth_scores.hpp"
 #include "tests/support/disparity_scores.hpp"
@@ -70,8 +69,9 @@ Outputs run_all(const app::Config& cfg, const cv::Mat& left, const cv::Mat& righ
 }
 
 void middlebury(const app::Config& cfg, const fs::path& root) {
-    std::printf("Middlebury (non-occluded mask; bad = |d - d_gt| > 1 or 2 px; 'kept' rates count only pixels with a\n"
-                "disparity, 'all' counts missing ones as bad; 'all-mask bad2' is among kept pixels of mask_all)\n");
+    std::printf(
+        "Middlebury (non-occluded mask; bad = |d - d_gt| > 1 or 2 px; 'kept' rates count only pixels with a\n"
+        "disparity, 'all' counts missing ones as bad; 'all-mask bad2' is among kept pixels of mask_all)\n");
     std::printf("%-8s %-9s %8s %8s %9s %8s %13s\n", "pair", "method", "bad1 %", "bad2 %", "bad2all %", "dens %",
                 "all-mask bad2");
     int ok = 0, pairs = 0;
@@ -92,15 +92,16 @@ void middlebury(const app::Config& cfg, const fs::path& root) {
         Rates filtered, sgbm;
         for (const auto& [method, m] : rows) {
             const Rates r = rates(*m, gt, nonocc), a = rates(*m, gt, all);
-            std::printf("%-8s %-9s %8.2f %8.2f %9.2f %8.1f %13.2f\n", name, method, r.bad1, r.bad2, r.bad2_all, r.density,
-                        a.bad2);
+            std::printf("%-8s %-9s %8.2f %8.2f %9.2f %8.1f %13.2f\n", name, method, r.bad1, r.bad2, r.bad2_all,
+                        r.density, a.bad2);
             if (std::string(method) == "filtered") filtered = r;
             if (std::string(method) == "sgbm") sgbm = r;
         }
         const bool pass = filtered.bad2 <= sgbm.bad2 && filtered.density >= 0.5 * sgbm.density;
-        std::printf("%-8s => filtered bad2 %.2f %% vs SGBM %.2f %% (%.2fx), density %.1f %% vs %.1f %% (%.2fx of SGBM): %s\n",
-                    name, filtered.bad2, sgbm.bad2, filtered.bad2 / std::max(sgbm.bad2, 1e-9), filtered.density,
-                    sgbm.density, filtered.density / sgbm.density, pass ? "meets the target" : "SHORT");
+        std::printf(
+            "%-8s => filtered bad2 %.2f %% vs SGBM %.2f %% (%.2fx), density %.1f %% vs %.1f %% (%.2fx of SGBM): %s\n",
+            name, filtered.bad2, sgbm.bad2, filtered.bad2 / std::max(sgbm.bad2, 1e-9), filtered.density, sgbm.density,
+            filtered.density / sgbm.density, pass ? "meets the target" : "SHORT");
         ok += pass;
         ++pairs;
     }
@@ -116,7 +117,8 @@ void dev(const app::Config& cfg_in, const fs::path& root) {
                 cfg.stereo.num_disparities);
     std::printf("%-5s %-9s %10s %10s %10s %8s\n", "scene", "method", "median mm", "p90 mm", ">10% rel %", "dens %");
     std::vector<fs::path> scenes;
-    for (const auto& e : fs::directory_iterator(root)) if (e.is_directory()) scenes.push_back(e.path());
+    for (const auto& e : fs::directory_iterator(root))
+        if (e.is_directory()) scenes.push_back(e.path());
     std::sort(scenes.begin(), scenes.end());
     roomsense::testing::SceneSummary summary[3];
     summary[0].method = "raw", summary[1].method = "filtered", summary[2].method = "sgbm";
@@ -127,7 +129,8 @@ void dev(const app::Config& cfg_in, const fs::path& root) {
         if (left.empty() || gt.empty()) continue;
         const auto calib = hal::read_calibration({(dir / "calib.yaml").string()}, {});
         const Outputs o = run_all(cfg, left, right);
-        const std::pair<const char*, const cv::Mat*> rows[] = {{"raw", &o.raw}, {"filtered", &o.filtered}, {"sgbm", &o.sgbm}};
+        const std::pair<const char*, const cv::Mat*> rows[] = {
+            {"raw", &o.raw}, {"filtered", &o.filtered}, {"sgbm", &o.sgbm}};
         int k = 0;
         for (const auto& [method, m] : rows) {
             cv::Mat depth(left.size(), CV_16UC1);

@@ -2,6 +2,7 @@
 
 #include "hal/clock.hpp"
 
+#include <time.h>
 #include <algorithm>
 #include <cinttypes>
 #include <cmath>
@@ -9,7 +10,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <time.h>
 
 namespace roomsense::hal {
 namespace fs = std::filesystem;
@@ -123,7 +123,8 @@ void ReplaySource::index_asl(const std::string& cam0_dir, const std::string& cam
                                    [](const CsvRow& r, std::int64_t t) { return r.t_ns < t; });
         const CsvRow* best = nullptr;
         if (it != right.end()) best = &*it;
-        if (it != right.begin() && (best == nullptr || e.t_ns - (it - 1)->t_ns < best->t_ns - e.t_ns)) best = &*(it - 1);
+        if (it != right.begin() && (best == nullptr || e.t_ns - (it - 1)->t_ns < best->t_ns - e.t_ns))
+            best = &*(it - 1);
         if (best == nullptr || std::llabs(best->t_ns - e.t_ns) > max_skew_ns) {
             char msg[200];
             if (best == nullptr) {
@@ -134,7 +135,8 @@ void ReplaySource::index_asl(const std::string& cam0_dir, const std::string& cam
                 e.beyond_skew = true;
                 e.skew_ns = best->t_ns - e.t_ns;
                 std::snprintf(msg, sizeof msg,
-                              "no cam1 image within %.3f ms of cam0 t_ns %" PRId64 ": the nearest is %.3f ms away "
+                              "no cam1 image within %.3f ms of cam0 t_ns %" PRId64
+                              ": the nearest is %.3f ms away "
                               "(replay.max_skew_ms)",
                               static_cast<double>(max_skew_ns) / 1e6, e.t_ns,
                               static_cast<double>(std::llabs(e.skew_ns)) / 1e6);
@@ -164,8 +166,9 @@ bool ReplaySource::index_frame_directories(const std::string& root, std::int64_t
         if (is_frame_index(name) && is_dir(d.path())) found[std::stol(name)] = d.path();
     }
     if (found.empty())
-        throw CaptureError(root + ": not a capture: expected cam0/data.csv + cam1/data.csv (ASL layout), "
-                                  "left.png + right.png (frame directory) or 000000/ ... (frame sequence)");
+        throw CaptureError(root +
+                           ": not a capture: expected cam0/data.csv + cam1/data.csv (ASL layout), "
+                           "left.png + right.png (frame directory) or 000000/ ... (frame sequence)");
     // DIR/timestamps.csv ("#timestamp [ns],frame", one "<ns>,<NNNNNN>" row per frame, in frame order), as
     // `roomsense simulate` writes it: the frames are its rows. A row whose directory is gone is a missing
     // frame; an index with neither row nor directory is a frame the recorder lost (a sequence gap).
@@ -250,7 +253,9 @@ std::string ReplaySource::unpaired_asl_message(const std::string& path, std::int
     if (beyond == 0) return path + ": no frame with both images present";
     char range[64];
     if (lo == hi) std::snprintf(range, sizeof range, "%.3f ms", static_cast<double>(lo) / 1e6);
-    else std::snprintf(range, sizeof range, "%.3f-%.3f ms", static_cast<double>(lo) / 1e6, static_cast<double>(hi) / 1e6);
+    else
+        std::snprintf(range, sizeof range, "%.3f-%.3f ms", static_cast<double>(lo) / 1e6,
+                      static_cast<double>(hi) / 1e6);
     // The config key's upper bound (app/config.cpp): beyond it, raising the limit is no answer.
     constexpr double kLargestSkewMs = 1000;
     const double needed_ms = std::floor(static_cast<double>(hi) / 1e6) + 1;

@@ -59,7 +59,7 @@ private:
         std::int64_t skew_ns = 0;
         std::uint64_t sequence = 0;
         std::string left_path, right_path;
-        std::string problem;  // non-empty: the pair is known to be missing (reason)
+        std::string problem;       // non-empty: the pair is known to be missing (reason)
         bool beyond_skew = false;  // ASL: there is a cam1 image, but further than max_skew_ns (skew_ns says how far)
     };
 
@@ -73,7 +73,7 @@ private:
     std::vector<Entry> entries_;
     std::size_t next_index_ = 0;
     bool realtime_ = false;
-    std::int64_t pace_origin_ns_ = 0;   // monotonic time at which the first frame was delivered
+    std::int64_t pace_origin_ns_ = 0;  // monotonic time at which the first frame was delivered
     std::int64_t first_t_ns_ = 0;
     StereoCalibration calibration_;
     PngReader reader_;

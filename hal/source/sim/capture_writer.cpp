@@ -63,18 +63,30 @@ json clipped_bbox(const View& v, const std::vector<V3>& poly_cam) {
         return out;
     };
     auto at_x = [](double x) {
-        return [x](const cv::Point2d& a, const cv::Point2d& b) { return cv::Point2d(x, a.y + (b.y - a.y) * (x - a.x) / (b.x - a.x)); };
+        return [x](const cv::Point2d& a, const cv::Point2d& b) {
+            return cv::Point2d(x, a.y + (b.y - a.y) * (x - a.x) / (b.x - a.x));
+        };
     };
     auto at_y = [](double y) {
-        return [y](const cv::Point2d& a, const cv::Point2d& b) { return cv::Point2d(a.x + (b.x - a.x) * (y - a.y) / (b.y - a.y), y); };
+        return [y](const cv::Point2d& a, const cv::Point2d& b) {
+            return cv::Point2d(a.x + (b.x - a.x) * (y - a.y) / (b.y - a.y), y);
+        };
     };
-    pts = clip(pts, [](const cv::Point2d& p) { return p.x >= 0; }, at_x(0));
-    if (!pts.empty()) pts = clip(pts, [W](const cv::Point2d& p) { return p.x <= W; }, at_x(W));
-    if (!pts.empty()) pts = clip(pts, [](const cv::Point2d& p) { return p.y >= 0; }, at_y(0));
-    if (!pts.empty()) pts = clip(pts, [H](const cv::Point2d& p) { return p.y <= H; }, at_y(H));
+    pts = clip(
+        pts, [](const cv::Point2d& p) { return p.x >= 0; }, at_x(0));
+    if (!pts.empty())
+        pts = clip(
+            pts, [W](const cv::Point2d& p) { return p.x <= W; }, at_x(W));
+    if (!pts.empty())
+        pts = clip(
+            pts, [](const cv::Point2d& p) { return p.y >= 0; }, at_y(0));
+    if (!pts.empty())
+        pts = clip(
+            pts, [H](const cv::Point2d& p) { return p.y <= H; }, at_y(H));
     if (pts.empty()) return nullptr;
     double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
-    for (const auto& p : pts) x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+    for (const auto& p : pts)
+        x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
     return json::array({x0, y0, x1, y1});
 }
 
@@ -126,7 +138,8 @@ json mask_bbox(const cv::Mat& instances, std::uint16_t inst, int& count) {
 }
 
 json matrix4(const M3& R, const V3& t) {
-    return json::array({json::array({R.m[0][0], R.m[0][1], R.m[0][2], t.x}), json::array({R.m[1][0], R.m[1][1], R.m[1][2], t.y}),
+    return json::array({json::array({R.m[0][0], R.m[0][1], R.m[0][2], t.x}),
+                        json::array({R.m[1][0], R.m[1][1], R.m[1][2], t.y}),
                         json::array({R.m[2][0], R.m[2][1], R.m[2][2], t.z}), json::array({0.0, 0.0, 0.0, 1.0})});
 }
 
@@ -178,7 +191,8 @@ void prepare_output(const fs::path& out, ExistingOutput existing) {
     std::string first_entry;
     auto foreign = [&](const fs::path& p) {
         throw std::runtime_error("simulate: --overwrite replaces only a capture, but " + out.string() + " also holds " +
-                                 p.lexically_relative(out).string() + ": move it away or choose another --out directory");
+                                 p.lexically_relative(out).string() +
+                                 ": move it away or choose another --out directory");
     };
     for (const auto& entry : fs::directory_iterator(out, ec)) {
         const std::string name = entry.path().filename().string();
@@ -200,8 +214,9 @@ void prepare_output(const fs::path& out, ExistingOutput existing) {
     if (ec) throw std::runtime_error("simulate: " + out.string() + ": cannot list: " + ec.message());
     if (first_entry.empty()) return;
     if (existing == ExistingOutput::Refuse)
-        throw std::runtime_error("simulate: --out " + out.string() + " is not empty (it holds " + first_entry +
-                                 "): add --overwrite to replace the capture in it, or choose an empty or new directory");
+        throw std::runtime_error(
+            "simulate: --out " + out.string() + " is not empty (it holds " + first_entry +
+            "): add --overwrite to replace the capture in it, or choose an empty or new directory");
     for (const fs::path& p : capture) {
         fs::remove_all(p, ec);
         if (ec) throw std::runtime_error("simulate: " + p.string() + ": cannot remove: " + ec.message());
@@ -220,10 +235,15 @@ std::string scene_json(const SimCamera& cam, int k, int frames, const GroundTrut
     const SimOptions& opt = cam.options();
 
     json j;
-    j["generator"] = {{"name", "roomsense simulate"}, {"version", "1.0"}, {"seed", opt.scene.seed}, {"kind_arg", opt.scene.kind},
+    j["generator"] = {{"name", "roomsense simulate"},
+                      {"version", "1.0"},
+                      {"seed", opt.scene.seed},
+                      {"kind_arg", opt.scene.kind},
                       {"doors_arg", opt.scene.doors < 0 ? json("auto") : json(opt.scene.doors)},
-                      {"hard_negative_arg", opt.scene.hard_negative}, {"lighting_arg", opt.scene.lighting},
-                      {"frame", k}, {"frames", frames}};
+                      {"hard_negative_arg", opt.scene.hard_negative},
+                      {"lighting_arg", opt.scene.lighting},
+                      {"frame", k},
+                      {"frames", frames}};
     j["width"] = K.width;
     j["height"] = K.height;
     j["fx"] = K.fx;
@@ -231,24 +251,47 @@ std::string scene_json(const SimCamera& cam, int k, int frames, const GroundTrut
     j["cx"] = K.cx;
     j["cy"] = K.cy;
     j["baseline_m"] = opt.baseline_m;
-    j["depth_png"] = {{"unit", "mm"}, {"dtype", "uint16"}, {"invalid", 0}, {"max_depth_m", 20.0}, {"kind", "z_depth_left"}};
-    j["camera"] = {{"position_room", vec(pose.position)}, {"yaw_deg", pose.yaw_deg}, {"pitch_deg", pose.pitch_deg},
-                   {"roll_deg", pose.roll_deg}, {"height_m", pose.position.z}, {"T_room_cam", matrix4(v.R, v.C)},
-                   {"convention", "OpenCV camera (x right, y down, z forward); T_room_cam maps left-camera coordinates "
-                                  "to room coordinates; R = Rz(yaw) R0 Rx(pitch) Rz(roll)"},
-                   {"R0", json::array({json::array({0.0, 0.0, 1.0}), json::array({-1.0, 0.0, 0.0}), json::array({0.0, -1.0, 0.0})})},
+    j["depth_png"] = {
+        {"unit", "mm"}, {"dtype", "uint16"}, {"invalid", 0}, {"max_depth_m", 20.0}, {"kind", "z_depth_left"}};
+    j["camera"] = {{"position_room", vec(pose.position)},
+                   {"yaw_deg", pose.yaw_deg},
+                   {"pitch_deg", pose.pitch_deg},
+                   {"roll_deg", pose.roll_deg},
+                   {"height_m", pose.position.z},
+                   {"T_room_cam", matrix4(v.R, v.C)},
+                   {"convention",
+                    "OpenCV camera (x right, y down, z forward); T_room_cam maps left-camera coordinates "
+                    "to room coordinates; R = Rz(yaw) R0 Rx(pitch) Rz(roll)"},
+                   {"R0", json::array({json::array({0.0, 0.0, 1.0}), json::array({-1.0, 0.0, 0.0}),
+                                       json::array({0.0, -1.0, 0.0})})},
                    {"right_camera_offset_cam", json::array({opt.baseline_m, 0.0, 0.0})}};
-    j["room"] = {{"type", s.kind}, {"width_m", s.width_m}, {"depth_m", s.depth_m}, {"height_m", s.height_m},
-                 {"wall_thickness_m", json::array({s.wall_thickness_m[0], s.wall_thickness_m[1], s.wall_thickness_m[2], s.wall_thickness_m[3]})},
-                 {"floor", s.floor_kind}, {"frame", "origin at floor corner, x along width, y along depth, z up"}};
+    j["room"] = {{"type", s.kind},
+                 {"width_m", s.width_m},
+                 {"depth_m", s.depth_m},
+                 {"height_m", s.height_m},
+                 {"wall_thickness_m", json::array({s.wall_thickness_m[0], s.wall_thickness_m[1], s.wall_thickness_m[2],
+                                                   s.wall_thickness_m[3]})},
+                 {"floor", s.floor_kind},
+                 {"frame", "origin at floor corner, x along width, y along depth, z up"}};
     bool lamps_on = false, small_on = false;
     for (const auto& o : s.objects) lamps_on |= o.type == "ceiling_lamp";
     for (const auto& o : s.objects) small_on |= o.type == "table_lamp";
-    j["lighting"] = {{"level", s.dim ? "dim" : "normal"}, {"daylight", s.daylight}, {"sun", false}, {"lamps_on", lamps_on},
-                     {"small_lamps_on", small_on}, {"dim_mode", s.dim ? s.dim_mode : "none"},
-                     {"exposure", cam.exposure().gain}, {"gi", "ambient term"}};
-    j["label_codes"] = {{"0", "void"}, {"1", "wall"}, {"2", "floor"}, {"3", "ceiling"}, {"4", "seen through open doorway/boundary"},
-                        {"5", "closed door leaf and frame"}, {"6", "clutter/furniture/objects"}, {"7", "window glass/pane/frame"}};
+    j["lighting"] = {{"level", s.dim ? "dim" : "normal"},
+                     {"daylight", s.daylight},
+                     {"sun", false},
+                     {"lamps_on", lamps_on},
+                     {"small_lamps_on", small_on},
+                     {"dim_mode", s.dim ? s.dim_mode : "none"},
+                     {"exposure", cam.exposure().gain},
+                     {"gi", "ambient term"}};
+    j["label_codes"] = {{"0", "void"},
+                        {"1", "wall"},
+                        {"2", "floor"},
+                        {"3", "ceiling"},
+                        {"4", "seen through open doorway/boundary"},
+                        {"5", "closed door leaf and frame"},
+                        {"6", "clutter/furniture/objects"},
+                        {"7", "window glass/pane/frame"}};
 
     // Pixel counts per instance and per class.
     std::vector<int> per_inst(s.instances.size() + 1, 0);
@@ -299,7 +342,8 @@ std::string scene_json(const SimCamera& cam, int k, int frames, const GroundTrut
     for (int y = 0; y < K.height; ++y)
         for (int x = 0; x < K.width; ++x) {
             const auto o = truth.openings.at<std::int16_t>(y, x);
-            if (o >= 0 && truth.labels.at<std::uint8_t>(y, x) == kSeenThrough) ++seen_through[static_cast<std::size_t>(o)];
+            if (o >= 0 && truth.labels.at<std::uint8_t>(y, x) == kSeenThrough)
+                ++seen_through[static_cast<std::size_t>(o)];
         }
     for (std::size_t i = 0; i < s.openings.size(); ++i) {
         const Opening& op = s.openings[i];
@@ -316,10 +360,18 @@ std::string scene_json(const SimCamera& cam, int k, int frames, const GroundTrut
         }
         const json bbox = clipped_bbox(v, corners_cam);
         const double vis = opening_visible_fraction(v, cam.renderer().caster(), op, corners);
-        json e = {{"id", op.id}, {"wall_id", "wall_" + std::to_string(op.wall)}, {"state", state_of(op.kind)},
-                  {"width_m", op.u1 - op.u0}, {"height_m", op.z1 - op.z0}, {"center", vec(centre)}, {"corners", cj},
-                  {"corners_px", px}, {"bbox", bbox}, {"visible_fraction", vis},
-                  {"in_view", !bbox.is_null() && vis > 0}, {"inst", op.instance}};
+        json e = {{"id", op.id},
+                  {"wall_id", "wall_" + std::to_string(op.wall)},
+                  {"state", state_of(op.kind)},
+                  {"width_m", op.u1 - op.u0},
+                  {"height_m", op.z1 - op.z0},
+                  {"center", vec(centre)},
+                  {"corners", cj},
+                  {"corners_px", px},
+                  {"bbox", bbox},
+                  {"visible_fraction", vis},
+                  {"in_view", !bbox.is_null() && vis > 0},
+                  {"inst", op.instance}};
         if (op.kind == OpeningKind::Window) {
             e["sill_height_m"] = op.z0;
             e["pixels"] = per_inst[op.instance];
@@ -331,7 +383,8 @@ std::string scene_json(const SimCamera& cam, int k, int frames, const GroundTrut
             e["pixels_closed_leaf"] = op.kind == OpeningKind::DoorClosed ? per_inst[op.instance] : 0;
             e["pixels_seen_through"] = seen_through[i];
             e["recess_m"] = op.kind == OpeningKind::DoorClosed ? op.recess_m : 0.0;
-            e["leaf_style"] = op.kind == OpeningKind::DoorClosed || op.open_leaf_angle_deg >= 0 ? json(op.leaf_style) : json(nullptr);
+            e["leaf_style"] =
+                op.kind == OpeningKind::DoorClosed || op.open_leaf_angle_deg >= 0 ? json(op.leaf_style) : json(nullptr);
             e["open_leaf_angle_deg"] = op.open_leaf_angle_deg >= 0 ? json(op.open_leaf_angle_deg) : json(nullptr);
             e["has_frame"] = op.has_frame;
             doors.push_back(e);
@@ -347,16 +400,26 @@ std::string scene_json(const SimCamera& cam, int k, int frames, const GroundTrut
         const double yaw = deg(o.yaw_deg), c = std::cos(yaw), sn = std::sin(yaw);
         json corners = json::array();
         for (int b = 0; b < 8; ++b) {
-            const double lx = (b & 4 ? 0.5 : -0.5) * o.size.x, ly = (b & 2 ? 0.5 : -0.5) * o.size.y, lz = (b & 1 ? 0.5 : -0.5) * o.size.z;
+            const double lx = (b & 4 ? 0.5 : -0.5) * o.size.x, ly = (b & 2 ? 0.5 : -0.5) * o.size.y,
+                         lz = (b & 1 ? 0.5 : -0.5) * o.size.z;
             corners.push_back(vec(v.to_cam(o.center + V3(c * lx - sn * ly, sn * lx + c * ly, lz))));
         }
         int count = 0;
         const json bbox = mask_bbox(truth.instances, o.instance, count);
-        furniture.push_back({{"id", o.id}, {"type", o.type}, {"label", o.label}, {"hard_negative", o.hard_negative},
-                             {"dark", o.dark}, {"wall_id", o.wall >= 0 ? json("wall_" + std::to_string(o.wall)) : json(nullptr)},
-                             {"center_room", vec(o.center)}, {"size_m", vec(o.size)}, {"yaw_deg", o.yaw_deg},
-                             {"center_cam", vec(v.to_cam(o.center))}, {"corners_cam", corners}, {"bbox", bbox},
-                             {"visible_fraction", count / N}, {"inst", o.instance}});
+        furniture.push_back({{"id", o.id},
+                             {"type", o.type},
+                             {"label", o.label},
+                             {"hard_negative", o.hard_negative},
+                             {"dark", o.dark},
+                             {"wall_id", o.wall >= 0 ? json("wall_" + std::to_string(o.wall)) : json(nullptr)},
+                             {"center_room", vec(o.center)},
+                             {"size_m", vec(o.size)},
+                             {"yaw_deg", o.yaw_deg},
+                             {"center_cam", vec(v.to_cam(o.center))},
+                             {"corners_cam", corners},
+                             {"bbox", bbox},
+                             {"visible_fraction", count / N},
+                             {"inst", o.instance}});
     }
     j["furniture"] = furniture;
 
@@ -365,8 +428,12 @@ std::string scene_json(const SimCamera& cam, int k, int frames, const GroundTrut
         const Opening& op = s.openings[i];
         if (op.space < 0) continue;
         const Space& sp = s.spaces[static_cast<std::size_t>(op.space)];
-        adjoining.push_back({{"id", sp.id}, {"space", op.space}, {"type", sp.type}, {"behind_wall", op.wall},
-                             {"via", json::array({op.id})}, {"bounds_room", json::array({vec(sp.lo), vec(sp.hi)})}});
+        adjoining.push_back({{"id", sp.id},
+                             {"space", op.space},
+                             {"type", sp.type},
+                             {"behind_wall", op.wall},
+                             {"via", json::array({op.id})},
+                             {"bounds_room", json::array({vec(sp.lo), vec(sp.hi)})}});
     }
     j["adjoining_spaces"] = adjoining;
     json instances = json::array();
@@ -392,7 +459,8 @@ std::string scene_json(const SimCamera& cam, int k, int frames, const GroundTrut
     return j.dump(1);
 }
 
-CaptureWriteReport write_sim_capture(const SimCamera& cam, int frames, const std::string& out, ExistingOutput existing) {
+CaptureWriteReport write_sim_capture(const SimCamera& cam, int frames, const std::string& out,
+                                     ExistingOutput existing) {
     if (frames < 1) throw std::runtime_error("simulate: --frames must be >= 1");
     prepare_output(fs::path(out), existing);
     if (frames > 1) {
@@ -450,10 +518,11 @@ CaptureWriteReport write_sim_capture(const SimCamera& cam, int frames, const std
         {
             cv::FileStorage fs_out((dir / "calib.yaml").string(), cv::FileStorage::WRITE);
             if (!fs_out.isOpened()) throw std::runtime_error((dir / "calib.yaml").string() + ": cannot write");
-            fs_out << "image_width" << K.width << "image_height" << K.height << "M1" << cv::Mat(calib.M1) << "D1" << calib.D1
-                   << "M2" << cv::Mat(calib.M2) << "D2" << calib.D2 << "R" << cv::Mat(calib.R) << "T" << cv::Mat(calib.T)
-                   << "R1" << cv::Mat(calib.R1) << "R2" << cv::Mat(calib.R2) << "P1" << cv::Mat(calib.P1) << "P2"
-                   << cv::Mat(calib.P2) << "Q" << cv::Mat(calib.Q) << "baseline_m" << calib.baseline_m();
+            fs_out << "image_width" << K.width << "image_height" << K.height << "M1" << cv::Mat(calib.M1) << "D1"
+                   << calib.D1 << "M2" << cv::Mat(calib.M2) << "D2" << calib.D2 << "R" << cv::Mat(calib.R) << "T"
+                   << cv::Mat(calib.T) << "R1" << cv::Mat(calib.R1) << "R2" << cv::Mat(calib.R2) << "P1"
+                   << cv::Mat(calib.P1) << "P2" << cv::Mat(calib.P2) << "Q" << cv::Mat(calib.Q) << "baseline_m"
+                   << calib.baseline_m();
         }
         // The ground truth comes out of the left view's own rays: no separate render.
         const std::string scene = scene_json(cam, k, frames, truth, left_s, right_s, 0.0);

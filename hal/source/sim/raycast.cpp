@@ -56,7 +56,8 @@ int shell_face(int axis, int side) {
 RayCaster::RayCaster(const Scene& scene)
     : scene_(scene), space_opening_(scene.spaces.size(), -1), object_boxes_(scene.objects.size()) {
     for (std::size_t i = 0; i < scene.openings.size(); ++i)
-        if (scene.openings[i].space >= 0) space_opening_[static_cast<std::size_t>(scene.openings[i].space)] = static_cast<int>(i);
+        if (scene.openings[i].space >= 0)
+            space_opening_[static_cast<std::size_t>(scene.openings[i].space)] = static_cast<int>(i);
     for (std::size_t i = 0; i < scene.boxes.size(); ++i) {
         const int obj = scene.boxes[i].object;
         (obj >= 0 ? object_boxes_[static_cast<std::size_t>(obj)] : loose_boxes_).push_back(static_cast<int>(i));
@@ -89,8 +90,10 @@ bool RayCaster::hit_box(const Box& b, const V3& o, const V3& d, double t_max, Hi
     h.point = o + d * t_near;
     h.normal = {b.cos_yaw * ln.x - b.sin_yaw * ln.y, b.sin_yaw * ln.x + b.cos_yaw * ln.y, ln.z};
     if (axis == 0) h.u = q.y + b.half.y, h.v = q.z + b.half.z;
-    else if (axis == 1) h.u = q.x + b.half.x, h.v = q.z + b.half.z;
-    else h.u = q.x + b.half.x, h.v = q.y + b.half.y;
+    else if (axis == 1)
+        h.u = q.x + b.half.x, h.v = q.z + b.half.z;
+    else
+        h.u = q.x + b.half.x, h.v = q.y + b.half.y;
     h.surface = &b.surface;
     h.space = b.space;
     h.opening = b.space > 0 ? space_opening_[static_cast<std::size_t>(b.space)] : -1;

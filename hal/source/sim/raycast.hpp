@@ -10,12 +10,12 @@ namespace roomsense::hal::sim {
 
 struct Hit {
     double t = std::numeric_limits<double>::infinity();  // along the (unnormalised) direction
-    V3 point, normal;      // normal faces the ray's origin
-    double u = 0, v = 0;   // texture coordinates on the surface, metres
+    V3 point, normal;                                    // normal faces the ray's origin
+    double u = 0, v = 0;                                 // texture coordinates on the surface, metres
     const Surface* surface = nullptr;
-    int space = 0;         // whose lights shine here
-    int opening = -1;      // the opening the ray went through to get here, or -1
-    int box = -1;          // the box hit, or -1 for the shell
+    int space = 0;     // whose lights shine here
+    int opening = -1;  // the opening the ray went through to get here, or -1
+    int box = -1;      // the box hit, or -1 for the shell
 };
 
 class RayCaster {
@@ -33,7 +33,7 @@ private:
     void hit_space_from_inside(int space, const V3& o, const V3& d, int opening, Hit& h) const;
 
     const Scene& scene_;
-    std::vector<int> space_opening_;  // the opening each space is seen through
+    std::vector<int> space_opening_;              // the opening each space is seen through
     std::vector<std::vector<int>> object_boxes_;  // boxes of each object, culled by its bounds
     std::vector<int> loose_boxes_;                // boxes of no object
 };

@@ -29,8 +29,7 @@ double gaussian(std::int32_t x, std::int32_t y, std::uint32_t seed) {
 
 M3 Pose::rotation() const { return rot_z(deg(yaw_deg)) * kR0 * rot_x(deg(pitch_deg)) * rot_z(deg(roll_deg)); }
 
-Renderer::Renderer(const Scene& scene, const Intrinsics& intrinsics)
-    : scene_(scene), k_(intrinsics), caster_(scene) {}
+Renderer::Renderer(const Scene& scene, const Intrinsics& intrinsics) : scene_(scene), k_(intrinsics), caster_(scene) {}
 
 V3 Renderer::radiance(const Hit& h, const V3& view_dir) const {
     const Surface& s = *h.surface;

@@ -25,7 +25,9 @@ public:
     bool chance(double p) { return uniform(0, 1) < p; }
     std::uint32_t seed() { return static_cast<std::uint32_t>(engine_()); }
     template <typename T, std::size_t N>
-    const T& pick(const T (&items)[N]) { return items[static_cast<std::size_t>(integer(0, static_cast<int>(N) - 1))]; }
+    const T& pick(const T (&items)[N]) {
+        return items[static_cast<std::size_t>(integer(0, static_cast<int>(N) - 1))];
+    }
 
 private:
     std::mt19937 engine_;
@@ -82,10 +84,10 @@ private:
     double wall_yaw(int w) const;  // yaw that turns an item's local +y (its front) into the room
 
     void add_bed(), add_wardrobe(bool tall), add_bookshelf(), add_sofa(), add_table(bool dining, int chairs),
-        add_simple(const std::string& type, double w, double d, double h, Material m, const V3& colour, double z0 = 0,
+        add_simple(const std::string&type, double w, double d, double h, Material m, const V3&colour, double z0 = 0,
                    bool hard_negative = false),
-        add_rug(bool dark), add_picture(), add_kitchen(), add_bathroom(), add_plant(), add_chair(const V3& at, double yaw),
-        add_table_lamp();
+        add_rug(bool dark), add_picture(), add_kitchen(), add_bathroom(), add_plant(),
+        add_chair(const V3&at, double yaw), add_table_lamp();
 
     Rng rng_;
     SceneRequest req_;

@@ -27,7 +27,8 @@ int Builder::begin_object(const std::string& type, std::uint8_t label, int wall,
     o.wall = wall;
     o.hard_negative = hard_negative;
     const bool listed = type != "skirting" && type != "architrave" && type != "door_frame";
-    o.instance = listed ? s_.add_instance(label == kSeenThrough ? "adj_furniture" : "furniture", o.id) : std::uint16_t{0};
+    o.instance =
+        listed ? s_.add_instance(label == kSeenThrough ? "adj_furniture" : "furniture", o.id) : std::uint16_t{0};
     o.lo = {1e9, 1e9, 1e9};
     o.hi = {-1e9, -1e9, -1e9};
     s_.objects.push_back(o);
@@ -80,7 +81,8 @@ bool Builder::place_against_wall(double width, double depth, int& wall, double& 
         // Keep doorways, boundaries and the space before them clear (windows only need the sill).
         bool blocked = false;
         for (const auto& op : s_.openings)
-            if (op.wall == w && op.kind != OpeningKind::Window && uc + width / 2 > op.u0 - 0.1 && uc - width / 2 < op.u1 + 0.1)
+            if (op.wall == w && op.kind != OpeningKind::Window && uc + width / 2 > op.u0 - 0.1 &&
+                uc - width / 2 < op.u1 + 0.1)
                 blocked = true;
         if (blocked) continue;
         const V3 a = on_wall(w, uc - width / 2, gap, 0), b = on_wall(w, uc + width / 2, gap + depth, 0);
@@ -131,10 +133,12 @@ void Builder::add_bed() {
     const int wall = slot->wall, obj = slot->object;
     const double u = slot->u, yaw = slot->yaw;
     const V3 wood = V3(0.4, 0.27, 0.16) * rng_.uniform(0.6, 1.5);
-    add_box(obj, on_wall(wall, u, 0.02 + l / 2, 0.2), V3(w / 2, l / 2, 0.2), yaw, make_surface(Material::Wood, kClutter, 0, wood, rng_));
+    add_box(obj, on_wall(wall, u, 0.02 + l / 2, 0.2), V3(w / 2, l / 2, 0.2), yaw,
+            make_surface(Material::Wood, kClutter, 0, wood, rng_));
     Surface sheet = make_surface(Material::Fabric, kClutter, 0, V3(0.7, 0.7, 0.75) * rng_.uniform(0.5, 1.1), rng_);
     add_box(obj, on_wall(wall, u, 0.04 + l / 2, 0.5), V3(w / 2 - 0.02, l / 2 - 0.03, 0.1), yaw, sheet);
-    add_box(obj, on_wall(wall, u, 0.05, 0.55), V3(w / 2, 0.03, 0.55), yaw, make_surface(Material::Wood, kClutter, 0, wood, rng_));
+    add_box(obj, on_wall(wall, u, 0.05, 0.55), V3(w / 2, 0.03, 0.55), yaw,
+            make_surface(Material::Wood, kClutter, 0, wood, rng_));
     end_object(obj, on_wall(wall, u, 0.02 + l / 2, 0.55), V3(w, l, 1.1), yaw * 180 / kPi);
     // Nightstands either side when there is room.
     for (double side : {-1.0, 1.0}) {
@@ -144,7 +148,8 @@ void Builder::add_bed() {
         if (!free_area(f)) continue;
         bool blocked = false;
         for (const auto& op : s_.openings)
-            if (op.wall == wall && op.kind != OpeningKind::Window && nu + 0.3 > op.u0 && nu - 0.3 < op.u1) blocked = true;
+            if (op.wall == wall && op.kind != OpeningKind::Window && nu + 0.3 > op.u0 && nu - 0.3 < op.u1)
+                blocked = true;
         if (blocked) continue;
         used_.push_back(f);
         const int ns = begin_object("nightstand", kClutter, wall);
@@ -161,7 +166,8 @@ void Builder::add_wardrobe(bool tall) {
     if (!slot) return;
     const int wall = slot->wall, obj = slot->object;
     const double u = slot->u, yaw = slot->yaw;
-    Surface panel = make_surface(Material::Panel, kClutter, 0, rng_.chance(0.5) ? V3(0.8, 0.8, 0.78) : V3(0.45, 0.3, 0.18), rng_);
+    Surface panel =
+        make_surface(Material::Panel, kClutter, 0, rng_.chance(0.5) ? V3(0.8, 0.8, 0.78) : V3(0.45, 0.3, 0.18), rng_);
     const int doors = std::max(2, static_cast<int>(std::round(w / 0.5)));
     panel.variant = 1;
     panel.scale = w / doors;
@@ -194,7 +200,8 @@ void Builder::add_sofa() {
     if (!slot) return;
     const int wall = slot->wall, obj = slot->object;
     const double u = slot->u, yaw = slot->yaw;
-    const Surface fabric = make_surface(Material::Fabric, kClutter, 0, V3(0.3, 0.32, 0.4) * rng_.uniform(0.4, 1.6), rng_);
+    const Surface fabric =
+        make_surface(Material::Fabric, kClutter, 0, V3(0.3, 0.32, 0.4) * rng_.uniform(0.4, 1.6), rng_);
     add_box(obj, on_wall(wall, u, 0.02 + d / 2 + 0.05, 0.22), V3(w / 2 - 0.12, d / 2 - 0.05, 0.22), yaw, fabric);
     add_box(obj, on_wall(wall, u, 0.02 + 0.1, 0.45), V3(w / 2, 0.1, 0.45), yaw, fabric);
     add_box(obj, on_wall(wall, u - w / 2 + 0.1, 0.02 + d / 2, 0.3), V3(0.1, d / 2, 0.3), yaw, fabric);
@@ -215,7 +222,8 @@ void Builder::add_chair(const V3& at, double yaw) {
 }
 
 void Builder::add_table(bool dining, int chairs) {
-    const double w = dining ? rng_.uniform(1.2, 1.8) : rng_.uniform(0.8, 1.2), d = dining ? 0.9 : rng_.uniform(0.5, 0.7);
+    const double w = dining ? rng_.uniform(1.2, 1.8) : rng_.uniform(0.8, 1.2),
+                 d = dining ? 0.9 : rng_.uniform(0.5, 0.7);
     const double h = dining ? 0.75 : 0.42;
     // Free-standing, in the room's middle part.
     for (int attempt = 0; attempt < 30; ++attempt) {
@@ -226,11 +234,13 @@ void Builder::add_table(bool dining, int chairs) {
         if (!free_area(f)) continue;
         used_.push_back(f);
         const int obj = begin_object(dining ? "table" : "coffee_table", kClutter, -1);
-        const Surface wood = make_surface(Material::Wood, kClutter, 0, V3(0.42, 0.28, 0.16) * rng_.uniform(0.5, 1.5), rng_);
+        const Surface wood =
+            make_surface(Material::Wood, kClutter, 0, V3(0.42, 0.28, 0.16) * rng_.uniform(0.5, 1.5), rng_);
         add_box(obj, V3(cx, cy, h - 0.02), V3(w / 2, d / 2, 0.02), 0, wood);
         for (double sx : {-1.0, 1.0})
             for (double sy : {-1.0, 1.0})
-                add_box(obj, V3(cx + sx * (w / 2 - 0.05), cy + sy * (d / 2 - 0.05), (h - 0.04) / 2), V3(0.025, 0.025, (h - 0.04) / 2), 0, wood);
+                add_box(obj, V3(cx + sx * (w / 2 - 0.05), cy + sy * (d / 2 - 0.05), (h - 0.04) / 2),
+                        V3(0.025, 0.025, (h - 0.04) / 2), 0, wood);
         end_object(obj, V3(cx, cy, h / 2), V3(w, d, h), 0);
         for (int i = 0; i < chairs; ++i) {
             const double side = i % 2 == 0 ? -1.0 : 1.0;
@@ -242,14 +252,17 @@ void Builder::add_table(bool dining, int chairs) {
 }
 
 void Builder::add_rug(bool dark) {
-    const double w = std::min(rng_.uniform(1.2, 2.5), s_.width_m - 0.4), d = std::min(rng_.uniform(0.8, 2.0), s_.depth_m - 0.4);
+    const double w = std::min(rng_.uniform(1.2, 2.5), s_.width_m - 0.4),
+                 d = std::min(rng_.uniform(0.8, 2.0), s_.depth_m - 0.4);
     if (w < 0.5 || d < 0.5) return;
-    const double cx = rng_.uniform(w / 2 + 0.1, s_.width_m - w / 2 - 0.1), cy = rng_.uniform(d / 2 + 0.1, s_.depth_m - d / 2 - 0.1);
+    const double cx = rng_.uniform(w / 2 + 0.1, s_.width_m - w / 2 - 0.1),
+                 cy = rng_.uniform(d / 2 + 0.1, s_.depth_m - d / 2 - 0.1);
     // Rugs and mats are floor (class 2): 4 mm boxes lying on it.
     const int obj = begin_object(s_.kind == "bathroom" ? "bath_mat" : "rug", kFloor, -1);
     s_.objects.back().dark = dark;
     const V3 colour = dark ? V3(0.06, 0.05, 0.05) : V3(0.5, 0.3, 0.25) * rng_.uniform(0.5, 1.4);
-    add_box(obj, V3(cx, cy, 0.002), V3(w / 2, d / 2, 0.002), 0, make_surface(Material::Carpet, kFloor, 0, colour, rng_));
+    add_box(obj, V3(cx, cy, 0.002), V3(w / 2, d / 2, 0.002), 0,
+            make_surface(Material::Carpet, kFloor, 0, colour, rng_));
     end_object(obj, V3(cx, cy, 0.002), V3(w, d, 0.004), 0);
 }
 
@@ -263,7 +276,8 @@ void Builder::add_picture() {
         if (op.wall == wall && u + w / 2 > op.u0 - 0.1 && u - w / 2 < op.u1 + 0.1) return;
     const int obj = begin_object("picture", kClutter, wall);
     const V3 c = on_wall(wall, u, 0.015, z);
-    add_box(obj, c, V3(w / 2, 0.015, h / 2), wall_yaw(wall), make_surface(Material::Picture, kClutter, 0, V3(0.5, 0.5, 0.5), rng_));
+    add_box(obj, c, V3(w / 2, 0.015, h / 2), wall_yaw(wall),
+            make_surface(Material::Picture, kClutter, 0, V3(0.5, 0.5, 0.5), rng_));
     end_object(obj, c, V3(w, 0.03, h), wall_yaw(wall) * 180 / kPi);
 }
 
@@ -274,9 +288,11 @@ void Builder::add_plant() {
     if (!place_against_wall(0.4, 0.4, wall, u, fp, 0.1)) return;
     const int obj = begin_object("plant", kClutter, wall);
     const V3 base = on_wall(wall, u, 0.3, 0);
-    add_box(obj, base + V3(0, 0, 0.15), V3(0.15, 0.15, 0.15), 0, make_surface(Material::Metal, kClutter, 0, V3(0.5, 0.35, 0.25), rng_));
+    add_box(obj, base + V3(0, 0, 0.15), V3(0.15, 0.15, 0.15), 0,
+            make_surface(Material::Metal, kClutter, 0, V3(0.5, 0.35, 0.25), rng_));
     const double h = rng_.uniform(0.5, 1.3);
-    add_box(obj, base + V3(0, 0, 0.3 + h / 2), V3(0.2, 0.2, h / 2), rng_.uniform(0, 1), make_surface(Material::Plant, kClutter, 0, V3(0.1, 0.3, 0.1), rng_));
+    add_box(obj, base + V3(0, 0, 0.3 + h / 2), V3(0.2, 0.2, h / 2), rng_.uniform(0, 1),
+            make_surface(Material::Plant, kClutter, 0, V3(0.1, 0.3, 0.1), rng_));
     end_object(obj, base + V3(0, 0, (0.3 + h) / 2), V3(0.4, 0.4, 0.3 + h), 0);
 }
 
@@ -286,8 +302,10 @@ void Builder::add_table_lamp() {
         if (o.type != "nightstand") continue;
         const int obj = begin_object("table_lamp", kClutter, o.wall);
         const V3 top = o.center + V3(0, 0, o.size.z / 2);
-        add_box(obj, top + V3(0, 0, 0.15), V3(0.02, 0.02, 0.15), 0, make_surface(Material::Metal, kClutter, 0, V3(0.4, 0.4, 0.4), rng_));
-        add_box(obj, top + V3(0, 0, 0.38), V3(0.12, 0.12, 0.09), 0, make_surface(Material::LampShade, kClutter, 0, V3(0.9, 0.85, 0.7), rng_));
+        add_box(obj, top + V3(0, 0, 0.15), V3(0.02, 0.02, 0.15), 0,
+                make_surface(Material::Metal, kClutter, 0, V3(0.4, 0.4, 0.4), rng_));
+        add_box(obj, top + V3(0, 0, 0.38), V3(0.12, 0.12, 0.09), 0,
+                make_surface(Material::LampShade, kClutter, 0, V3(0.9, 0.85, 0.7), rng_));
         end_object(obj, top + V3(0, 0, 0.235), V3(0.24, 0.24, 0.47), 0);
         s_.lights.push_back({top + V3(0, 0, 0.55), V3(1.0, 0.85, 0.6) * 0.5, 0});
         return;

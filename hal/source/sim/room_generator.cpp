@@ -65,10 +65,14 @@ void Builder::choose_kind_and_size() {
     s_.kind = kind;
     double w0 = 3, w1 = 4.5, d0 = 3, d1 = 5;
     if (kind == "hall") w0 = 4, w1 = 7, d0 = 5, d1 = 9;
-    else if (kind == "corridor") w0 = 1.0, w1 = 1.8, d0 = 4, d1 = 10;
-    else if (kind == "kitchen") w0 = 2.5, w1 = 4, d0 = 3, d1 = 5;
-    else if (kind == "dining") w0 = 3, w1 = 4.5, d0 = 3.2, d1 = 5;
-    else if (kind == "bathroom") w0 = 1.8, w1 = 3, d0 = 2, d1 = 3.5;
+    else if (kind == "corridor")
+        w0 = 1.0, w1 = 1.8, d0 = 4, d1 = 10;
+    else if (kind == "kitchen")
+        w0 = 2.5, w1 = 4, d0 = 3, d1 = 5;
+    else if (kind == "dining")
+        w0 = 3, w1 = 4.5, d0 = 3.2, d1 = 5;
+    else if (kind == "bathroom")
+        w0 = 1.8, w1 = 3, d0 = 2, d1 = 3.5;
     s_.width_m = rng_.uniform(w0, w1);
     s_.depth_m = rng_.uniform(std::max(d0, kind == "corridor" ? d0 : s_.width_m * 0.8), d1);
     s_.height_m = rng_.uniform(2.4, 3.0);
@@ -76,7 +80,8 @@ void Builder::choose_kind_and_size() {
     const int first = rng_.integer(0, 3);
     exterior_[first] = true;
     if (kind != "corridor" && kind != "bathroom" && rng_.chance(0.35)) exterior_[(first + 1) % 4] = true;
-    for (int w = 0; w < 4; ++w) s_.wall_thickness_m[w] = exterior_[w] ? rng_.uniform(0.25, 0.35) : rng_.uniform(0.10, 0.16);
+    for (int w = 0; w < 4; ++w)
+        s_.wall_thickness_m[w] = exterior_[w] ? rng_.uniform(0.25, 0.35) : rng_.uniform(0.10, 0.16);
 }
 
 void Builder::make_shell() {
@@ -112,13 +117,15 @@ void Builder::make_shell() {
     const auto ceiling_inst = s_.add_instance("ceiling", "ceiling");
     if (s_.kind == "bathroom" || s_.kind == "kitchen" || (s_.kind == "corridor" && rng_.chance(0.3))) {
         s_.floor_kind = "tile";
-        room.floor = make_surface(Material::TileFloor, kFloor, floor_inst, V3(0.55, 0.5, 0.45) * rng_.uniform(0.6, 1.3), rng_);
+        room.floor =
+            make_surface(Material::TileFloor, kFloor, floor_inst, V3(0.55, 0.5, 0.45) * rng_.uniform(0.6, 1.3), rng_);
         room.floor.albedo2 = room.floor.albedo * 0.6;
         room.floor.scale = rng_.uniform(0.3, 0.6);
         room.floor.gloss = rng_.chance(0.5) ? 0.25 : 0.05;
     } else if (s_.kind == "bedroom" && rng_.chance(0.35)) {
         s_.floor_kind = "carpet";
-        room.floor = make_surface(Material::Carpet, kFloor, floor_inst, V3(0.4, 0.35, 0.3) * rng_.uniform(0.6, 1.4), rng_);
+        room.floor =
+            make_surface(Material::Carpet, kFloor, floor_inst, V3(0.4, 0.35, 0.3) * rng_.uniform(0.6, 1.4), rng_);
     } else {
         s_.floor_kind = "wood";
         const V3 wood = V3(0.45, 0.3, 0.18) * rng_.uniform(0.6, 1.4);
@@ -186,8 +193,9 @@ void Builder::add_opening(OpeningKind kind, int wall, double width, double heigh
 void Builder::make_adjoining_space(Opening& op) {
     static const char* kDoorSpaces[] = {"corridor", "bedroom", "office", "hall", "bathroom", "hall", "dining"};
     const bool boundary = op.kind == OpeningKind::Boundary;
-    const std::string type = boundary ? "hall" : (s_.kind == "corridor" ? rng_.pick({"bedroom", "bathroom", "office", "hall"})
-                                                                       : rng_.pick(kDoorSpaces));
+    const std::string type = boundary ? "hall"
+                                      : (s_.kind == "corridor" ? rng_.pick({"bedroom", "bathroom", "office", "hall"})
+                                                               : rng_.pick(kDoorSpaces));
     Space sp;
     sp.type = type;
     sp.id = "adj_" + std::to_string(s_.spaces.size());
@@ -228,10 +236,13 @@ void Builder::make_adjoining_space(Opening& op) {
         const int obj = begin_object(ftype, kSeenThrough, -1);
         s_.objects[static_cast<std::size_t>(obj)].space = space_index;
         const V3 size{rng_.uniform(0.6, 1.6), rng_.uniform(0.4, 0.9), rng_.uniform(0.5, 1.9)};
-        const V3 at{rng_.uniform(sp.lo.x + size.x / 2 + 0.05, std::max(sp.lo.x + size.x / 2 + 0.06, sp.hi.x - size.x / 2 - 0.05)),
-                    rng_.uniform(sp.lo.y + size.y / 2 + 0.05, std::max(sp.lo.y + size.y / 2 + 0.06, sp.hi.y - size.y / 2 - 0.05)),
+        const V3 at{rng_.uniform(sp.lo.x + size.x / 2 + 0.05,
+                                 std::max(sp.lo.x + size.x / 2 + 0.06, sp.hi.x - size.x / 2 - 0.05)),
+                    rng_.uniform(sp.lo.y + size.y / 2 + 0.05,
+                                 std::max(sp.lo.y + size.y / 2 + 0.06, sp.hi.y - size.y / 2 - 0.05)),
                     size.z / 2};
-        add_box(obj, at, size * 0.5, 0, make_surface(Material::Wood, kSeenThrough, inst, V3(0.35, 0.25, 0.15) * rng_.uniform(0.6, 1.6), rng_),
+        add_box(obj, at, size * 0.5, 0,
+                make_surface(Material::Wood, kSeenThrough, inst, V3(0.35, 0.25, 0.15) * rng_.uniform(0.6, 1.6), rng_),
                 space_index);
         end_object(obj, at, size, 0);
     }
@@ -306,10 +317,14 @@ void Builder::place_openings() {
     int doors = req_.doors;
     if (doors < 0) {
         if (k == "corridor") doors = rng_.integer(2, 3);
-        else if (k == "hall") doors = rng_.integer(1, 3);
-        else if (k == "bathroom") doors = 1;
-        else if (k == "dining") doors = rng_.integer(0, 1);
-        else doors = rng_.integer(1, 2);
+        else if (k == "hall")
+            doors = rng_.integer(1, 3);
+        else if (k == "bathroom")
+            doors = 1;
+        else if (k == "dining")
+            doors = rng_.integer(0, 1);
+        else
+            doors = rng_.integer(1, 2);
     }
     for (int i = 0; i < doors; ++i) {
         int wall = rng_.integer(0, 3);
@@ -324,8 +339,8 @@ void Builder::place_openings() {
         const int n = wall_length(s_, w) > 3.5 ? rng_.integer(1, 2) : 1;
         for (int i = 0; i < n; ++i) {
             const double sill = rng_.uniform(0.8, 1.0);
-            add_opening(OpeningKind::Window, w, rng_.uniform(0.8, 1.6), std::min(rng_.uniform(1.1, 1.4), s_.height_m - sill - 0.2),
-                        sill);
+            add_opening(OpeningKind::Window, w, rng_.uniform(0.8, 1.6),
+                        std::min(rng_.uniform(1.1, 1.4), s_.height_m - sill - 0.2), sill);
         }
     }
 }
@@ -372,7 +387,8 @@ void Builder::add_lights() {
         static const char* kModes[] = {"night", "dusk", "small", "spill"};
         s_.dim_mode = rng_.pick(kModes);
         if (s_.dim_mode == "night") lamp_power *= 0.35;
-        else ceiling_lamps = false;
+        else
+            ceiling_lamps = false;
         if (s_.dim_mode == "small") {
             add_table_lamp();
             if (s_.lights.empty() || s_.lights.back().space != 0)
@@ -384,8 +400,9 @@ void Builder::add_lights() {
                 if (op.space >= 0) {
                     V3 origin, axis;
                     wall_frame(s_, op.wall, origin, axis);
-                    s_.lights.push_back({origin + axis * ((op.u0 + op.u1) / 2) + wall_inward_normal(op.wall) * 0.2 + V3(0, 0, 1.8),
-                                         V3(1, 0.95, 0.85) * 0.5, 0});
+                    s_.lights.push_back(
+                        {origin + axis * ((op.u0 + op.u1) / 2) + wall_inward_normal(op.wall) * 0.2 + V3(0, 0, 1.8),
+                         V3(1, 0.95, 0.85) * 0.5, 0});
                     break;
                 }
         }

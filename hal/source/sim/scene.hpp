@@ -13,26 +13,33 @@ namespace roomsense::hal::sim {
 
 // The pixel classes of docs/interface.md.
 enum Label : std::uint8_t {
-    kVoid = 0, kWall = 1, kFloor = 2, kCeiling = 3, kSeenThrough = 4, kClosedDoor = 5, kClutter = 6, kWindow = 7
+    kVoid = 0,
+    kWall = 1,
+    kFloor = 2,
+    kCeiling = 3,
+    kSeenThrough = 4,
+    kClosedDoor = 5,
+    kClutter = 6,
+    kWindow = 7
 };
 
 enum class Material : std::uint8_t {
-    Paint,        // matte, low-contrast mottling: the hard case for stereo (seed 000)
-    Wallpaper,    // stripes / dots / diamonds
-    WallTile,     // square tiles with grout
-    WoodFloor,    // planks with grain and joints
+    Paint,      // matte, low-contrast mottling: the hard case for stereo (seed 000)
+    Wallpaper,  // stripes / dots / diamonds
+    WallTile,   // square tiles with grout
+    WoodFloor,  // planks with grain and joints
     TileFloor,
     Carpet,
     CeilingPaint,
     Wood,
     Fabric,
-    Panel,        // painted panels with grooves: wardrobe doors, door leaves
+    Panel,  // painted panels with grooves: wardrobe doors, door leaves
     Metal,
-    Glass,        // window glass: shows a bright outdoor backdrop
+    Glass,  // window glass: shows a bright outdoor backdrop
     Books,
     Picture,
     Plant,
-    LampShade,    // emissive
+    LampShade,  // emissive
 };
 
 struct Surface {
@@ -44,8 +51,8 @@ struct Surface {
     double gloss = 0;           // specular weight
     double scale = 0.2;         // pattern period (m): tile size, plank width, stripe period
     std::uint32_t seed = 1;
-    int variant = 0;            // wallpaper pattern, panel layout
-    double tile_height = 0;     // WallTile walls: tiles up to this height (m), paint above; 0 = full
+    int variant = 0;         // wallpaper pattern, panel layout
+    double tile_height = 0;  // WallTile walls: tiles up to this height (m), paint above; 0 = full
 };
 
 // A box rotated by `yaw` about z: furniture parts, door leaves and frames, trims.
@@ -77,8 +84,8 @@ struct Opening {
     double recess_m = 0;  // closed door: leaf behind the wall plane; window: glass depth
     int space = -1;       // adjoining space seen through (open door, boundary)
     std::uint16_t instance = 0;
-    Surface lining;       // tunnel sides (jambs, reveals)
-    Surface end;          // door leaf or glass
+    Surface lining;  // tunnel sides (jambs, reveals)
+    Surface end;     // door leaf or glass
     std::string id;
     std::string leaf_style = "none";
     double open_leaf_angle_deg = -1;  // < 0: no open leaf
@@ -96,12 +103,12 @@ struct Object {
     std::string id, type;
     std::uint8_t label = kClutter;
     bool hard_negative = false, dark = false;
-    int wall = -1;       // the wall it stands against, or -1
-    V3 center, size;     // room frame; size along its own x / y / z
+    int wall = -1;    // the wall it stands against, or -1
+    V3 center, size;  // room frame; size along its own x / y / z
     double yaw_deg = 0;
     std::uint16_t instance = 0;
     int space = 0;
-    V3 lo, hi;           // axis-aligned bounds of its boxes (ray culling)
+    V3 lo, hi;  // axis-aligned bounds of its boxes (ray culling)
 };
 
 struct Instance {
@@ -110,8 +117,8 @@ struct Instance {
 };
 
 struct Scene {
-    std::string kind;          // hall, corridor, kitchen, dining, bedroom, bathroom
-    std::string floor_kind;    // wood, tile, carpet
+    std::string kind;        // hall, corridor, kitchen, dining, bedroom, bathroom
+    std::string floor_kind;  // wood, tile, carpet
     double width_m = 0, depth_m = 0, height_m = 0;
     double wall_thickness_m[4] = {0.12, 0.12, 0.12, 0.12};
     std::vector<Space> spaces;  // [0] is the room

@@ -27,7 +27,8 @@ V3 paint(const Surface& s, double u, double v, double mottling) {
 V3 tiles(const V3& base, const V3& grout, double size, std::uint32_t seed, double u, double v, double gloss_var) {
     const double gu = u / size, gv = v / size;
     const auto iu = static_cast<std::int32_t>(std::floor(gu)), iv = static_cast<std::int32_t>(std::floor(gv));
-    const double tone = 1.0 + 0.08 * (lattice(iu, iv, seed) - 0.5) + gloss_var * (value_noise(u * 9, v * 9, seed) - 0.5);
+    const double tone =
+        1.0 + 0.08 * (lattice(iu, iv, seed) - 0.5) + gloss_var * (value_noise(u * 9, v * 9, seed) - 0.5);
     const double line = std::max(smooth_pulse(gu, 0.004 / size * 2), smooth_pulse(gv, 0.004 / size * 2));
     return mix(base * tone, grout, line);
 }
@@ -51,9 +52,12 @@ V3 wallpaper(const Surface& s, double u, double v) {
     const double p = s.scale;
     double t = 0;
     switch (s.variant % 4) {
-        case 0: t = 0.5 + 0.5 * std::sin(2 * kPi * u / p); t = t > 0.5 ? 1.0 : 0.0; break;  // stripes
-        case 1: t = smooth_pulse(u / p, 0.08); break;                                     // pinstripes
-        case 2: {                                                                         // dots
+        case 0:
+            t = 0.5 + 0.5 * std::sin(2 * kPi * u / p);
+            t = t > 0.5 ? 1.0 : 0.0;
+            break;                                     // stripes
+        case 1: t = smooth_pulse(u / p, 0.08); break;  // pinstripes
+        case 2: {                                      // dots
             const double fu = u / p - std::floor(u / p) - 0.5, fv = v / p - std::floor(v / p) - 0.5;
             t = fu * fu + fv * fv < 0.04 ? 1.0 : 0.0;
             break;

@@ -20,7 +20,8 @@ double triangular(std::mt19937& g, double a, double c, double b) {
 SimCamera::SimCamera(const SimOptions& options) : options_(options) {
     if (options.width < 32 || options.height < 24 || options.width > 4096 || options.height > 4096)
         throw std::invalid_argument("sim image size must be 32x24 .. 4096x4096");
-    if (!(options.hfov_deg >= 30 && options.hfov_deg <= 120)) throw std::invalid_argument("sim.hfov_deg must be 30..120");
+    if (!(options.hfov_deg >= 30 && options.hfov_deg <= 120))
+        throw std::invalid_argument("sim.hfov_deg must be 30..120");
     if (!(options.baseline_m > 0)) throw std::invalid_argument("sim.baseline_m must be > 0");
     scene_ = std::make_unique<Scene>(generate_scene(options.scene));
     intrinsics_.width = options.width;
@@ -44,7 +45,8 @@ bool SimCamera::clear_of_obstacles(const V3& p, double clearance) const {
     for (const Object& o : s.objects) {
         if (o.space != 0 || o.label == kFloor || o.type == "skirting" || o.type == "ceiling_lamp") continue;
         if (p.z < o.lo.z - clearance || p.z > o.hi.z + clearance) continue;
-        if (p.x > o.lo.x - clearance && p.x < o.hi.x + clearance && p.y > o.lo.y - clearance && p.y < o.hi.y + clearance)
+        if (p.x > o.lo.x - clearance && p.x < o.hi.x + clearance && p.y > o.lo.y - clearance &&
+            p.y < o.hi.y + clearance)
             return false;
     }
     return true;
@@ -65,7 +67,8 @@ void SimCamera::choose_start_pose(std::uint32_t seed) {
     for (const auto& o : s.objects) {
         if (o.space != 0 || o.instance == 0) continue;
         if (o.hard_negative) negatives.push_back(o.center);
-        else if (o.size.x * o.size.y > 0.5) furniture.push_back(o.center);
+        else if (o.size.x * o.size.y > 0.5)
+            furniture.push_back(o.center);
     }
     const std::vector<V3> corners{{0, 0, 1}, {s.width_m, 0, 1}, {s.width_m, s.depth_m, 1}, {0, s.depth_m, 1}};
     double best_score = -1e9;
@@ -78,8 +81,8 @@ void SimCamera::choose_start_pose(std::uint32_t seed) {
         p.position.y = uniform(0.25, s.depth_m - 0.25);
         if (!clear_of_obstacles(p.position, 0.22)) continue;
         const double pick = uniform(0, 1);
-        const std::vector<V3>& pool = !openings.empty() && pick < 0.5 ? openings
-                                      : !negatives.empty() && pick < 0.7 ? negatives
+        const std::vector<V3>& pool = !openings.empty() && pick < 0.5     ? openings
+                                      : !negatives.empty() && pick < 0.7  ? negatives
                                       : !furniture.empty() && pick < 0.85 ? furniture
                                                                           : corners;
         const V3 target = pool[static_cast<std::size_t>(uniform(0, 0.999) * static_cast<double>(pool.size()))];

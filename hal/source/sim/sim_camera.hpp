@@ -19,8 +19,8 @@ struct SimOptions {
     int width = 640, height = 480;
     double hfov_deg = 75;
     double baseline_m = 0.06;
-    bool trajectory = true;                // false: a static camera
-    double rectification_error_deg = 0;   // the right camera turned by this, unknown to the calibration
+    bool trajectory = true;              // false: a static camera
+    double rectification_error_deg = 0;  // the right camera turned by this, unknown to the calibration
     std::int64_t frame_period_ns = 100'000'000;
 };
 

@@ -6,13 +6,17 @@
 namespace roomsense::hal::sim {
 
 SimSource::SimSource(const SimOptions& options)
-    : camera_(options), calibration_(camera_.calibration()), left_(options.height, options.width, CV_8UC3),
-      right_(options.height, options.width, CV_8UC3), pose_(camera_.pose(0)) {
+    : camera_(options),
+      calibration_(camera_.calibration()),
+      left_(options.height, options.width, CV_8UC3),
+      right_(options.height, options.width, CV_8UC3),
+      pose_(camera_.pose(0)) {
     const Scene& s = camera_.scene();
-    description_ = format_text("simulated camera, seed %u: %s %.1fx%.1fx%.2f m, %zu openings, %s, %s, %dx%d, baseline %.3f m",
-                  options.scene.seed, s.kind.c_str(), s.width_m, s.depth_m, s.height_m, s.openings.size(),
-                  s.dim ? "dim" : "normal light", options.trajectory ? "moving" : "static", options.width, options.height,
-                  options.baseline_m);
+    description_ =
+        format_text("simulated camera, seed %u: %s %.1fx%.1fx%.2f m, %zu openings, %s, %s, %dx%d, baseline %.3f m",
+                    options.scene.seed, s.kind.c_str(), s.width_m, s.depth_m, s.height_m, s.openings.size(),
+                    s.dim ? "dim" : "normal light", options.trajectory ? "moving" : "static", options.width,
+                    options.height, options.baseline_m);
 }
 
 NextResult SimSource::next(StereoFrame& frame) {
