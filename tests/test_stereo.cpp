@@ -5,6 +5,7 @@
 #include "algo/depth/depth_stage.hpp"
 #include "algo/depth/disparity_filters.hpp"
 #include "algo/depth/hysteresis_filter.hpp"
+#include "algo/depth/rectify_stage.hpp"
 #include "algo/depth/stereo_matcher.hpp"
 #include "app/config.hpp"
 #include "app/stage_table.hpp"
@@ -234,4 +235,45 @@ TEST(Depth, DepthStageConvertsTheFilteredDisparity) {
     const std::size_t depth = roomsense::app::stage_index("depth");
     EXPECT_GT(depth, roomsense::app::stage_index("filter"));
     EXPECT_LT(depth, roomsense::app::stage_index("diffuse"));
+}
+
+// A pre-rectified rig whose right principal point lies 30 px right of the left one (Middlebury 2014's
+// doffs, many cameras' factory rectification): the measured disparity is 30 px short of the true one,
+// and depth is Z = f B / (d + cx_right - cx_left).
+TEST(Depth, PrincipalPointsThatDifferShiftTheDisparity) {
+    roomsense::algo::StereoRig rig;
+    rig.image_size = {64, 48};
+    const double f = 500, baseline = 0.2;
+    rig.K_left = cv::Matx33d(f, 0, 20, 0, f, 24, 0, 0, 1);
+    rig.K_right = cv::Matx33d(f, 0, 50, 0, f, 24, 0, 0, 1);
+    rig.dist_left = cv::Mat::zeros(1, 5, CV_64F);
+    rig.dist_right = cv::Mat::zeros(1, 5, CV_64F);
+    rig.R = cv::Matx33d::eye();
+    rig.T = cv::Vec3d(-baseline, 0, 0);
+    rig.has_rectification = true;
+    rig.R1 = rig.R2 = cv::Matx33d::eye();
+    rig.P1 = cv::Matx34d(f, 0, 20, 0, 0, f, 24, 0, 0, 0, 1, 0);
+    rig.P2 = cv::Matx34d(f, 0, 50, -f * baseline, 0, f, 24, 0, 0, 0, 1, 0);
+    roomsense::algo::Arena arena(8 << 20, "test");
+    roomsense::algo::StageSetup setup;
+    setup.frame_size = rig.image_size;
+    setup.left_type = setup.right_type = CV_8UC1;
+    setup.rig = rig;
+    roomsense::algo::RectifyStage rectify(roomsense::algo::RectifierConfig{}, setup, arena);
+    ASSERT_TRUE(setup.geometry.identity);
+    EXPECT_DOUBLE_EQ(setup.geometry.disparity_offset_px(), 30.0);
+    // A point 2 m away: true disparity f B / Z = 50 px, measured 50 - 30 = 20 px.
+    EXPECT_NEAR(setup.geometry.depth_m(20.0), 2.0, 1e-12);
+    roomsense::algo::DepthStage depth(setup, arena);
+    cv::Mat disp(1, 2, CV_16SC1);
+    disp.at<std::int16_t>(0, 0) = 16 * 20;
+    disp.at<std::int16_t>(0, 1) = 16 * 70;  // true 100 px: 1 m
+    roomsense::algo::FrameContext frame;
+    frame.disparity_filtered = disp;
+    depth.run(frame);
+    EXPECT_EQ(frame.depth_mm.at<std::uint16_t>(0, 0), 2000);
+    EXPECT_EQ(frame.depth_mm.at<std::uint16_t>(0, 1), 1000);
+    cv::Mat dense(1, 1, CV_32FC1, cv::Scalar(20.0f)), dense_mm(1, 1, CV_16UC1);
+    roomsense::algo::disparity_px_to_depth_mm(dense, f, baseline, dense_mm, setup.geometry.disparity_offset_px());
+    EXPECT_EQ(dense_mm.at<std::uint16_t>(0, 0), 2000);
 }

@@ -28,7 +28,7 @@ void DiffuseStage::run(FrameContext& frame) {
         for (int x = 0; x < sparse_px_.cols; ++x) s[x] = d[x] > 0 ? static_cast<float>(d[x]) / kDisparityScale : 0.0f;
     }
     frame.diffusion_stats = diffusion_.run(sparse_px_, region_map_, dense_px_, &confidence_);
-    disparity_px_to_depth_mm(dense_px_, geometry_.fx, geometry_.baseline_m, dense_mm_);
+    disparity_px_to_depth_mm(dense_px_, geometry_.fx, geometry_.baseline_m, dense_mm_, geometry_.disparity_offset_px());
     frame.diffusion_regions = region_map_;
     frame.disparity_dense = dense_px_;
     frame.depth_dense_mm = dense_mm_;

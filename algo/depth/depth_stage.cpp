@@ -9,7 +9,8 @@ DepthStage::DepthStage(StageSetup& setup, Arena& arena) : geometry_(setup.geomet
 }
 
 void DepthStage::run(FrameContext& frame) {
-    disparity_to_depth_mm(frame.disparity_filtered, geometry_.fx, geometry_.baseline_m, depth_mm_);
+    disparity_to_depth_mm(frame.disparity_filtered, geometry_.fx, geometry_.baseline_m, depth_mm_,
+                          geometry_.disparity_offset_px());
     frame.depth_mm = depth_mm_;
 }
 

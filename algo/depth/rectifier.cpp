@@ -51,6 +51,7 @@ Rectifier::Rectifier(const RectifierConfig& cfg, const StereoRig& rig, Arena& ar
     geometry_.fy = P1(1, 1);
     geometry_.cx = P1(0, 2);
     geometry_.cy = P1(1, 2);
+    geometry_.cx_right = P2(0, 2);
     geometry_.baseline_m = std::abs(tx);
     geometry_.Q = Q;
     geometry_.R1 = R1;

@@ -9,25 +9,28 @@
 
 namespace roomsense::algo {
 
-void disparity_to_depth_mm(const cv::Mat& disparity, double fx, double baseline_m, cv::Mat& depth_mm) {
+void disparity_to_depth_mm(const cv::Mat& disparity, double fx, double baseline_m, cv::Mat& depth_mm,
+                           double offset_px) {
     const double k = fx * baseline_m * 1000.0 * kDisparityScale;  // mm * (x16 disparity)
+    const double offset = offset_px * kDisparityScale;
     for (int y = 0; y < disparity.rows; ++y) {
         const auto* d = disparity.ptr<std::int16_t>(y);
         auto* z = depth_mm.ptr<std::uint16_t>(y);
         for (int x = 0; x < disparity.cols; ++x) {
-            const double mm = d[x] > 0 ? k / d[x] : 0.0;
+            const double mm = d[x] > 0 ? k / (d[x] + offset) : 0.0;
             z[x] = mm > 0 && mm <= 65535.0 ? static_cast<std::uint16_t>(mm + 0.5) : std::uint16_t{0};
         }
     }
 }
 
-void disparity_px_to_depth_mm(const cv::Mat& disparity_px, double fx, double baseline_m, cv::Mat& depth_mm) {
+void disparity_px_to_depth_mm(const cv::Mat& disparity_px, double fx, double baseline_m, cv::Mat& depth_mm,
+                              double offset_px) {
     const double k = fx * baseline_m * 1000.0;  // mm * px
     for (int y = 0; y < disparity_px.rows; ++y) {
         const auto* d = disparity_px.ptr<float>(y);
         auto* z = depth_mm.ptr<std::uint16_t>(y);
         for (int x = 0; x < disparity_px.cols; ++x) {
-            const double mm = d[x] > 0 ? k / d[x] : 0.0;
+            const double mm = d[x] > 0 ? k / (d[x] + offset_px) : 0.0;
             z[x] = mm > 0 && mm <= 65535.0 ? static_cast<std::uint16_t>(mm + 0.5) : std::uint16_t{0};
         }
     }

@@ -73,11 +73,15 @@ inline constexpr int kDisparityScale = 16;
 // carries no depth either, so it is reported as invalid too.
 inline constexpr short kInvalidDisparity = 0;
 
-// Z depth in millimetres (CV_16UC1, 0 = none) from a x16 disparity map: Z = fx * baseline / d.
-// Disparities <= 0 give 0; depths beyond 65.535 m (disparities under fx * B / 65.535 m) give 0 too.
-void disparity_to_depth_mm(const cv::Mat& disparity, double fx, double baseline_m, cv::Mat& depth_mm);
+// Z depth in millimetres (CV_16UC1, 0 = none) from a x16 disparity map: Z = fx * baseline / (d + offset),
+// offset = cx_right - cx_left of the rectified views (0 when they share the principal point, as
+// stereoRectify's zero-disparity output does). Disparities <= 0 give 0; so do depths <= 0 or beyond
+// 65.535 m.
+void disparity_to_depth_mm(const cv::Mat& disparity, double fx, double baseline_m, cv::Mat& depth_mm,
+                           double offset_px = 0);
 // The same for a CV_32FC1 disparity in pixels (<= 0: none), e.g. the diffusion's dense map.
-void disparity_px_to_depth_mm(const cv::Mat& disparity_px, double fx, double baseline_m, cv::Mat& depth_mm);
+void disparity_px_to_depth_mm(const cv::Mat& disparity_px, double fx, double baseline_m, cv::Mat& depth_mm,
+                              double offset_px = 0);
 
 class StereoMatcher {
 public:

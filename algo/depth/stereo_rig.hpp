@@ -22,14 +22,17 @@ struct StereoRig {
 // The rectified pinhole pair the rest of the pipeline works in: left camera frame, x right, y down.
 struct RectifiedGeometry {
     cv::Size image_size;
-    double fx = 0, fy = 0, cx = 0, cy = 0;  // pixels, of both rectified views
+    double fx = 0, fy = 0, cx = 0, cy = 0;  // pixels, of both rectified views (cx: the left view's)
+    double cx_right = 0;                    // the right view's principal point (pre-rectified pairs may differ)
     double baseline_m = 0;                  // distance between the optical centres
     cv::Matx44d Q;                          // disparity-to-depth matrix (cv::reprojectImageTo3D)
     cv::Matx33d R1 = cv::Matx33d::eye();    // raw left camera -> rectified left camera
     bool identity = false;                  // the input is already rectified: remapping is skipped
 
-    // Depth along the optical axis for a disparity in pixels.
-    double depth_m(double disparity_px) const { return fx * baseline_m / disparity_px; }
+    // What a measured disparity lacks of the true one: the principal points' difference (Middlebury's doffs).
+    double disparity_offset_px() const { return cx_right - cx; }
+    // Depth along the optical axis for a measured disparity in pixels: Z = f B / (d + cx_right - cx_left).
+    double depth_m(double disparity_px) const { return fx * baseline_m / (disparity_px + disparity_offset_px()); }
 };
 
 }  // namespace roomsense::algo
