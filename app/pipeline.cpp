@@ -36,6 +36,16 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
         if (e.make != nullptr && (e.enabled == nullptr || e.enabled(cfg))) stages_[i] = e.make(cfg, setup_, arena_);
     }
     arena_.touch_used();  // the first frame's page faults, taken here
+    // One blank pair through every stage at start-up: the libraries' own buffers (the matcher's, the
+    // speckle filter's) are made now, so the first real frame costs what a later one does. No stage keeps
+    // what it saw (a blank pair decides nothing, not even the exchanged-views check).
+    hal::StereoFrame blank;
+    blank.valid = true;
+    blank.left = cv::Mat::zeros(frame_size, left_type);
+    blank.right = cv::Mat::zeros(frame_size, right_type);
+    const auto scratch = std::make_unique<Telemetry>();
+    process(blank, *scratch);
+    frame_.valid = false;
 }
 
 const FrameContext& Pipeline::process(const hal::StereoFrame& frame, Telemetry& telemetry) {
