@@ -25,13 +25,6 @@ std::string format_number(double v) {
     return buf;
 }
 
-// The i-th name of "a|b|c".
-std::string choice_name(const Choices& choices, int i) {
-    std::string_view rest = choices.names;
-    for (; i > 0 && rest.find('|') != std::string_view::npos; --i) rest = rest.substr(rest.find('|') + 1);
-    return std::string(rest.substr(0, rest.find('|')));
-}
-
 // Collects the schema from the describe() calls over a default Config: each key's path, type, the
 // struct's default as YAML text, its range, unit and doc.
 class SchemaBuilder {
@@ -57,7 +50,7 @@ public:
         add(name, KeyType::Choice, field, {}, choices.names, "", doc);
     }
     void operator()(const char* name, bool& field, Choices choices, const char* doc) {  // false|true by name
-        add(name, KeyType::Choice, choice_name(choices, field ? 1 : 0), {}, choices.names, "", doc);
+        add(name, KeyType::Choice, std::string(algo::choice_name(choices, field ? 1 : 0)), {}, choices.names, "", doc);
     }
     void operator()(const char* name, std::string& field, const char* doc) {
         add(name, KeyType::Text, "\"" + field + "\"", {}, "", "", doc);
@@ -192,14 +185,7 @@ ConfigValue parse_value(const ConfigKey& k, const std::string& text, const std::
             break;
         case KeyType::Text: v.text = text; break;
         case KeyType::Choice: {
-            bool found = false;
-            std::string_view rest = k.choices;
-            while (!rest.empty()) {
-                const auto bar = rest.find('|');
-                if (rest.substr(0, bar) == text) found = true;
-                rest = bar == std::string_view::npos ? std::string_view{} : rest.substr(bar + 1);
-            }
-            if (!found) bad("is not a known choice");
+            if (algo::choice_index(Choices{k.choices.c_str()}, text) < 0) bad("is not a known choice");
             v.text = text;
             break;
         }
@@ -231,7 +217,7 @@ public:
     void operator()(const char* name, bool& field, const char*) { field = value(name).flag; }
     void operator()(const char* name, std::string& field, Choices, const char*) { field = value(name).text; }
     void operator()(const char* name, bool& field, Choices choices, const char*) {
-        field = value(name).text == choice_name(choices, 1);
+        field = value(name).text == algo::choice_name(choices, 1);
     }
     void operator()(const char* name, std::string& field, const char*) { field = value(name).text; }
 

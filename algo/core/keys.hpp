@@ -6,6 +6,10 @@
 // ranges, units and docs, --print-config, and the checks with their messages. algo/ knows no YAML.
 #pragma once
 
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
 namespace roomsense::algo {
 
 // A number's bounds (inclusive), and for whole numbers a step or oddness.
@@ -20,13 +24,25 @@ struct Choices {
     const char* names = "";
 };
 
-}  // namespace roomsense::algo
-
-#include <stdexcept>
-#include <string>
-#include <string_view>
-
-namespace roomsense::algo {
+// The i-th name of "a|b|c" ("" past the last), and the index of a name (-1: not one of them).
+inline std::string_view choice_name(const Choices& choices, int i) {
+    std::string_view rest = choices.names;
+    for (; i > 0; --i) {
+        const auto bar = rest.find('|');
+        if (bar == std::string_view::npos) return {};
+        rest = rest.substr(bar + 1);
+    }
+    return rest.substr(0, rest.find('|'));
+}
+inline int choice_index(const Choices& choices, std::string_view name) {
+    std::string_view rest = choices.names;
+    for (int i = 0;; ++i) {
+        const auto bar = rest.find('|');
+        if (rest.substr(0, bar) == name) return i;
+        if (bar == std::string_view::npos) return -1;
+        rest = rest.substr(bar + 1);
+    }
+}
 
 namespace detail {
 // Walks a config's describe() and throws on the first value outside its declaration.
@@ -46,14 +62,7 @@ public:
     void operator()(const char*, const bool&, Choices, const char*) const {}
     void operator()(const char*, const std::string&, const char*) const {}
     void operator()(const char* name, const std::string& v, Choices choices, const char*) const {
-        std::string_view rest = choices.names;
-        while (true) {
-            const auto bar = rest.find('|');
-            if (rest.substr(0, bar) == v) return;
-            if (bar == std::string_view::npos) break;
-            rest = rest.substr(bar + 1);
-        }
-        fail(name, "'" + v + "'", std::string("one of ") + choices.names);
+        if (choice_index(choices, v) < 0) fail(name, "'" + v + "'", std::string("one of ") + choices.names);
     }
 
 private:
