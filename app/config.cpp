@@ -32,10 +32,11 @@ public:
     explicit SchemaBuilder(std::vector<ConfigKey>& keys) : keys_(keys) {}
 
     template <class Section>
-    void section(const char* name, Section& s) {
-        prefix_ = std::string(name) + ".";
+    void section(const char* name, Section& s) {  // sections may nest: "planes.fit.iterations"
+        const std::string outer = prefix_;
+        prefix_ = outer + name + ".";
         describe(s, *this);
-        prefix_.clear();
+        prefix_ = outer;
     }
     void operator()(const char* name, int& field, Range r, const char* unit, const char* doc) {
         add(name, KeyType::Integer, std::to_string(field), r, "", unit, doc);
@@ -205,10 +206,11 @@ public:
     explicit Assigner(const std::map<std::string, std::string, std::less<>>& text) : text_(text) {}
 
     template <class Section>
-    void section(const char* name, Section& s) {
-        prefix_ = std::string(name) + ".";
+    void section(const char* name, Section& s) {  // sections may nest: "planes.fit.iterations"
+        const std::string outer = prefix_;
+        prefix_ = outer + name + ".";
         describe(s, *this);
-        prefix_.clear();
+        prefix_ = outer;
     }
     void operator()(const char* name, int& field, Range, const char*, const char*) {
         field = static_cast<int>(value(name).number);

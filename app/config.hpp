@@ -13,6 +13,8 @@
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
 #include "algo/image/texture.hpp"
+#include "algo/geometry/plane_segmentation.hpp"
+#include "algo/room/room_model.hpp"
 
 #include <cstdint>
 #include <map>
@@ -167,6 +169,8 @@ struct Config {
     algo::TextureConfig texture;
     algo::EdgeRegionsConfig regions;
     algo::DiffusionConfig diffusion;
+    algo::PlanesConfig planes;
+    algo::RoomConfig room;
     LinkConfig link;
     MemoryConfig memory;
     TelemetryConfig telemetry;
@@ -192,6 +196,8 @@ void describe(Config& c, V& v) {
     v.section("texture", c.texture);
     v.section("regions", c.regions);
     v.section("diffusion", c.diffusion);
+    v.section("planes", c.planes);
+    v.section("room", c.room);
     v.section("link", c.link);
     v.section("memory", c.memory);
     v.section("telemetry", c.telemetry);

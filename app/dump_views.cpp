@@ -58,4 +58,34 @@ cv::Mat label_view(const cv::Mat& ids) {
     return view;
 }
 
+cv::Scalar class_colour(int label) {
+    // BGR: unknown black, wall blue, floor brown, ceiling light grey, beyond an opening magenta, door
+    // orange, clutter green, window cyan.
+    static const cv::Scalar kColours[8] = {{0, 0, 0},     {200, 120, 40}, {40, 90, 160}, {210, 210, 210},
+                                           {200, 60, 200}, {0, 140, 255},  {60, 180, 60}, {230, 230, 0}};
+    return label >= 0 && label < 8 ? kColours[label] : cv::Scalar(255, 255, 255);
+}
+
+cv::Mat class_view(const cv::Mat& labels) {
+    static const char* kNames[8] = {"unknown", "wall", "floor", "ceiling", "beyond", "door", "clutter", "window"};
+    const int bar = 22;
+    cv::Mat view(labels.rows + bar, labels.cols, CV_8UC3, cv::Scalar(0, 0, 0));
+    for (int y = 0; y < labels.rows; ++y) {
+        const auto* l = labels.ptr<std::uint8_t>(y);
+        auto* out = view.ptr<cv::Vec3b>(y);
+        for (int x = 0; x < labels.cols; ++x) {
+            const cv::Scalar c = class_colour(l[x]);
+            out[x] = cv::Vec3b(static_cast<std::uint8_t>(c[0]), static_cast<std::uint8_t>(c[1]),
+                               static_cast<std::uint8_t>(c[2]));
+        }
+    }
+    const int step = std::max(1, labels.cols / 8);
+    for (int i = 0; i < 8; ++i) {
+        const cv::Point at(i * step + 2, labels.rows + 4);
+        cv::rectangle(view, at, at + cv::Point(12, 12), class_colour(i), cv::FILLED);
+        cv::putText(view, kNames[i], at + cv::Point(15, 11), cv::FONT_HERSHEY_PLAIN, 0.8, cv::Scalar(255, 255, 255));
+    }
+    return view;
+}
+
 }  // namespace roomsense::app

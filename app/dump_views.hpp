@@ -17,4 +17,10 @@ double view_top(const cv::Mat& values, const cv::Mat& invalid, double min_hi);
 // Region ids (CV_16UC1) as distinct colours, 0 black.
 cv::Mat label_view(const cv::Mat& ids);
 
+// Pixel classes (CV_8UC1, CONTRACT codes) in a fixed palette, with its legend.
+cv::Mat class_view(const cv::Mat& labels);
+
+// The colour of a pixel class in class_view, for drawings of the room.
+cv::Scalar class_colour(int label);
+
 }  // namespace roomsense::app

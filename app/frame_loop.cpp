@@ -21,8 +21,10 @@ namespace {
 // stage began) and written in the order the objects first appeared. Fixed buffers: no allocation.
 class JsonFields final : public algo::FieldSink {
 public:
-    void clear() { count_ = 0, current_ = nullptr; }
+    void clear() { count_ = 0, current_ = nullptr, depth_ = 0, skipped_ = 0; }
     void object(const char* name) override {
+        skipped_ = 0;
+        while (depth_ > 0) end();  // a stage that left a nesting open: closed, never a broken line
         for (int i = 0; i < count_; ++i)
             if (std::strcmp(names_[i], name) == 0) {
                 current_ = &parts_[i];
@@ -46,11 +48,57 @@ public:
     void flag(const char* key, bool value) override {
         if (current_ != nullptr) current_->field(key, value);
     }
-    void write_to(JsonLine& line) const {
+    void text(const char* key, const char* value) override {
+        if (current_ != nullptr) current_->field(key, value);
+    }
+    void null(const char* key) override {
+        if (current_ != nullptr) current_->null_field(key);
+    }
+    void numbers(const char* key, const double* values, int n, int decimals) override {
+        if (current_ != nullptr) current_->numbers(key, values, n, decimals);
+    }
+    void begin_object(const char* key) override { nest(key, '}'); }
+    void begin_array(const char* key) override { nest(key, ']'); }
+    void begin_element() override {
+        if (current_ == nullptr) return;
+        if (depth_ == kDepth) {  // deeper than a stage needs: left out, and its end() too
+            ++skipped_;
+            return;
+        }
+        current_->begin_object();
+        closers_[depth_++] = '}';
+    }
+    void end() override {
+        if (skipped_ > 0) {
+            --skipped_;
+            return;
+        }
+        if (current_ == nullptr || depth_ == 0) return;
+        if (closers_[--depth_] == ']') current_->end_array();
+        else
+            current_->end_object();
+    }
+    void write_to(JsonLine& line) {
+        skipped_ = 0;
+        while (depth_ > 0) end();
         for (int i = 0; i < count_; ++i) line.embed_object(names_[i], parts_[i]);
     }
 
 private:
+    void nest(const char* key, char closer) {
+        if (current_ == nullptr) return;
+        if (depth_ == kDepth) {
+            ++skipped_;
+            return;
+        }
+        if (closer == ']') current_->begin_array(key);
+        else
+            current_->begin_object(key);
+        closers_[depth_++] = closer;
+    }
+    static constexpr int kDepth = 8;
+    std::array<char, kDepth> closers_{};
+    int depth_ = 0, skipped_ = 0;
     static constexpr int kObjects = 8;
     std::array<const char*, kObjects> names_{};
     std::array<JsonLine, kObjects> parts_{};
@@ -131,6 +179,7 @@ public:
                 break;
             }
             case ImageKind::region_ids: write(file, image) && write_view(file, label_view(image)); break;
+            case ImageKind::labels: write(file, image) && write_view(file, class_view(image)); break;
             case ImageKind::picture:
             case ImageKind::mask: write(file, image); break;
         }
@@ -158,6 +207,16 @@ bool dump_frame(hal::ImageWriter& dump, std::uint64_t index, const Pipeline& pip
     DumpImages images(dump, index, error);
     pipeline.images(images);
     return !images.failed();
+}
+
+// The frame's pixel classes as DIR/<frame>.png; a frame without them (invalid, or no room stage ran)
+// gets all 0 (unknown), so that every frame has its file.
+bool write_labels(hal::ImageWriter& writer, std::uint64_t index, const Pipeline& pipeline, const FrameContext& result,
+                  std::string& error) {
+    if (result.valid && result.room_built) return writer.write_indexed(index, result.labels, error);
+    static cv::Mat unknown;
+    if (unknown.size() != pipeline.frame_size()) unknown = cv::Mat::zeros(pipeline.frame_size(), CV_8UC1);
+    return writer.write_indexed(index, unknown, error);
 }
 
 // Rate-limited notes on stderr for people watching a run: each invalid frame's reason (at most one a
@@ -288,6 +347,11 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
         }
         if (outputs.dump != nullptr && !dump_frame(*outputs.dump, index, pipeline, dump_error)) {
             std::snprintf(outputs.error, sizeof outputs.error, "--dump: %s", dump_error.c_str());
+            telemetry.stop_reason = StopReason::output_error;
+            break;
+        }
+        if (outputs.labels != nullptr && !write_labels(*outputs.labels, index, pipeline, result, dump_error)) {
+            std::snprintf(outputs.error, sizeof outputs.error, "--labels: %s", dump_error.c_str());
             telemetry.stop_reason = StopReason::output_error;
             break;
         }

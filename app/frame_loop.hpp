@@ -22,12 +22,13 @@ struct LoopOutputs {
     std::FILE* json = nullptr;         // per-frame JSON lines (docs/interface.md), or none
     const char* json_name = "";        // its name in messages
     hal::ImageWriter* dump = nullptr;  // intermediate images, or none
+    hal::ImageWriter* labels = nullptr;  // each frame's pixel classes (all 0 for an invalid frame), or none
     link::LinkWriter* link = nullptr;  // the descriptor link, or none
     bool progress = false;             // a progress line on stderr every few seconds (for a terminal)
     char error[512] = {};              // set when an output could not be written: the run stopped there
 };
 
-// Runs until the source ends, max_frames, SIGINT/SIGTERM, or a write to --json or --dump fails (then
+// Runs until the source ends, max_frames, SIGINT/SIGTERM, or a write to --json, --dump or --labels fails (then
 // outputs.error says which and why). Counts into `telemetry`.
 void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOptions& options, LoopOutputs& outputs,
                     Telemetry& telemetry);

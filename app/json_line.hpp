@@ -27,6 +27,24 @@ public:
         push();
     }
     void end_line() { raw("\n"); }
+    void begin_array(const char* key) {
+        this->key(key);
+        raw("[");
+        push();
+    }
+    void end_array() { close(']'); }
+    // `values` as an array under `key`, each with `decimals` digits; non-finite -> null.
+    void numbers(const char* key, const double* values, int n, int decimals) {
+        this->key(key);
+        raw("[");
+        for (int i = 0; i < n; ++i) {
+            if (i > 0) raw(", ");
+            if (std::isfinite(values[i])) appendf("%.*f", decimals, values[i]);
+            else
+                raw("null");
+        }
+        raw("]");
+    }
 
     void field(const char* key, std::int64_t v) {
         this->key(key);

@@ -116,14 +116,12 @@ int run_loop(const app::Config& cfg, const std::string& capture, const LoopArgs&
     if (link) std::fprintf(stderr, "roomsense: link: %s\n", link->describe().c_str());
 
     if (dump) std::fputs("roomsense: --dump writes PNG files, which allocates: the heap figures include it\n", stderr);
-    if (!args.labels.empty())
-        std::fprintf(stderr, "roomsense: --labels %s: no stage of this build labels pixels yet; nothing is written\n",
-                     args.labels.c_str());
 
     app::LoopOutputs outputs;
     outputs.json = json;
     outputs.json_name = args.json == "-" ? "stdout" : args.json.c_str();
     outputs.dump = dump ? &*dump : nullptr;
+    outputs.labels = labels ? &*labels : nullptr;
     outputs.link = link_writer.get();
     outputs.progress = ::isatty(STDERR_FILENO) == 1;
     app::install_stop_handlers();

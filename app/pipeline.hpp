@@ -41,6 +41,7 @@ public:
     algo::DescriptorFacts facts() const;
 
     const algo::RectifiedGeometry& geometry() const { return setup_.geometry; }
+    cv::Size frame_size() const { return setup_.frame_size; }
     const algo::Arena& arena() const { return arena_; }
 
 private:

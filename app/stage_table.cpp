@@ -5,9 +5,11 @@
 #include "algo/depth/filter_stage.hpp"
 #include "algo/depth/rectify_stage.hpp"
 #include "algo/depth/stereo_stage.hpp"
+#include "algo/geometry/planes_stage.hpp"
 #include "algo/image/reflectance_stage.hpp"
 #include "algo/image/segment_stage.hpp"
 #include "algo/image/texture_stage.hpp"
+#include "algo/room/room_stage.hpp"
 
 namespace roomsense::app {
 namespace {
@@ -39,6 +41,8 @@ const StageEntry kStages[] = {
     {"segment",     roomsense_v1_Stage_STAGE_SEGMENT,      12000,     colour_stages, make<algo::SegmentStage, &Config::segment>},
     {"texture",     roomsense_v1_Stage_STAGE_TEXTURE,      2000,      colour_stages, make<algo::TextureStage, &Config::texture>},
     {"diffuse",     roomsense_v1_Stage_STAGE_DIFFUSE,      21000,     diffuse_stage, make<algo::DiffuseStage, &Config::regions, &Config::diffusion>},
+    {"planes",      roomsense_v1_Stage_STAGE_PLANES,       3000,      nullptr,       make<algo::PlanesStage, &Config::planes>},
+    {"room",        roomsense_v1_Stage_STAGE_ROOM,         3000,      nullptr,       make<algo::RoomStage, &Config::room>},
     {"emit",        roomsense_v1_Stage_STAGE_EMIT,         1000,      nullptr,       nullptr},
     {"total",       roomsense_v1_Stage_STAGE_TOTAL,        0,         nullptr,       nullptr},
 };

@@ -325,6 +325,106 @@ diffusion:
   # unit: px; a number in 0.0625..64; default: 1
   support_change_px: 1
 
+planes:
+  # Side of the square cells the image is cut into; a cell is the unit surfaces grow by.
+  # unit: px; an integer in 4..64; default: 16
+  cell_px: 16
+  # Share of a cell's pixels that must have a disparity for the cell to take part.
+  # a number in 0.01..1; default: 0.1
+  cell_min_valid: 0.1
+  # A cell seeds a surface when its samples fit one disparity plane within this RMS (a few times the matcher's sub-pixel noise).
+  # unit: px; a number in 0.01..10; default: 0.25
+  cell_rms_max_px: 0.25
+  # A neighbouring cell joins a surface when its samples fit the surface's plane within this RMS.
+  # unit: px; a number in 0.01..10; default: 0.5
+  grow_rms_max_px: 0.5
+  # ... and within this many times the RMS about the cell's own plane (a cell beyond a crease fits its own plane better).
+  # a number in 1..100; default: 2
+  grow_rms_ratio: 2
+  # Two surfaces merge when all their samples fit one plane within this RMS (and their normals agree).
+  # unit: px; a number in 0.01..10; default: 0.5
+  merge_rms_max_px: 0.5
+  # Two surfaces merge only when their normals are within this angle.
+  # unit: deg; a number in 0..90; default: 10
+  merge_angle_deg: 10
+  # Fewest cells a surface needs to be kept.
+  # unit: cells; an integer in 1..10000; default: 4
+  min_plane_cells: 4
+  # Most surfaces per frame (fixed memory); more are counted as overflow and dropped.
+  # an integer in 1..64; default: 32
+  max_planes: 32
+  # Also use the dense (diffused) disparity where its confidence is high enough.
+  # true or false; default: false
+  use_dense: false
+  # Least diffusion confidence (0..255) of a dense sample the plane fits use (with use_dense).
+  # an integer in 0..255; default: 200
+  dense_confidence_min: 200
+  # The final fit of each surface: irls = seed 000's re-weighted least squares on inverse depth; ransac = 3-point RANSAC then least squares on its inliers, for comparison only.
+  # one of irls,ransac; default: irls
+  fitter: irls
+  # RANSAC's inlier distance to the plane (the comparison fitter only).
+  # unit: m; a number in 0.001..1; default: 0.02
+  ransac_threshold_m: 0.02
+  # RANSAC's hypotheses per surface (the comparison fitter only).
+  # an integer in 1..100000; default: 200
+  ransac_iterations: 200
+  # Re-weighted passes of the robust plane fit after its least-squares start.
+  # an integer in 0..50; default: 5
+  fit.iterations: 5
+  # Huber's constant: residuals beyond this many robust sigmas (1.4826 MAD) weigh less.
+  # unit: sigma; a number in 0.1..10; default: 1.345
+  fit.huber_k: 1.345
+  # Fewest depth samples a plane is fitted to.
+  # unit: px; an integer in 3..1000000; default: 30
+  fit.min_samples: 30
+
+room:
+  # The floor's normal is within this of the camera's nominal up (its pitch and roll range): a steeper plane is not floor or ceiling.
+  # unit: deg; a number in 0..90; default: 25
+  floor_tilt_max_deg: 25
+  # The camera's pitch as mounted (> 0 looks up): gives up where neither floor nor ceiling is seen.
+  # unit: deg; a number in -90..90; default: 0
+  nominal_pitch_deg: 0
+  # A wall's normal is within this of horizontal (perpendicular to up).
+  # unit: deg; a number in 0..45; default: 12
+  horizontal_tol_deg: 12
+  # A wall's normal is within this of one of the Manhattan frame's four horizontal directions.
+  # unit: deg; a number in 0..45; default: 12
+  manhattan_tol_deg: 12
+  # Least share of the image a plane's cells cover for it to be a floor, ceiling or wall.
+  # a number in 0..1; default: 0.01
+  min_support_fraction: 0.01
+  # A pixel is on a room surface when its depth is within this (or label_tolerance_rel of the depth, the larger) of the surface's; nearer is clutter, farther is seen through an opening.
+  # unit: m; a number in 0..5; default: 0.05
+  label_tolerance_m: 0.05
+  # The tolerance of label_tolerance_m relative to the depth (stereo depth error grows with depth).
+  # a number in 0..1; default: 0.04
+  label_tolerance_rel: 0.04
+  # Half-width of the window in which measured points count for a surface at one distance (the sweep).
+  # unit: m; a number in 0.005..1; default: 0.04
+  sweep_window_m: 0.04
+  # The sweep's window relative to the distance (stereo depth error grows with it), if larger.
+  # a number in 0..0.5; default: 0.02
+  sweep_window_rel: 0.02
+  # A surface's peak in the sweep holds this many times the points of the windows three widths off (a surface seen edge-on spreads its points evenly and has no peak).
+  # a number in 0..100; default: 0
+  sweep_prominence: 0
+  # Least share of the image's width a surface's measured points span to be a floor, ceiling or wall.
+  # a number in 0..1; default: 0.1
+  min_span: 0.1
+  # The farthest surface in a direction is the room's if it spans at least this share of the widest one in that direction (the convexity assumption; a patch seen through a doorway spans less).
+  # a number in 0..1; default: 0.7
+  span_ratio: 0.7
+  # A floor farther below the camera than this is not taken.
+  # unit: m; a number in 0.1..100; default: 3
+  camera_height_max_m: 3
+  # A wall's points reach this high above the floor (or the image's top tenth): clutter stops lower.
+  # unit: m; a number in 0..10; default: 1.5
+  wall_min_height_m: 1.5
+  # Pixels without a measured depth are labelled by their dense depth where its confidence (0..255) is at least this, else by the room surface their ray meets (256: never the dense depth).
+  # an integer in 0..256; default: 128
+  label_dense_confidence_min: 128
+
 link:
   # Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link (--link PATH overrides).
   # a string; default: ""

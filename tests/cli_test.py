@@ -118,7 +118,19 @@ class Replay(unittest.TestCase):
             self.assertGreaterEqual(f["walls"]["regions"], 1)
             self.assertTrue(0 <= f["walls"]["wall_fraction"] <= 1)
             self.assertGreaterEqual(f["timing_ms"]["total"], f["timing_ms"]["rectify"])
-            self.assertNotIn("room", f)  # no room stage yet: nothing invented
+            # CONTRACT's room object: a real room, whose floor the camera sees in every frame
+            room = f["room"]
+            self.assertEqual(room["type"], "unknown")
+            self.assertEqual((room["doors"], room["openings"]), ([], []))
+            self.assertEqual(set(room["dims_m"]), {"width", "depth", "height"})
+            self.assertIsNotNone(room["floor"], f)
+            self.assertAlmostEqual(sum(c * c for c in room["floor"]["n"]), 1.0, places=3)
+            self.assertGreater(room["floor"]["d"], 0)
+            for w in room["walls"]:
+                self.assertEqual(set(w) >= {"id", "n", "d"}, True)
+                self.assertLess(abs(sum(a * b for a, b in zip(w["n"], room["floor"]["n"]))), 0.2)  # vertical
+            self.assertIn("planes", f["timing_ms"])
+            self.assertIn("room", f["timing_ms"])
             if i >= 3 and f["heap_allocs"] is not None:  # telemetry.warmup_frames = 3
                 self.assertEqual(f["heap_allocs"], 0, f)
         self.assertEqual(frames[0]["t_ns"], 1403715273262142976)
@@ -187,7 +199,9 @@ class Replay(unittest.TestCase):
             out = os.path.join(d, "dump")
             r = roomsense("replay", cap, "--dump", out, "--labels", os.path.join(d, "labels"))
             self.assertEqual(r.returncode, 0, r.stderr)
-            self.assertIn("--labels", r.stderr)
+            for i in range(2):  # every frame's pixel classes, at the left image's size
+                self.assertEqual(png_size(os.path.join(d, "labels", "%06d.png" % i)), (200, 150))
+                self.assertEqual(png_size(os.path.join(out, "%06d" % i, "labels.png")), (200, 150))
             for i in range(2):
                 for name in ("rectified_left.png", "rectified_right.png", "disparity.png", "disparity_filtered.png",
                              "depth_dense.png", "depth_confidence.png", "regions.png", "wall_mask.png"):
@@ -195,7 +209,8 @@ class Replay(unittest.TestCase):
                 for name in ("disparity.png", "disparity_filtered.png", "depth_dense.png", "regions.png"):
                     self.assertEqual(png_bit_depth(os.path.join(out, "%06d" % i, name)), 16, name)
                 self.assertEqual(png_bit_depth(os.path.join(out, "%06d" % i, "wall_mask.png")), 8)
-            self.assertEqual(os.listdir(os.path.join(d, "labels")), [])  # checked and made at start-up; no stage labels yet
+                self.assertEqual(png_bit_depth(os.path.join(out, "%06d" % i, "labels.png")), 8)
+            self.assertEqual(sorted(os.listdir(os.path.join(d, "labels"))), ["000000.png", "000001.png"])
 
     def test_frames_limits_the_run(self):
         need_data(self)
@@ -544,7 +559,9 @@ class NewUser(unittest.TestCase):
             self.assertEqual(dec.returncode, 0, dec.stderr)
             lines = [json.loads(l) for l in dec.stdout.splitlines()]
             desc = [l["message"] for l in lines if l["type"] == "roomsense.v1.RoomDescriptor"]
-            self.assertIn("no_room", desc[0]["status_flags"])
+            # STATUS_NO_ROOM exactly when the descriptor carries no floor and no wall
+            for m in desc:
+                self.assertEqual("no_room" in m["status_flags"], not m.get("floor") and not m.get("walls"), m)
             self.assertEqual(desc[0]["function"], "unknown")
             status = [l["message"] for l in lines if l["type"] == "roomsense.v1.Status"][-1]
             self.assertIn("stereo", [s["stage"] for s in status["stages"]])

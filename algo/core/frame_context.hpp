@@ -10,6 +10,7 @@
 #include "algo/depth/stereo_rig.hpp"
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
+#include "algo/room/room_model.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -56,6 +57,19 @@ struct FrameContext {
     cv::Mat diffusion_regions, disparity_dense, depth_dense_mm, depth_confidence;
     EdgeRegionsStats region_stats;
     DiffusionStats diffusion_stats;
+
+    // planes: the frame's planar surfaces (the stage's own array), and the plane of each grid cell
+    // (CV_8UC1, plane index + 1, 0 = none) of plane_cell_px pixels.
+    const Plane* planes = nullptr;
+    int plane_count = 0;
+    PlaneStats plane_stats;
+    cv::Mat plane_cells;
+    int plane_cell_px = 0;
+
+    // room: the cuboid, and every left-image pixel's class (CV_8UC1, CONTRACT codes).
+    bool room_built = false;
+    RoomModel room;
+    cv::Mat labels;
 };
 
 }  // namespace roomsense::algo

@@ -49,6 +49,12 @@ namespace detail {
 class KeyChecker {
 public:
     explicit KeyChecker(const char* section) : section_(section) {}
+    template <class Section>
+    void section(const char* name, Section& s) const {  // a nested section: "planes.fit"
+        const std::string path = std::string(section_) + "." + name;
+        const KeyChecker inner(path.c_str());
+        describe(s, inner);
+    }
     void operator()(const char* name, const int& v, Range r, const char*, const char*) const {
         check_number(name, v, r);
         if (r.multiple_of > 0 && v % r.multiple_of != 0)

@@ -30,13 +30,22 @@ public:
     virtual void number(const char* key, double value, int decimals) = 0;
     virtual void count(const char* key, std::int64_t value) = 0;
     virtual void flag(const char* key, bool value) = 0;
+    virtual void text(const char* key, const char* value) = 0;
+    virtual void null(const char* key) = 0;
+    virtual void numbers(const char* key, const double* values, int n, int decimals) = 0;  // an array
+    // Nesting inside the current object: an object under `key`, an array under `key`, an object as the
+    // next element of the array; end() closes the innermost one begun.
+    virtual void begin_object(const char* key) = 0;
+    virtual void begin_array(const char* key) = 0;
+    virtual void begin_element() = 0;
+    virtual void end() = 0;
 
 protected:
     ~FieldSink() = default;
 };
 
 // The --dump images; what a file holds decides how it is written and whether it gets a colourised view.
-enum class ImageKind { picture, disparity_x16, depth_mm, region_ids, mask };
+enum class ImageKind { picture, disparity_x16, depth_mm, region_ids, mask, labels };  // labels: CONTRACT classes
 class ImageSink {
 public:
     virtual void image(const char* file, const cv::Mat& image, ImageKind kind) = 0;
@@ -50,6 +59,7 @@ struct DescriptorFacts {
     bool depth = false;          // a depth stage found depth
     double dense_fraction = -1;  // share of the image with a dense estimate; < 0: no such stage ran
     double wall_fraction = -1;   // share of the image that is wall-like; < 0: no such stage ran
+    const RoomModel* room = nullptr;  // the room stage's model, or none
 };
 
 class Stage {

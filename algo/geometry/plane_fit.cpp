@@ -38,7 +38,7 @@ double median(float* values, int n) {
 
 }  // namespace
 
-InverseDepthPlaneFit::InverseDepthPlaneFit(const PlaneFitConfig& cfg) : cfg_(cfg) { check_keys(cfg, "planes"); }
+InverseDepthPlaneFit::InverseDepthPlaneFit(const PlaneFitConfig& cfg) : cfg_(cfg) { check_keys(cfg, "planes.fit"); }
 
 InverseDepthPlane InverseDepthPlaneFit::fit(const float* u, const float* v, const float* inverse_depth, int n,
                                             float* scratch) const {

@@ -14,6 +14,31 @@ std::uint32_t permille(double fraction) {
     return static_cast<std::uint32_t>(std::lround(std::clamp(fraction, 0.0, 1.0) * 1000));
 }
 
+roomsense_v1_Plane to_wire(const algo::RoomSurface& s) {
+    roomsense_v1_Plane p = roomsense_v1_Plane_init_zero;
+    p.normal_x_e4 = static_cast<std::int32_t>(std::lround(s.plane.n[0] * 1e4));
+    p.normal_y_e4 = static_cast<std::int32_t>(std::lround(s.plane.n[1] * 1e4));
+    p.normal_z_e4 = static_cast<std::int32_t>(std::lround(s.plane.n[2] * 1e4));
+    p.distance_mm = static_cast<std::int32_t>(std::lround(std::clamp(s.plane.d, -2e6, 2e6) * 1e3));
+    p.confidence_pct = static_cast<std::uint32_t>(std::lround(std::clamp(s.confidence, 0.0, 1.0) * 100));
+    return p;
+}
+
+std::uint32_t to_mm(double m) { return m > 0 ? static_cast<std::uint32_t>(std::lround(std::min(m, 4e6) * 1e3)) : 0; }
+
+// The room model: floor, ceiling, walls and the cuboid (a dimension not seen is 0).
+void fill_room(const algo::RoomModel& room, roomsense_v1_RoomDescriptor& out) {
+    if (room.has_floor) out.has_floor = true, out.floor = to_wire(room.floor);
+    if (room.has_ceiling) out.has_ceiling = true, out.ceiling = to_wire(room.ceiling);
+    constexpr auto kWireWalls = sizeof(out.walls) / sizeof(out.walls[0]);
+    for (int i = 0; i < room.wall_count && out.walls_count < kWireWalls; ++i) out.walls[out.walls_count++] = to_wire(room.walls[i]);
+    out.has_cuboid = true;
+    out.cuboid.width_mm = to_mm(room.width_m);
+    out.cuboid.depth_mm = to_mm(room.depth_m);
+    out.cuboid.height_mm = to_mm(room.height_m);
+    out.cuboid.yaw_cdeg = static_cast<std::int32_t>(std::lround(room.yaw_deg * 100));
+}
+
 }  // namespace
 
 void fill_descriptor(const hal::StereoFrame& frame, bool valid, const algo::DescriptorFacts& stages,
@@ -26,7 +51,8 @@ void fill_descriptor(const hal::StereoFrame& frame, bool valid, const algo::Desc
     out.emit_t_ns = facts.emit_ns;
     out.valid = valid;
     out.total_us = to_us(facts.total_ns);
-    std::uint32_t flags = roomsense_v1_StatusFlag_STATUS_NO_ROOM;  // no room stage in this build
+    const bool room = valid && stages.room != nullptr && stages.room->found;
+    std::uint32_t flags = room ? 0u : static_cast<std::uint32_t>(roomsense_v1_StatusFlag_STATUS_NO_ROOM);
     if (facts.deadline_miss) flags |= roomsense_v1_StatusFlag_STATUS_DEADLINE_MISS;
     if (facts.source_gap) flags |= roomsense_v1_StatusFlag_STATUS_SOURCE_GAP;
     if (!valid || !stages.depth) flags |= roomsense_v1_StatusFlag_STATUS_NO_DEPTH;
@@ -35,6 +61,7 @@ void fill_descriptor(const hal::StereoFrame& frame, bool valid, const algo::Desc
         if (stages.dense_fraction >= 0) out.dense_permille = permille(stages.dense_fraction);
         if (stages.wall_fraction >= 0) out.wall_permille = permille(stages.wall_fraction);
     }
+    if (room) fill_room(*stages.room, out);
 }
 
 void fill_status(const Telemetry& telemetry, const hal::ByteLinkStats& link, std::uint64_t source_drops,

@@ -1,0 +1,463 @@
+#include "algo/room/room_model.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+
+namespace roomsense::algo {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+double radians(double deg) { return deg * kPi / 180.0; }
+double degrees(double rad) { return rad * 180.0 / kPi; }
+
+// Confidence of a surface from its support: half at twice the least support, towards 1 above.
+double support_confidence(int cells, double min_cells) {
+    const double m = std::max(1.0, 2 * min_cells);
+    return cells / (cells + m);
+}
+
+// A plane with normal n through point p, d from n.p + d = 0 (kept positive: n towards the camera).
+CameraPlane through(const cv::Vec3d& n, const cv::Vec3d& p) {
+    CameraPlane out{n, -n.dot(p)};
+    if (out.d < 0) out.n = -out.n, out.d = -out.d;
+    return out;
+}
+
+// Up where neither floor nor ceiling is seen: walls are vertical, so up is perpendicular to their
+// normals: the least principal axis of the normals when two directions are seen, else the nominal up
+// made perpendicular to the one direction.
+cv::Vec3d up_from_walls(const Plane* planes, int plane_count, double min_cells, const cv::Vec3d& nominal_up,
+                        double tilt_max_deg) {
+    const double sin_vertical = std::sin(radians(tilt_max_deg));
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (int i = 0; i < plane_count; ++i) {
+        const Plane& p = planes[i];
+        if (p.cells < min_cells || std::abs(p.camera.n.dot(nominal_up)) > sin_vertical) continue;
+        const Eigen::Vector3d n(p.camera.n[0], p.camera.n[1], p.camera.n[2]);
+        scatter += p.cells * n * n.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+    if (eig.info() != Eigen::Success || !(eig.eigenvalues()(2) > 0)) return nominal_up;
+    const Eigen::Vector3d& least = eig.eigenvectors().col(0);
+    cv::Vec3d up;
+    if (eig.eigenvalues()(1) > 0.05 * eig.eigenvalues()(2)) {
+        up = cv::Vec3d(least(0), least(1), least(2));
+    } else {
+        const Eigen::Vector3d& only = eig.eigenvectors().col(2);
+        const cv::Vec3d n(only(0), only(1), only(2));
+        up = nominal_up - n * n.dot(nominal_up);
+    }
+    const double norm = cv::norm(up);
+    if (!(norm > 1e-9)) return nominal_up;
+    up /= norm;
+    return up.dot(nominal_up) < 0 ? -up : up;
+}
+
+constexpr double kCeilingBeyondMax = 0.01;  // share of the swept points above a ceiling
+constexpr float kEdgeRows = 4;  // a contact this near the image's edge is where the view ends
+constexpr int kContactWeight = 4;       // a contact point stands for a short line of its surface
+constexpr int kHeadingStride = 4;       // every 4th swept point decides the heading
+constexpr int kMinHeadingPoints = 50;   // fewer: no heading, no walls
+
+// Confidence of a swept surface from its span: half at twice the least span.
+double span_confidence(double span, double min_span) { return span / (span + std::max(1e-6, 2 * min_span)); }
+
+}  // namespace
+
+RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg), size_(size) {
+    check_keys(cfg, "room");
+    const auto points = static_cast<std::size_t>(((size.width + 1) / 2) * ((size.height + 1) / 2));
+    x_ = arena.array<float>(points, "room sweep points x");
+    y_ = arena.array<float>(points, "room sweep points y");
+    z_ = arena.array<float>(points, "room sweep points z");
+    slot_ = arena.array<std::uint8_t>(points, "room sweep point slots");
+    column_ = arena.array<std::uint16_t>(points, "room sweep point columns");
+    row_ = arena.array<float>(points, "room sweep point rows");
+    plane_of_ = arena.array<std::uint8_t>(points, "room sweep point planes");
+    columns_ = (size.width + 1) / 2;
+    column_point_ = arena.array<int>(static_cast<std::size_t>(columns_), "room contact per column");
+    contact_ = arena.array<int>(static_cast<std::size_t>(2 * columns_), "room contact points");
+    floor_contact_ = arena.array<int>(static_cast<std::size_t>(columns_), "room floor contact per column");
+    heading_point_ = arena.array<int>(points / kHeadingStride + 1, "room heading points");
+    counts_ = arena.array<int>(2 * kBins, "room sweep counts");
+    sums_ = arena.array<double>(2 * kBins, "room sweep sums");
+    masks_ = arena.array<std::uint64_t>(2 * kBins, "room sweep spans");
+}
+
+void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, const cv::Mat& plane_cells, int cell_px) {
+    // Every second pixel of every second row: enough points for the sweeps at a quarter of the cost.
+    points_ = 0;
+    for (int y = 0; y < depth_mm.rows; y += 2) {
+        const auto* depth = depth_mm.ptr<std::uint16_t>(y);
+        const double ry = (y - g.cy) / g.fy;
+        for (int x = 0; x < depth_mm.cols; x += 2) {
+            if (depth[x] == 0) continue;
+            const double z = depth[x] * 1e-3;
+            x_[points_] = static_cast<float>((x - g.cx) / g.fx * z);
+            y_[points_] = static_cast<float>(ry * z);
+            z_[points_] = static_cast<float>(z);
+            slot_[points_] = static_cast<std::uint8_t>(x * kSlots / depth_mm.cols);
+            plane_of_[points_] = plane_cells.empty() ? std::uint8_t{0} : plane_cells.at<std::uint8_t>(y / cell_px, x / cell_px);
+            column_[points_] = static_cast<std::uint16_t>(x / 2);
+            row_[points_] = static_cast<float>(y);
+            ++points_;
+        }
+    }
+}
+
+bool RoomBuilder::stands_tall(const cv::Vec3d& n, double d, double half_window, const CameraPlane& floor) const {
+    // A wall rises from the floor to the ceiling; clutter (a cabinet, a sofa's back) stops lower. Its
+    // points reach wall_min_height_m above the floor, or the top tenth of the image (a wall seen from
+    // near, whose top is out of view).
+    const float top_row = static_cast<float>(0.1 * size_.height);
+    for (int i = 0; i < points_; ++i) {
+        const cv::Vec3d p(x_[i], y_[i], z_[i]);
+        if (std::abs(-n.dot(p) - d) > half_window) continue;
+        if (floor.n.dot(p) + floor.d >= cfg_.wall_min_height_m || row_[i] <= top_row) return true;
+    }
+    return false;
+}
+
+bool RoomBuilder::mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const {
+    // A floor (or ceiling) is not made of a wall's points: the lowest points of a wall seen from near
+    // gather at one height too. Most of a horizontal surface's points are on no plane or a level one.
+    const double cos_level = std::cos(radians(cfg_.floor_tilt_max_deg));
+    int in_window = 0, slanted = 0;
+    for (int i = 0; i < points_; ++i) {
+        const cv::Vec3d p(x_[i], y_[i], z_[i]);
+        if (std::abs(-n.dot(p) - d) > half_window) continue;
+        ++in_window;
+        if (plane_of_[i] != 0 && std::abs(planes[plane_of_[i] - 1].camera.n.dot(n)) < cos_level) ++slanted;
+    }
+    return 2 * slanted > in_window;
+}
+
+RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, const CameraPlane* skip, int skip_count, const int* extra,
+                                      int extra_count, const CameraPlane* floor, const Plane* planes) {
+    int* counts = counts_;
+    double* sums = sums_;
+    std::uint64_t* masks = masks_;
+    std::fill(counts, counts + kBins, 0);
+    std::fill(sums, sums + kBins, 0.0);
+    std::fill(masks, masks + kBins, 0ull);
+    for (int i = 0; i < points_; ++i) {
+        const cv::Vec3d p(x_[i], y_[i], z_[i]);
+        const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
+        bool skipped = false;
+        for (int k = 0; k < skip_count && !skipped; ++k) skipped = std::abs(skip[k].n.dot(p) + skip[k].d) < tolerance;
+        if (skipped) continue;
+        const double s = -n.dot(p);  // on a plane facing n at distance d: s = d
+        const int b = static_cast<int>(s / kBinM);
+        if (s <= 0 || b >= kBins) continue;
+        ++counts[b];
+        sums[b] += s;
+        masks[b] |= 1ull << slot_[i];
+    }
+    // Contact points stand for a line of the surface: they weigh as a few points each.
+    for (int e = 0; e < extra_count; ++e) {
+        const int i = extra[e];
+        const double s = -n.dot(cv::Vec3d(x_[i], y_[i], z_[i]));
+        const int b = static_cast<int>(s / kBinM);
+        if (s <= 0 || b >= kBins) continue;
+        counts[b] += kContactWeight;
+        sums[b] += kContactWeight * s;
+        masks[b] |= 1ull << slot_[i];
+    }
+    // Windowed over the depth error at each distance: points, their sum, their columns.
+    int* window_counts = counts_ + kBins;
+    double* window_sums = sums_ + kBins;
+    std::uint64_t* window_masks = masks_ + kBins;
+    for (int b = 0; b < kBins; ++b) {
+        const double s = (b + 0.5) * kBinM;
+        const int half = std::max(1, static_cast<int>(std::lround(std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * s) / kBinM)));
+        int c = 0;
+        double sum = 0;
+        std::uint64_t mask = 0;
+        for (int j = std::max(0, b - half); j <= std::min(kBins - 1, b + half); ++j) c += counts[j], sum += sums[j], mask |= masks[j];
+        window_counts[b] = c, window_sums[b] = sum, window_masks[b] = mask;
+    }
+    // Peaks of the windowed count; the farthest whose span is near the widest's.
+    auto span_of = [](std::uint64_t mask) { return static_cast<double>(__builtin_popcountll(mask)) / kSlots; };
+    double widest = 0;
+    for (int b = 1; b + 1 < kBins; ++b)
+        if (window_counts[b] > 0 && window_counts[b] >= window_counts[b - 1] && window_counts[b] > window_counts[b + 1])
+            widest = std::max(widest, span_of(window_masks[b]));
+    Sweep out;
+    if (widest < cfg_.min_span) return out;
+    for (int b = kBins - 2; b >= 1; --b) {  // the farthest first
+        if (!(window_counts[b] > 0 && window_counts[b] >= window_counts[b - 1] && window_counts[b] > window_counts[b + 1]))
+            continue;
+        const double span = span_of(window_masks[b]);
+        if (span < cfg_.min_span || span < cfg_.span_ratio * widest) continue;
+        const double d = window_sums[b] / window_counts[b];
+        const double half = std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * d);
+        // A surface facing the sweep gathers its points into a peak; a surface seen edge-on (a wall in
+        // the floor's sweep) spreads them evenly: a peak stands at least twice as high as three windows off.
+        const int away = 3 * static_cast<int>(std::lround(half / kBinM)) + 1;
+        if (window_counts[b] < cfg_.sweep_prominence * std::max(window_counts[std::max(0, b - away)],
+                                                      window_counts[std::min(kBins - 1, b + away)]))
+            continue;
+        if (floor != nullptr && !stands_tall(n, d, half, *floor)) continue;
+        if (planes != nullptr && mostly_on_slanted_planes(n, d, half, planes)) continue;
+        out.d = d;
+        out.points = window_counts[b];
+        out.span = span;
+        out.beyond_bin = std::min(kBins, b + 1 + static_cast<int>(std::lround(half / kBinM)));
+        break;
+    }
+    if (out.d > 0) {
+        int total = 0, beyond = 0;
+        for (int b = 0; b < kBins; ++b) (b >= out.beyond_bin ? beyond : total) += counts[b];
+        out.beyond_fraction = static_cast<double>(beyond) / std::max(1, total + beyond);
+    }
+    return out;
+}
+
+RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat& plane_cells, int cell_px,
+                              const cv::Mat& depth_mm, const RectifiedGeometry& g) {
+    const int cells_total = plane_cells.rows * plane_cells.cols;
+    RoomModel room;
+    gather(depth_mm, g, plane_cells, cell_px);
+    const double min_cells = std::max(1.0, cfg_.min_support_fraction * cells_total);
+    const double cos_tilt = std::cos(radians(cfg_.floor_tilt_max_deg));
+    const double pitch = radians(cfg_.nominal_pitch_deg);
+    const cv::Vec3d nominal_up(0, -std::cos(pitch), std::sin(pitch));  // y is down; looking up tilts up to +z
+    // Floor: the lowest (farthest) near-horizontal plane below the camera; a table top is nearer.
+    for (int i = 0; i < plane_count; ++i) {
+        const Plane& p = planes[i];
+        if (p.cells < min_cells || p.camera.n.dot(nominal_up) < cos_tilt || p.camera.d > cfg_.camera_height_max_m)
+            continue;
+        if (!room.has_floor || p.camera.d > room.floor.plane.d) {
+            room.has_floor = true;
+            room.floor = RoomSurface{p.camera, i, p.cells, support_confidence(p.cells, min_cells)};
+        }
+    }
+    // Up: the floor's normal; else the ceiling's (below); else the nominal pitch.
+    room.up = room.has_floor ? room.floor.plane.n : nominal_up;
+    room.up_measured = room.has_floor;
+    // Ceiling: the farthest near-horizontal plane above the camera, facing down.
+    const double cos_parallel = std::cos(radians(room.has_floor ? cfg_.manhattan_tol_deg : cfg_.floor_tilt_max_deg));
+    for (int i = 0; i < plane_count; ++i) {
+        const Plane& p = planes[i];
+        if (p.cells < min_cells || -p.camera.n.dot(room.up) < cos_parallel) continue;
+        if (!room.has_ceiling || p.camera.d > room.ceiling.plane.d) {
+            room.has_ceiling = true;
+            room.ceiling = RoomSurface{p.camera, i, p.cells, support_confidence(p.cells, min_cells)};
+        }
+    }
+    if (room.has_ceiling) {
+        if (!room.has_floor) {
+            room.up = -room.ceiling.plane.n;
+            room.up_measured = true;
+        } else {  // parallel to the floor (the cuboid), through its own points
+            room.ceiling.plane = through(-room.up, planes[room.ceiling.source_plane].centroid_m);
+        }
+    }
+    if (!room.up_measured) room.up = up_from_walls(planes, plane_count, min_cells, nominal_up, cfg_.floor_tilt_max_deg);
+    const cv::Vec3d up = room.up;
+    // Floor and ceiling where no plane gave them (a floor seen only along its tiles' grout lines, a
+    // ceiling only at its creases): the farthest well-spanned surface along up and down.
+    if (!room.has_floor) {
+        const Sweep f = sweep(up, nullptr, 0, nullptr, 0, nullptr, planes);
+        if (f.d > 0 && f.d <= cfg_.camera_height_max_m) {
+            room.has_floor = true;
+            room.floor = RoomSurface{CameraPlane{up, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
+        }
+    }
+    if (!room.has_ceiling && room.has_floor) {
+        // Nothing is above a ceiling: a peak with points beyond it is a shelf or a cupboard's top.
+        const Sweep c = sweep(-up, &room.floor.plane, 1, nullptr, 0, nullptr, planes);
+        if (c.d > 0 && c.beyond_fraction <= kCeilingBeyondMax) {
+            room.has_ceiling = true;
+            room.ceiling = RoomSurface{CameraPlane{-up, c.d}, -1, c.points, span_confidence(c.span, cfg_.min_span)};
+        }
+    }
+    // Per direction, the wall: the farthest well-spanned surface facing it among the measured points
+    // (convexity: what stands in front is clutter), the floor and ceiling's points left out.
+    CameraPlane skip[2];
+    int skips = 0;
+    if (room.has_floor) skip[skips++] = room.floor.plane;
+    if (room.has_ceiling) skip[skips++] = room.ceiling.plane;
+    // The floor's far edge in each column (and the ceiling's near one) is where a wall stands on it:
+    // these points place a matte wall that has no measured point of its own (its contact lines).
+    int contacts = 0;
+    std::fill(floor_contact_, floor_contact_ + columns_, -1);
+    for (int k = 0; k < skips; ++k) {
+        const bool is_floor = room.has_floor && k == 0;
+        std::fill(column_point_, column_point_ + columns_, -1);
+        for (int i = 0; i < points_; ++i) {
+            const cv::Vec3d p(x_[i], y_[i], z_[i]);
+            const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
+            if (std::abs(skip[k].n.dot(p) + skip[k].d) >= tolerance) continue;
+            // rows run downwards: the floor's first point in a column is its farthest, the ceiling's last
+            if (!is_floor || column_point_[column_[i]] < 0) column_point_[column_[i]] = i;
+        }
+        // A floor that runs out of the image at its top edge (a ceiling at its bottom) meets no wall there.
+        for (int c = 0; c < columns_; ++c) {
+            const int i = column_point_[c];
+            if (i < 0) continue;
+            if (is_floor ? row_[i] < kEdgeRows : row_[i] > static_cast<float>(size_.height - 1) - kEdgeRows) {
+                column_point_[c] = -1;
+                continue;
+            }
+            contact_[contacts++] = i;
+        }
+        if (is_floor) std::copy(column_point_, column_point_ + columns_, floor_contact_);
+    }
+    // The Manhattan frame: the mode of the vertical planes' headings modulo 90 degrees (votes weighted
+    // by support; furniture standing askew does not pull it), refined by the mean of those near it.
+    cv::Vec3d e1 = cv::Vec3d(1, 0, 0) - up * up[0];
+    e1 /= cv::norm(e1);
+    const cv::Vec3d e2 = up.cross(e1);
+    const double sin_horizontal = std::sin(radians(cfg_.horizontal_tol_deg));
+    double votes[90] = {};
+    bool have_walls = false;  // a vertical plane fixes the frame's heading
+    auto heading = [&](const Plane& p) {  // in [0, 90) degrees
+        const double a = degrees(std::atan2(p.camera.n.dot(e2), p.camera.n.dot(e1)));
+        return std::fmod(std::fmod(a, 90.0) + 90.0, 90.0);
+    };
+    auto vertical = [&](const Plane& p) { return p.cells >= min_cells && std::abs(p.camera.n.dot(up)) <= sin_horizontal; };
+    for (int i = 0; i < plane_count; ++i) {
+        if (!vertical(planes[i])) continue;
+        have_walls = true;
+        const int bin = static_cast<int>(heading(planes[i])) % 90;
+        for (int j = -2; j <= 2; ++j) votes[(bin + j + 90) % 90] += planes[i].cells * (3 - std::abs(j));
+    }
+    // The heading that gathers the room's vertical structure best: along the frame's two axes, the
+    // measured points off the floor and ceiling, and the contact lines (where a matte wall stands on
+    // the floor), fall into the fewest distance bins (the sum of squared bin counts, normalised), with
+    // the planes' votes as the second opinion.
+    int heading_points = 0;
+    for (int i = 0; i < points_; i += kHeadingStride) {
+        const cv::Vec3d p(x_[i], y_[i], z_[i]);
+        const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
+        bool on = false;
+        for (int k = 0; k < skips && !on; ++k) on = std::abs(skip[k].n.dot(p) + skip[k].d) < tolerance;
+        if (!on) heading_point_[heading_points++] = i;
+    }
+    if (contacts + heading_points >= kMinHeadingPoints) have_walls = true;
+    auto concentration = [&](double theta_deg) {
+        double total = 0;
+        for (int axis = 0; axis < 2; ++axis) {
+            const double a = radians(theta_deg + 90.0 * axis);
+            const cv::Vec3d dir = std::cos(a) * e1 + std::sin(a) * e2;
+            int* bins = counts_;  // the sweep's bins, as scratch: 2 kBins of 2 cm over -12..12 m
+            std::fill(bins, bins + 2 * kBins, 0);
+            auto add = [&](int i, int weight) {
+                const int b = static_cast<int>(std::floor(dir.dot(cv::Vec3d(x_[i], y_[i], z_[i])) / (2 * kBinM))) + kBins / 2;
+                if (b >= 0 && b < kBins) bins[b] += weight;
+            };
+            for (int k = 0; k < heading_points; ++k) add(heading_point_[k], 1);
+            for (int k = 0; k < contacts; ++k) add(contact_[k], kContactWeight);
+            for (int b = 0; b < kBins; ++b) total += static_cast<double>(bins[b]) * bins[b];
+        }
+        return total;
+    };
+    double gathered[90];
+    for (int t = 0; t < 90; ++t) gathered[t] = have_walls ? concentration(t) : 0.0;
+    const double most_gathered = *std::max_element(gathered, gathered + 90);
+    const double most_votes = *std::max_element(votes, votes + 90);
+    auto score = [&](int t) {
+        t = (t % 90 + 90) % 90;
+        return (most_gathered > 0 ? gathered[t] / most_gathered : 0.0) + (most_votes > 0 ? 0.5 * votes[t] / most_votes : 0.0);
+    };
+    int peak = 0;
+    for (int t = 1; t < 90; ++t)
+        if (score(t) > score(peak)) peak = t;
+    // A parabola through the peak and its neighbours: the heading to a fraction of a degree.
+    const double left = score(peak - 1), mid = score(peak), right = score(peak + 1);
+    const double curvature = left - 2 * mid + right;
+    const double offset = curvature < 0 ? std::clamp(0.5 * (left - right) / curvature, -0.5, 0.5) : 0.0;
+    const double theta0 = radians(peak + offset);
+    for (int k = 0; k < 4; ++k) {
+        const double a = theta0 + k * kPi / 2;
+        room.directions[k] = std::cos(a) * e1 + std::sin(a) * e2;
+    }
+    double wall_d[4] = {-1, -1, -1, -1};
+    if (have_walls) {
+        for (int k = 0; k < 4; ++k) {
+            const Sweep w = sweep(room.directions[k], skip, skips, contact_, contacts, room.has_floor ? &room.floor.plane : nullptr, nullptr);
+            if (w.d <= 0) continue;
+            wall_d[k] = w.d;
+            RoomSurface& surface = room.walls[room.wall_count];
+            surface.plane = CameraPlane{room.directions[k], w.d};
+            surface.support_cells = w.points;
+            surface.confidence = span_confidence(w.span, cfg_.min_span);
+            room.wall_direction[room.wall_count++] = k;
+        }
+    }
+    room.found = room.has_floor || room.wall_count > 0;
+    // Dimensions where opposite surfaces are both seen: width across the camera's x, depth the other.
+    const int across = std::abs(room.directions[0][0]) >= std::abs(room.directions[1][0]) ? 0 : 1;
+    auto extent = [&](int k) { return wall_d[k] > 0 && wall_d[k + 2] > 0 ? wall_d[k] + wall_d[k + 2] : -1.0; };
+    room.width_m = extent(across);
+    room.depth_m = extent(1 - across);
+    if (room.has_floor && room.has_ceiling) room.height_m = room.floor.plane.d + room.ceiling.plane.d;
+    if (room.has_floor) {
+        room.camera_height_m = room.floor.plane.d;
+        room.pitch_deg = degrees(std::asin(std::clamp(up[2], -1.0, 1.0)));
+        room.roll_deg = -degrees(std::atan2(up[0], -up[1]));  // > 0: turned clockwise about the optical axis
+    }
+    // Yaw: the optical axis's heading against direction 0.
+    const cv::Vec3d forward(0, 0, 1);
+    room.yaw_deg = degrees(std::atan2(forward.dot(up.cross(room.directions[0])), forward.dot(room.directions[0])));
+    return room;
+}
+
+void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm,
+                        const cv::Mat& dense_mm, const cv::Mat& confidence, cv::Mat& labels) const {
+    const bool dense = !dense_mm.empty() && !confidence.empty();
+    const int confidence_min = cfg_.label_dense_confidence_min;
+    struct Surface {
+        cv::Vec3d n;
+        double d;
+        std::uint8_t label;
+    };
+    Surface surfaces[kMaxRoomWalls + 2];
+    int count = 0;
+    if (room.has_floor) surfaces[count++] = {room.floor.plane.n, room.floor.plane.d, kLabelFloor};
+    if (room.has_ceiling) surfaces[count++] = {room.ceiling.plane.n, room.ceiling.plane.d, kLabelCeiling};
+    for (int i = 0; i < room.wall_count; ++i) surfaces[count++] = {room.walls[i].plane.n, room.walls[i].plane.d, kLabelWall};
+    const double inv_fx = 1.0 / g.fx, inv_fy = 1.0 / g.fy;
+    for (int y = 0; y < labels.rows; ++y) {
+        auto* out = labels.ptr<std::uint8_t>(y);
+        const auto* measured = depth_mm.ptr<std::uint16_t>(y);
+        const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
+        const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
+        const double ry = (y - g.cy) * inv_fy;
+        // n.r along the row is linear in x: its value at x = 0 and its step
+        double base[kMaxRoomWalls + 2], step[kMaxRoomWalls + 2];
+        for (int s = 0; s < count; ++s) {
+            base[s] = surfaces[s].n[0] * (-g.cx * inv_fx) + surfaces[s].n[1] * ry + surfaces[s].n[2];
+            step[s] = surfaces[s].n[0] * inv_fx;
+        }
+        for (int x = 0; x < labels.cols; ++x) {
+            // The box seen from inside: the ray leaves it through the nearest surface it faces.
+            double z_room = 0;
+            std::uint8_t room_label = kLabelUnknown;
+            for (int s = 0; s < count; ++s) {
+                const double facing = base[s] + step[s] * x;
+                if (facing >= -1e-9) continue;
+                const double z = -surfaces[s].d / facing;
+                if (room_label == kLabelUnknown || z < z_room) z_room = z, room_label = surfaces[s].label;
+            }
+            std::uint8_t label = room_label;
+            // The measured depth, else the dense one where the diffusion earned trust; else the box says.
+            const std::uint16_t depth = measured[x] != 0 ? measured[x]
+                                        : dense && trust[x] >= confidence_min ? diffused[x]
+                                                                              : std::uint16_t{0};
+            if (room_label != kLabelUnknown && depth != 0) {
+                const double z = depth * 1e-3;
+                const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_room);
+                if (z < z_room - tolerance) label = kLabelClutter;
+                else if (z > z_room + tolerance && room_label == kLabelWall)
+                    label = kLabelBeyond;
+            }
+            out[x] = label;
+        }
+    }
+}
+
+}  // namespace roomsense::algo

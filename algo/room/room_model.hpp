@@ -1,0 +1,167 @@
+// RoomModel: seed 000's enclosing room, "built by selecting wall surfaces to fit approximate cuboidal
+// constraints". From the frame's planes: the floor (the lowest near-horizontal plane below the camera,
+// within the camera's known tilt), the up direction (the floor's normal; else the ceiling's; else the
+// nominal camera pitch), the Manhattan frame (the planes' horizontal normals grouped by their angle
+// modulo 90 degrees, weighted by support), and per Manhattan direction the wall: by the seed's
+// convexity assumption the room is the convex box around the camera, so the wall is the farthest
+// well-supported plane facing that way and what stands in front of it is clutter. Then the pixel
+// labels: every pixel's ray is cast into the box (its first surface) and its depth compared with it.
+// No allocation, no I/O.
+#pragma once
+
+#include "algo/core/arena.hpp"
+#include "algo/core/keys.hpp"
+#include "algo/geometry/plane_segmentation.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+
+namespace roomsense::algo {
+
+struct RoomConfig {
+    double floor_tilt_max_deg = 25;
+    double nominal_pitch_deg = 0;
+    double horizontal_tol_deg = 12;
+    double manhattan_tol_deg = 12;
+    double min_support_fraction = 0.01;
+    double label_tolerance_m = 0.05;
+    double label_tolerance_rel = 0.04;
+    double sweep_window_m = 0.04;
+    double sweep_window_rel = 0.02;
+    double sweep_prominence = 0;
+    double min_span = 0.1;
+    double span_ratio = 0.7;
+    double camera_height_max_m = 3;
+    double wall_min_height_m = 1.5;
+    int label_dense_confidence_min = 128;
+};
+
+template <class V>
+void describe(RoomConfig& c, V& v) {
+    v("floor_tilt_max_deg", c.floor_tilt_max_deg, Range{.min = 0, .max = 90}, "deg",
+      "The floor's normal is within this of the camera's nominal up (its pitch and roll range): a steeper "
+      "plane is not floor or ceiling.");
+    v("nominal_pitch_deg", c.nominal_pitch_deg, Range{.min = -90, .max = 90}, "deg",
+      "The camera's pitch as mounted (> 0 looks up): gives up where neither floor nor ceiling is seen.");
+    v("horizontal_tol_deg", c.horizontal_tol_deg, Range{.min = 0, .max = 45}, "deg",
+      "A wall's normal is within this of horizontal (perpendicular to up).");
+    v("manhattan_tol_deg", c.manhattan_tol_deg, Range{.min = 0, .max = 45}, "deg",
+      "A wall's normal is within this of one of the Manhattan frame's four horizontal directions.");
+    v("min_support_fraction", c.min_support_fraction, Range{.min = 0, .max = 1}, "",
+      "Least share of the image a plane's cells cover for it to be a floor, ceiling or wall.");
+    v("label_tolerance_m", c.label_tolerance_m, Range{.min = 0, .max = 5}, "m",
+      "A pixel is on a room surface when its depth is within this (or label_tolerance_rel of the depth, "
+      "the larger) of the surface's; nearer is clutter, farther is seen through an opening.");
+    v("label_tolerance_rel", c.label_tolerance_rel, Range{.min = 0, .max = 1}, "",
+      "The tolerance of label_tolerance_m relative to the depth (stereo depth error grows with depth).");
+    v("sweep_window_m", c.sweep_window_m, Range{.min = 0.005, .max = 1}, "m",
+      "Half-width of the window in which measured points count for a surface at one distance (the sweep).");
+    v("sweep_window_rel", c.sweep_window_rel, Range{.min = 0, .max = 0.5}, "",
+      "The sweep's window relative to the distance (stereo depth error grows with it), if larger.");
+    v("sweep_prominence", c.sweep_prominence, Range{.min = 0, .max = 100}, "",
+      "A surface's peak in the sweep holds this many times the points of the windows three widths off (a "
+      "surface seen edge-on spreads its points evenly and has no peak).");
+    v("min_span", c.min_span, Range{.min = 0, .max = 1}, "",
+      "Least share of the image's width a surface's measured points span to be a floor, ceiling or wall.");
+    v("span_ratio", c.span_ratio, Range{.min = 0, .max = 1}, "",
+      "The farthest surface in a direction is the room's if it spans at least this share of the widest one "
+      "in that direction (the convexity assumption; a patch seen through a doorway spans less).");
+    v("camera_height_max_m", c.camera_height_max_m, Range{.min = 0.1, .max = 100}, "m",
+      "A floor farther below the camera than this is not taken.");
+    v("wall_min_height_m", c.wall_min_height_m, Range{.min = 0, .max = 10}, "m",
+      "A wall's points reach this high above the floor (or the image's top tenth): clutter stops lower.");
+    v("label_dense_confidence_min", c.label_dense_confidence_min, Range{.min = 0, .max = 256}, "",
+      "Pixels without a measured depth are labelled by their dense depth where its confidence (0..255) is at "
+      "least this, else by the room surface their ray meets (256: never the dense depth).");
+}
+
+constexpr int kMaxRoomWalls = 4;  // one per Manhattan direction: the cuboid
+
+enum Label : std::uint8_t {  // CONTRACT pixel classes
+    kLabelUnknown = 0,
+    kLabelWall = 1,
+    kLabelFloor = 2,
+    kLabelCeiling = 3,
+    kLabelBeyond = 4,
+    kLabelDoor = 5,
+    kLabelClutter = 6,
+    kLabelWindow = 7,
+};
+
+struct RoomSurface {
+    CameraPlane plane;
+    int source_plane = -1;  // index into the frame's planes
+    int support_cells = 0;
+    double confidence = 0;  // 0..1
+};
+
+struct RoomModel {
+    bool found = false;  // a floor or at least one wall
+    bool has_floor = false, has_ceiling = false;
+    RoomSurface floor, ceiling;
+    int wall_count = 0;
+    RoomSurface walls[kMaxRoomWalls];
+    int wall_direction[kMaxRoomWalls] = {};  // 0..3: which Manhattan direction it faces
+    cv::Vec3d up{0, -1, 0};                  // the room's up in the camera frame
+    bool up_measured = false;                // from the floor or ceiling, not the nominal pitch
+    cv::Vec3d directions[4];                 // the Manhattan frame's horizontal directions (walls' normals)
+    double width_m = -1, depth_m = -1, height_m = -1;  // < 0: the opposite surfaces were not both seen
+    double camera_height_m = -1;                       // above the floor; < 0 without a floor
+    double pitch_deg = 0, roll_deg = 0;                // from up (the floor's normal)
+    double yaw_deg = 0;                                // the optical axis against the Manhattan frame
+};
+
+class RoomBuilder {
+public:
+    RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena);
+
+    // `plane_cells`: the plane of each cell of `cell_px` pixels (PlaneSegmentation::cell_planes());
+    // `depth_mm`: the measured depth (CV_16UC1, 0 = none), swept along each direction of the room.
+    RoomModel build(const Plane* planes, int plane_count, const cv::Mat& plane_cells, int cell_px,
+                    const cv::Mat& depth_mm, const RectifiedGeometry& g);
+
+    // Labels every pixel (CV_8UC1 out): the first room surface along its ray, against the depth
+    // `depth_mm` (CV_16UC1, 0 = none): on it, nearer (clutter) or farther (seen through an opening).
+    // `dense_mm`, `confidence`: the diffused depth and its confidence (or empty): used where nothing was measured.
+    void label(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm, const cv::Mat& dense_mm,
+               const cv::Mat& confidence, cv::Mat& labels) const;
+
+    // The farthest well-spanned surface facing `n` (into the room) among the measured points: its
+    // distance d (n.X + d = 0), or < 0. Points within `skip` surfaces' tolerance are left out.
+    struct Sweep {
+        double d = -1;
+        int points = 0;
+        double span = 0;  // share of the image's width its points cover
+        int beyond_bin = 0;
+        double beyond_fraction = 0;  // of the swept points, those beyond it
+    };
+    // `extra`: indices of points that always count (the floor's and ceiling's contact lines), weighted.
+    // `floor`: when given, a surface must stand tall on it (a wall, not clutter); `planes`: when given,
+    // a surface's points must not be mostly on slanted planes (a floor, not a wall's foot).
+    Sweep sweep(const cv::Vec3d& n, const CameraPlane* skip, int skip_count, const int* extra, int extra_count,
+                const CameraPlane* floor, const Plane* planes);
+    bool mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const;
+    bool stands_tall(const cv::Vec3d& n, double d, double half_window, const CameraPlane& floor) const;
+
+private:
+    static constexpr int kBins = 600;          // 2 cm bins from 0 to 12 m
+    static constexpr double kBinM = 0.02;
+    static constexpr int kSlots = 64;          // image columns, in 64 slots, for the span
+    void gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, const cv::Mat& plane_cells, int cell_px);
+
+    RoomConfig cfg_;
+    cv::Size size_;
+    float *x_ = nullptr, *y_ = nullptr, *z_ = nullptr;
+    std::uint8_t* slot_ = nullptr;
+    std::uint16_t* column_ = nullptr;
+    float* row_ = nullptr;
+    std::uint8_t* plane_of_ = nullptr;
+    int points_ = 0, columns_ = 0;
+    int *column_point_ = nullptr, *contact_ = nullptr, *floor_contact_ = nullptr, *heading_point_ = nullptr;
+    int* counts_ = nullptr;
+    double* sums_ = nullptr;
+    std::uint64_t* masks_ = nullptr;
+};
+
+}  // namespace roomsense::algo

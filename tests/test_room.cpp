@@ -1,0 +1,281 @@
+// The planes and room stages' parts on rendered disparity of a known cuboid room: the surfaces, the
+// Manhattan cuboid, the camera's height and pitch, the pixel labels, and the bad inputs (no depth, a
+// wall at 20 cm, only floor, samples along one line) that must give a room without NaN or a crash.
+#include "algo/geometry/plane_segmentation.hpp"
+#include "algo/room/room_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <vector>
+
+using namespace roomsense::algo;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+RectifiedGeometry geometry() {
+    RectifiedGeometry g;
+    g.image_size = cv::Size(320, 240);
+    g.fx = g.fy = 300;
+    g.cx = g.cx_right = 159.5;
+    g.cy = 119.5;
+    g.baseline_m = 0.06;
+    return g;
+}
+
+struct Surface {
+    cv::Vec3d n;
+    double d;
+    std::uint8_t label;
+};
+
+// A cuboid room around a camera `height_m` above the floor, pitched up by `pitch_deg`, the room turned
+// by `yaw_deg`; walls at `wall_m` ahead, right, behind, left.
+struct CuboidRoom {
+    cv::Vec3d up, forward, right;
+    std::vector<Surface> surfaces;
+    double height_m = 2.5;
+
+    CuboidRoom(double camera_height_m, double pitch_deg, double yaw_deg, const double wall_m[4]) {
+        const double p = pitch_deg * kPi / 180;
+        up = cv::Vec3d(0, -std::cos(p), std::sin(p));
+        forward = cv::Vec3d(0, std::sin(p), std::cos(p));
+        right = cv::Vec3d(1, 0, 0);
+        surfaces.push_back({up, camera_height_m, kLabelFloor});
+        surfaces.push_back({-up, height_m - camera_height_m, kLabelCeiling});
+        for (int k = 0; k < 4; ++k) {
+            const double a = (yaw_deg + 90.0 * k) * kPi / 180;
+            surfaces.push_back({-(std::cos(a) * forward + std::sin(a) * right), wall_m[k], kLabelWall});
+        }
+    }
+
+    // Renders x16 disparity, depth in mm and labels: the first surface along each pixel's ray.
+    void render(const RectifiedGeometry& g, cv::Mat& disparity_x16, cv::Mat& depth_mm, cv::Mat& labels,
+                double noise_px = 0.05) const {
+        disparity_x16.create(g.image_size, CV_16SC1);
+        depth_mm.create(g.image_size, CV_16UC1);
+        labels.create(g.image_size, CV_8UC1);
+        cv::RNG rng(7);
+        for (int y = 0; y < g.image_size.height; ++y)
+            for (int x = 0; x < g.image_size.width; ++x) {
+                const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+                double z = 1e9;
+                std::uint8_t label = 0;
+                for (const Surface& s : surfaces) {
+                    const double facing = s.n.dot(ray);
+                    if (facing >= 0) continue;
+                    const double t = -s.d / facing;
+                    if (t < z) z = t, label = s.label;
+                }
+                const double disparity = g.fx * g.baseline_m / z + rng.gaussian(noise_px);
+                disparity_x16.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(disparity * 16));
+                depth_mm.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(z * 1000));
+                labels.at<std::uint8_t>(y, x) = label;
+            }
+    }
+};
+
+double angle_deg(const cv::Vec3d& a, const cv::Vec3d& b) {
+    return std::acos(std::clamp(a.dot(b) / (cv::norm(a) * cv::norm(b)), -1.0, 1.0)) * 180 / kPi;
+}
+
+struct Built {
+    Arena arena{64u << 20, "test"};
+    PlaneSegmentation planes;
+    RoomBuilder builder;
+    RoomModel room;
+    cv::Mat labels;
+    Built(const PlanesConfig& pc, const RoomConfig& rc, const RectifiedGeometry& g)
+        : planes(pc, g, g.image_size, arena), builder(rc, g.image_size, arena) {}
+
+    void run(const cv::Mat& disparity_x16, const cv::Mat& depth_mm, const RectifiedGeometry& g) {
+        planes.run(disparity_x16, cv::Mat(), cv::Mat());
+        room = builder.build(planes.planes(), planes.plane_count(), planes.cell_planes(), planes.cell_px(), depth_mm, g);
+        labels.create(g.image_size, CV_8UC1);
+        builder.label(room, g, depth_mm, cv::Mat(), cv::Mat(), labels);
+    }
+};
+
+void expect_finite(const RoomModel& room) {
+    EXPECT_TRUE(std::isfinite(room.floor.plane.d) && std::isfinite(room.ceiling.plane.d));
+    for (int i = 0; i < room.wall_count; ++i) {
+        EXPECT_TRUE(std::isfinite(room.walls[i].plane.d));
+        EXPECT_NEAR(cv::norm(room.walls[i].plane.n), 1.0, 1e-6);
+    }
+    EXPECT_TRUE(std::isfinite(room.pitch_deg) && std::isfinite(room.roll_deg) && std::isfinite(room.yaw_deg));
+}
+
+class RoomOfACuboid : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(RoomOfACuboid, FloorWallsCeilingHeightAndLabels) {
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {3.0, 1.5, 2.0, 1.2};
+    RectifiedGeometry wide = g;  // a wide view: floor, ceiling and three walls
+    wide.fx = wide.fy = 200;
+    const CuboidRoom truth(1.0, 5, 25, walls);
+    cv::Mat disparity, depth, truth_labels;
+    truth.render(wide, disparity, depth, truth_labels);
+    PlanesConfig pc;
+    pc.fitter = GetParam();
+    Built b(pc, RoomConfig{}, wide);
+    b.run(disparity, depth, wide);
+    const RoomModel& r = b.room;
+    ASSERT_TRUE(r.found);
+    ASSERT_TRUE(r.has_floor);
+    EXPECT_LT(angle_deg(r.floor.plane.n, truth.up), 1.0);
+    EXPECT_NEAR(r.floor.plane.d, 1.0, 0.02);
+    EXPECT_NEAR(r.camera_height_m, 1.0, 0.02);
+    EXPECT_NEAR(r.pitch_deg, 5, 1.0);
+    EXPECT_NEAR(r.roll_deg, 0, 1.0);
+    ASSERT_TRUE(r.has_ceiling);
+    EXPECT_NEAR(r.height_m, truth.height_m, 0.03 * truth.height_m);
+    // The walls seen (ahead and left: the room's turn hides the right one), each within 2 degrees and
+    // 5 cm; none that is not there.
+    int matched = 0;
+    for (int i = 0; i < r.wall_count; ++i) {
+        bool found = false;
+        for (int k = 2; k < 6; ++k)
+            if (angle_deg(r.walls[i].plane.n, truth.surfaces[k].n) < 2 &&
+                std::abs(r.walls[i].plane.d - truth.surfaces[k].d) < 0.05)
+                found = true;
+        EXPECT_TRUE(found) << "wall " << i << " n " << r.walls[i].plane.n << " d " << r.walls[i].plane.d;
+        matched += found;
+    }
+    EXPECT_EQ(matched, 2);
+    EXPECT_LT(r.width_m, 0);  // the right wall is not seen: no width
+    EXPECT_LT(r.depth_m, 0);
+    expect_finite(r);
+    // Every pixel but the creases' neighbours labelled as the truth.
+    const double wrong = static_cast<double>(cv::countNonZero(b.labels != truth_labels)) / static_cast<double>(truth_labels.total());
+    EXPECT_LT(wrong, 0.02);
+}
+
+INSTANTIATE_TEST_SUITE_P(Fitters, RoomOfACuboid, ::testing::Values("irls", "ransac"));
+
+TEST(RoomOfACuboid, ClutterInFrontOfAWallIsLabelledClutterAndIsNotTheWall) {
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {3.0, 1.5, 2.0, 1.2};
+    CuboidRoom scene(0.3, 10, 0, walls);
+    cv::Mat disparity, depth, truth_labels;
+    scene.render(g, disparity, depth, truth_labels);
+    // A cabinet front 1 m nearer than the wall ahead, 0.8 m high, in the middle of the image.
+    Surface cabinet{scene.surfaces[2].n, 2.0, kLabelClutter};
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 110; x < 210; ++x) {
+            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+            const double t = -cabinet.d / cabinet.n.dot(ray);
+            const cv::Vec3d p = ray * t;
+            const double above_floor = scene.up.dot(p) + 0.3;
+            if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 0.8) {
+                disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
+                depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+                truth_labels.at<std::uint8_t>(y, x) = kLabelClutter;
+            }
+        }
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    bool wall_ahead = false;
+    for (int i = 0; i < b.room.wall_count; ++i) {
+        EXPECT_GT(std::abs(b.room.walls[i].plane.d - 2.0), 0.2) << "the cabinet became a wall";
+        wall_ahead |= angle_deg(b.room.walls[i].plane.n, scene.surfaces[2].n) < 2 &&
+                      std::abs(b.room.walls[i].plane.d - 3.0) < 0.05;
+    }
+    EXPECT_TRUE(wall_ahead);
+    const cv::Mat clutter = truth_labels == kLabelClutter;
+    const double found = static_cast<double>(cv::countNonZero(clutter & (b.labels == kLabelClutter))) /
+                         cv::countNonZero(clutter);
+    EXPECT_GT(found, 0.95);
+}
+
+TEST(RoomBadInput, NoValidDepthGivesNoRoomAndUnknownLabels) {
+    const RectifiedGeometry g = geometry();
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    const cv::Mat disparity = cv::Mat::zeros(g.image_size, CV_16SC1), depth = cv::Mat::zeros(g.image_size, CV_16UC1);
+    b.run(disparity, depth, g);
+    EXPECT_EQ(b.planes.plane_count(), 0);
+    EXPECT_FALSE(b.room.found);
+    EXPECT_EQ(b.room.wall_count, 0);
+    EXPECT_EQ(cv::countNonZero(b.labels), 0);
+    expect_finite(b.room);
+}
+
+TEST(RoomBadInput, OneWallFrom20CentimetresGivesThatWallOrNothingAndNoNaN) {
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {0.2, 5, 5, 5};
+    CuboidRoom scene(0.3, 0, 0, walls);
+    scene.height_m = 10;  // the whole view is the wall
+    scene.surfaces[0].d = 5;
+    scene.surfaces[1].d = 5;
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels);
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    ASSERT_GE(b.planes.plane_count(), 1);
+    EXPECT_LT(angle_deg(b.planes.planes()[0].camera.n, cv::Vec3d(0, 0, -1)), 2);
+    EXPECT_NEAR(b.planes.planes()[0].camera.d, 0.2, 0.005);
+    EXPECT_FALSE(b.room.has_floor);
+    expect_finite(b.room);
+}
+
+TEST(RoomBadInput, OnlyFloorGivesAFloorAndNoWalls) {
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {50, 50, 50, 50};
+    CuboidRoom scene(0.5, -60, 0, walls);  // looking steeply down, as mounted
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels);
+    RoomConfig rc;
+    rc.nominal_pitch_deg = -60;
+    Built b(PlanesConfig{}, rc, g);
+    b.run(disparity, depth, g);
+    ASSERT_TRUE(b.room.has_floor);
+    EXPECT_NEAR(b.room.camera_height_m, 0.5, 0.02);
+    EXPECT_NEAR(b.room.pitch_deg, -60, 1.0);
+    EXPECT_EQ(b.room.wall_count, 0);
+    EXPECT_EQ(cv::countNonZero(b.labels != kLabelFloor), 0);
+    expect_finite(b.room);
+}
+
+TEST(RoomBadInput, SamplesAlongOneLineFixNoPlane) {
+    const RectifiedGeometry g = geometry();
+    cv::Mat disparity = cv::Mat::zeros(g.image_size, CV_16SC1), depth = cv::Mat::zeros(g.image_size, CV_16UC1);
+    for (int x = 0; x < g.image_size.width; ++x) {  // one row, as a crease or a grout line gives
+        disparity.at<std::int16_t>(120, x) = static_cast<std::int16_t>(16 * (10 + 0.01 * x));
+        depth.at<std::uint16_t>(120, x) = static_cast<std::uint16_t>(1000 * g.fx * g.baseline_m / (10 + 0.01 * x));
+    }
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    EXPECT_EQ(b.planes.plane_count(), 0);
+    expect_finite(b.room);
+}
+
+TEST(PlaneSegmentationMoments, FitAndResidualInClosedForm) {
+    PlaneSegmentation::Moments m;
+    for (int y = 0; y < 10; ++y)
+        for (int x = 0; x < 10; ++x) m.add(x, y, 0.5 * x - 0.25 * y + 3);
+    cv::Vec3d p;
+    ASSERT_TRUE(m.fit(p));
+    EXPECT_NEAR(p[0], 0.5, 1e-9);
+    EXPECT_NEAR(p[1], -0.25, 1e-9);
+    EXPECT_NEAR(p[2], 3, 1e-9);
+    EXPECT_NEAR(m.rms(p), 0, 1e-6);
+    EXPECT_NEAR(m.rms(cv::Vec3d(0.5, -0.25, 4)), 1.0, 1e-6);  // one pixel off everywhere
+    PlaneSegmentation::Moments line;
+    for (int x = 0; x < 10; ++x) line.add(x, 2 * x, 1);
+    EXPECT_LT(line.least_spread_px(), 1e-6);
+}
+
+TEST(PlanesConfigKeys, ABadValueIsRefusedByName) {
+    PlanesConfig pc;
+    pc.cell_px = 2;
+    Arena arena(1 << 20, "test");
+    EXPECT_THROW(PlaneSegmentation(pc, geometry(), cv::Size(320, 240), arena), std::invalid_argument);
+    RoomConfig rc;
+    rc.span_ratio = 2;
+    EXPECT_THROW(RoomBuilder(rc, cv::Size(320, 240), arena), std::invalid_argument);
+}
+
+}  // namespace
