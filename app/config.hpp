@@ -10,6 +10,7 @@
 #include "algo/depth/hysteresis_filter.hpp"
 #include "algo/depth/rectifier.hpp"
 #include "algo/depth/stereo_matcher.hpp"
+#include "algo/geometry/depth_edges.hpp"
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
 #include "algo/image/texture.hpp"
@@ -167,6 +168,7 @@ struct Config {
     algo::TextureConfig texture;
     algo::EdgeRegionsConfig regions;
     algo::DiffusionConfig diffusion;
+    algo::EdgesConfig edges;
     LinkConfig link;
     MemoryConfig memory;
     TelemetryConfig telemetry;
@@ -192,6 +194,7 @@ void describe(Config& c, V& v) {
     v.section("texture", c.texture);
     v.section("regions", c.regions);
     v.section("diffusion", c.diffusion);
+    v.section("edges", c.edges);
     v.section("link", c.link);
     v.section("memory", c.memory);
     v.section("telemetry", c.telemetry);

@@ -3,7 +3,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
+#include <iterator>
 
 namespace roomsense::app {
 
@@ -54,6 +56,17 @@ cv::Mat label_view(const cv::Mat& ids) {
             out[x] = cv::Vec3b(static_cast<std::uint8_t>(h), static_cast<std::uint8_t>(h >> 8),
                                static_cast<std::uint8_t>(h >> 16));
         }
+    }
+    return view;
+}
+
+cv::Mat edge_class_view(const cv::Mat& classes) {
+    static const cv::Vec3b kColours[] = {{0, 0, 0}, {0, 0, 255}, {0, 0, 128}, {255, 96, 0}, {0, 230, 255}};
+    cv::Mat view(classes.size(), CV_8UC3);
+    for (int y = 0; y < classes.rows; ++y) {
+        const auto* c = classes.ptr<std::uint8_t>(y);
+        auto* out = view.ptr<cv::Vec3b>(y);
+        for (int x = 0; x < classes.cols; ++x) out[x] = c[x] < std::size(kColours) ? kColours[c[x]] : cv::Vec3b(255, 255, 255);
     }
     return view;
 }

@@ -17,4 +17,8 @@ double view_top(const cv::Mat& values, const cv::Mat& invalid, double min_hi);
 // Region ids (CV_16UC1) as distinct colours, 0 black.
 cv::Mat label_view(const cv::Mat& ids);
 
+// Edge classes (CV_8UC1 algo::EdgeClass) in seed 002's colours: occluding red (front) and dark red
+// (back), convex blue, concave yellow; none black.
+cv::Mat edge_class_view(const cv::Mat& classes);
+
 }  // namespace roomsense::app

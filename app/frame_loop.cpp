@@ -131,6 +131,7 @@ public:
                 break;
             }
             case ImageKind::region_ids: write(file, image) && write_view(file, label_view(image)); break;
+            case ImageKind::classes: write(file, image) && write_view(file, edge_class_view(image)); break;
             case ImageKind::picture:
             case ImageKind::mask: write(file, image); break;
         }

@@ -5,6 +5,7 @@
 #include "algo/depth/filter_stage.hpp"
 #include "algo/depth/rectify_stage.hpp"
 #include "algo/depth/stereo_stage.hpp"
+#include "algo/geometry/edges_stage.hpp"
 #include "algo/image/reflectance_stage.hpp"
 #include "algo/image/segment_stage.hpp"
 #include "algo/image/texture_stage.hpp"
@@ -39,6 +40,7 @@ const StageEntry kStages[] = {
     {"segment",     roomsense_v1_Stage_STAGE_SEGMENT,      12000,     colour_stages, make<algo::SegmentStage, &Config::segment>},
     {"texture",     roomsense_v1_Stage_STAGE_TEXTURE,      2000,      colour_stages, make<algo::TextureStage, &Config::texture>},
     {"diffuse",     roomsense_v1_Stage_STAGE_DIFFUSE,      21000,     diffuse_stage, make<algo::DiffuseStage, &Config::regions, &Config::diffusion>},
+    {"edges",       roomsense_v1_Stage_STAGE_EDGES,        3000,      diffuse_stage, make<algo::EdgesStage, &Config::edges>},
     {"emit",        roomsense_v1_Stage_STAGE_EMIT,         1000,      nullptr,       nullptr},
     {"total",       roomsense_v1_Stage_STAGE_TOTAL,        0,         nullptr,       nullptr},
 };

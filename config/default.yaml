@@ -325,6 +325,41 @@ diffusion:
   # unit: px; a number in 0.0625..64; default: 1
   support_change_px: 1
 
+edges:
+  # Depth edges (seed 000): the small scale s of the second difference d(p+s) + d(p-s) - 2 d(p).
+  # unit: px; an integer in 1..32; default: 3
+  scale_small_px: 3
+  # Depth edges: the large scale of the second difference (weak creases).
+  # unit: px; an integer in 1..64; default: 9
+  scale_large_px: 9
+  # Depth edges: length of the slope estimates on either side of a disparity step.
+  # unit: px; an integer in 1..32; default: 4
+  slope_px: 4
+  # Occluding edge: the far side at least this share farther than the near side (Z_far / Z_near - 1).
+  # a number in 0.001..10; default: 0.05
+  jump_depth_ratio: 0.05
+  # Occluding edge: the step beyond the slopes at least this many px (stereo noise floor).
+  # unit: px; a number in 0..64; default: 0.5
+  jump_min_px: 0.5
+  # Crease (convex / concave): the change of the disparity's slope across it at least this.
+  # unit: px/px; a number in 0..10; default: 0.015
+  crease_slope_change: 0.015
+  # Crease: |second difference| at least this many px at any scale (noise floor).
+  # unit: px; a number in 0..64; default: 0.2
+  crease_min_px: 0.2
+  # A chain is kept only with one pixel past this times its class's thresholds.
+  # a number in 1..100; default: 1.25
+  hysteresis_ratio: 1.25
+  # Chains (8-connected edge pixels) with fewer pixels are dropped.
+  # unit: px; an integer in 1..1000000; default: 12
+  min_chain_px: 12
+  # Surface regions (4-connected non-edge pixels with depth) with fewer pixels get id 0.
+  # unit: px; an integer in 1..1000000; default: 200
+  min_region_px: 200
+  # Most surface regions per frame (in raster order); further ones are counted as overflow.
+  # an integer in 1..65535; default: 1024
+  max_regions: 1024
+
 link:
   # Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link (--link PATH overrides).
   # a string; default: ""

@@ -54,6 +54,15 @@ target_link_libraries(roomsense_dense_eval PRIVATE roomsense_app roomsense_heap_
 target_include_directories(roomsense_dense_eval PRIVATE ${PROJECT_SOURCE_DIR})
 set_target_properties(roomsense_dense_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# The edges stage's classes on the rendered dev rooms against their instance truth (seed 002's classes).
+add_executable(roomsense_edges_eval tools/edges_eval.cpp)
+target_link_libraries(roomsense_edges_eval PRIVATE roomsense_app roomsense_heap_counter opencv_imgcodecs opencv_imgproc opencv_calib3d roomsense_warnings)
+target_include_directories(roomsense_edges_eval PRIVATE ${PROJECT_SOURCE_DIR})
+set_target_properties(roomsense_edges_eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+add_test(NAME edges_eval_refuses_an_unknown_option COMMAND roomsense_edges_eval ${ROOMSENSE_TEST_DATA_DIR} --bogus 1)
+set_tests_properties(edges_eval_refuses_an_unknown_option PROPERTIES
+  PASS_REGULAR_EXPRESSION "roomsense_edges_eval: unknown or incomplete option '--bogus'")
+
 function(roomsense_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE roomsense_app roomsense_heap_counter roomsense_test_support
@@ -68,6 +77,7 @@ roomsense_test(roomsense_unit_tests
   test_config.cpp
   test_diffusion.cpp
   test_edge_regions.cpp
+  test_edges.cpp
   test_link.cpp
   test_planes.cpp
   test_walls.cpp

@@ -8,6 +8,7 @@
 #include "algo/dense/edge_regions.hpp"
 #include "algo/depth/hysteresis_filter.hpp"
 #include "algo/depth/stereo_rig.hpp"
+#include "algo/geometry/depth_edges.hpp"
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
 
@@ -56,6 +57,13 @@ struct FrameContext {
     cv::Mat diffusion_regions, disparity_dense, depth_dense_mm, depth_confidence;
     EdgeRegionsStats region_stats;
     DiffusionStats diffusion_stats;
+
+    // edges: seed 002's boundary classes per pixel (CV_8UC1 EdgeClass) and the surface regions between
+    // the edges (CV_16UC1, 1.., 0 = edge, no depth or small).
+    cv::Mat edge_labels;
+    cv::Mat surface_regions;
+    EdgeStats edge_stats;
+    bool edges_found = false;
 };
 
 }  // namespace roomsense::algo

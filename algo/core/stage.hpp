@@ -36,7 +36,7 @@ protected:
 };
 
 // The --dump images; what a file holds decides how it is written and whether it gets a colourised view.
-enum class ImageKind { picture, disparity_x16, depth_mm, region_ids, mask };
+enum class ImageKind { picture, disparity_x16, depth_mm, region_ids, mask, classes };  // classes: EdgeClass
 class ImageSink {
 public:
     virtual void image(const char* file, const cv::Mat& image, ImageKind kind) = 0;
