@@ -8,3 +8,9 @@ target_include_directories(roomsense_algo PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(roomsense_algo
   PUBLIC opencv_core opencv_imgproc opencv_calib3d Eigen3::Eigen
   PRIVATE roomsense_warnings)
+# The depth edges' row loops select between floating-point results without branches; GCC only turns
+# such selects into vector code when floating-point operations may be assumed not to trap (no code
+# here reads the FP exception flags; the results are the same IEEE values).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" OR CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/geometry/depth_edges.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+endif()

@@ -327,8 +327,8 @@ diffusion:
 
 edges:
   # Depth edges (seed 000): the small scale s of the second difference d(p+s) + d(p-s) - 2 d(p).
-  # unit: px; an integer in 1..32; default: 3
-  scale_small_px: 3
+  # unit: px; an integer in 1..32; default: 2
+  scale_small_px: 2
   # Depth edges: the large scale of the second difference (weak creases).
   # unit: px; an integer in 1..64; default: 9
   scale_large_px: 9

@@ -10,7 +10,10 @@
 // Thin by non-maximum suppression along the test's direction, then linked: 8-connected edge pixels
 // are chains; chains under `min_chain_px`, or without one pixel past `hysteresis_ratio` x the
 // thresholds, are dropped; a chain's crease pixels take its majority crease class. Surface regions are
-// the 4-connected components of the non-edge pixels with disparity. The method: docs/method.md.
+// the 4-connected components of the non-edge pixels with disparity. All of it runs on a half-resolution
+// grid (each grid pixel the mean of a 2 x 2 block's valid disparities; lengths in the config are input
+// px, halved, at least 1 grid px); labels and regions are written back as 2 x 2 blocks on the input
+// pixels that have disparity. The method: docs/method.md.
 #pragma once
 
 #include "algo/core/arena.hpp"
@@ -32,9 +35,9 @@ enum EdgeClass : std::uint8_t {
 inline constexpr int kEdgeClasses = 5;
 
 struct EdgesConfig {
-    // Seed 000 names a multi-scale scheme without its scales; two octave-apart windows: the small one
-    // localises, the large one sees the weak creases of a short baseline.
-    int scale_small_px = 3;
+    // Seed 000 names a multi-scale scheme without its scales; two windows: the small one (one grid
+    // pixel, 2 px) localises, the large one sees the weak creases of a short baseline.
+    int scale_small_px = 2;
     int scale_large_px = 9;
     int slope_px = 4;                // side length of the slope estimates around a step
     double jump_depth_ratio = 0.05;  // far side >= 5 % farther (the evaluation's truth rule)
@@ -90,24 +93,47 @@ public:
     EdgeStats run(const cv::Mat& disparity_px, cv::Mat& labels_out, cv::Mat& regions_out);
 
 private:
-    void detect(const cv::Mat& d, cv::Mat& labels);
-    void link(cv::Mat& labels, EdgeStats& stats);
-    void label_regions(const cv::Mat& d, const cv::Mat& labels, cv::Mat& regions, EdgeStats& stats);
+    void downsample(const cv::Mat& d);
+    void find_steps();
+    void box_means();
+    void find_creases();
+    void link(EdgeStats& stats);
+    void find_regions(EdgeStats& stats);
+    void write_out(const cv::Mat& d, cv::Mat& labels, cv::Mat& regions, EdgeStats& stats) const;
 
     EdgesConfig cfg_;
     cv::Size size_;
-    std::int32_t* occluding_ = nullptr;  // integral image of the occluding pixels, (W + 1) x (H + 1)
-    float* crease_x_ = nullptr;  // signed slope change along x (0 = none), strongest scale
+    // The work grid: the disparity at half resolution (means of the 2 x 2 blocks' valid pixels).
+    int w_ = 0, h_ = 0;
+    int slope_ = 1;                                          // slope_px on the grid
+    int shift_[2] = {}, half_box_[2] = {};                   // the two crease scales on the grid
+    float crease_threshold_[2] = {}, crease_value_[2] = {};  // |S| threshold (px), S to px/px
+    float* half_ = nullptr;           // w x h disparity, 0 = none
+    std::uint8_t* steps_ = nullptr;   // w x h occluding bits (front, back, strong)
+    std::int32_t* occluding_ = nullptr;  // integral image of the occluding pixels, clamped, (w + 3) x (h + 3)
+    float* mean_[2] = {};             // w x h box means per scale, < 0 = under half valid
+    float* row_a_ = nullptr;          // row buffers (w + 1)
+    float* row_b_ = nullptr;
+    float* row_c_ = nullptr;
+    float* row_d_ = nullptr;
+    std::int32_t* row_code_ = nullptr;
+    float* crease_x_ = nullptr;  // (w + 2) x (h + 2) with a zero border: slope change along x (0 = none)
     float* crease_y_ = nullptr;
-    std::uint8_t* crease_strong_ = nullptr;  // bit 0: x strong, bit 1: y strong
-    std::uint8_t* strong_ = nullptr;  // 1 = past the hysteresis threshold
-    std::int32_t* parent_ = nullptr;  // union-find
+    std::uint8_t* crease_strong_ = nullptr;  // w x h, bit 0: x strong, bit 1: y strong
+    std::uint8_t* labels_ = nullptr;         // w x h EdgeClass
+    std::uint8_t* strong_ = nullptr;         // w x h, 1 = past the hysteresis threshold
+    std::int32_t* parent_ = nullptr;         // union-find over the grid's edge pixels
     std::int32_t* size_of_ = nullptr;
     std::int32_t* strong_of_ = nullptr;
     std::int32_t* convex_of_ = nullptr;
     std::int32_t* concave_of_ = nullptr;
-    double* box_sum_ = nullptr;  // integral image of the valid disparities, (W + 1) x (H + 1)
-    std::int32_t* box_count_ = nullptr;
+    // Surface regions as runs of non-edge pixels with disparity along the grid's rows.
+    std::int32_t* row_runs_ = nullptr;  // h + 1: the first run of each row
+    std::int32_t* run_x0_ = nullptr;    // at most h x ceil(w / 2) runs
+    std::int32_t* run_x1_ = nullptr;
+    std::int32_t* run_parent_ = nullptr;
+    std::int32_t* run_size_ = nullptr;
+    std::int32_t* run_id_ = nullptr;  // per root, then per run: region id (0: none yet, -1: not a region)
 };
 
 }  // namespace roomsense::algo
