@@ -3,7 +3,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
+#include <iterator>
 
 namespace roomsense::app {
 
@@ -84,6 +86,17 @@ cv::Mat class_view(const cv::Mat& labels) {
         const cv::Point at(i * step + 2, labels.rows + 4);
         cv::rectangle(view, at, at + cv::Point(12, 12), class_colour(i), cv::FILLED);
         cv::putText(view, kNames[i], at + cv::Point(15, 11), cv::FONT_HERSHEY_PLAIN, 0.8, cv::Scalar(255, 255, 255));
+    }
+    return view;
+}
+
+cv::Mat edge_class_view(const cv::Mat& classes) {
+    static const cv::Vec3b kColours[] = {{0, 0, 0}, {0, 0, 255}, {0, 0, 128}, {255, 96, 0}, {0, 230, 255}};
+    cv::Mat view(classes.size(), CV_8UC3);
+    for (int y = 0; y < classes.rows; ++y) {
+        const auto* c = classes.ptr<std::uint8_t>(y);
+        auto* out = view.ptr<cv::Vec3b>(y);
+        for (int x = 0; x < classes.cols; ++x) out[x] = c[x] < std::size(kColours) ? kColours[c[x]] : cv::Vec3b(255, 255, 255);
     }
     return view;
 }

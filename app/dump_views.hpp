@@ -23,4 +23,8 @@ cv::Mat class_view(const cv::Mat& labels);
 // The colour of a pixel class in class_view, for drawings of the room.
 cv::Scalar class_colour(int label);
 
+// Edge classes (CV_8UC1 algo::EdgeClass) in seed 002's colours: occluding red (front) and dark red
+// (back), convex blue, concave yellow; none black.
+cv::Mat edge_class_view(const cv::Mat& classes);
+
 }  // namespace roomsense::app

@@ -180,6 +180,7 @@ public:
             }
             case ImageKind::region_ids: write(file, image) && write_view(file, label_view(image)); break;
             case ImageKind::labels: write(file, image) && write_view(file, class_view(image)); break;
+            case ImageKind::classes: write(file, image) && write_view(file, edge_class_view(image)); break;
             case ImageKind::picture:
             case ImageKind::mask: write(file, image); break;
         }
