@@ -35,6 +35,7 @@ add_library(roomsense_app STATIC
   stage_table.cpp
   signals.cpp
   telemetry.cpp
+  room_tally.cpp
   version.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/git_revision.cpp
 )

@@ -74,6 +74,7 @@ std::string Telemetry::summary(bool heap_counted) const {
         case StopReason::max_frames: break;
     }
     if (views_looked_swapped) out += "roomsense: warning: the stereo views looked exchanged (see above)\n";
+    out += room.summary();
     out += "roomsense: stage        p50 ms    p99 ms    max ms   frames\n";
     const auto table = stage_table();
     for (std::size_t i = 0; i < table.size(); ++i) {

@@ -2,6 +2,7 @@
 // Recording is O(1) and allocation-free; percentiles come from log-linear histograms (<= 1.6 % error).
 #pragma once
 
+#include "app/room_tally.hpp"
 #include "app/stage_table.hpp"
 
 #include <array>
@@ -56,6 +57,7 @@ public:
     StopReason stop_reason = StopReason::max_frames;
     int stop_signal = 0;                // with StopReason::signal: SIGINT, SIGTERM
     bool views_looked_swapped = false;  // the pair check found the views exchanged
+    RoomTally room;                     // what the room stage found, frame by frame
 
     // Multi-line summary for people (allocates: call at exit only).
     std::string summary(bool heap_counted) const;

@@ -456,6 +456,9 @@ room:
   # A wall's points reach this high above the floor (or the image's top tenth): clutter stops lower.
   # unit: m; a number in 0..10; default: 1.5
   wall_min_height_m: 1.5
+  # A wall's points are at least this share in the texture stage's wall-like mask (seed 000 ranks walls by texture); 0 = not asked.
+  # a number in 0..1; default: 0
+  wall_like_min: 0
   # Pixels without a measured depth are labelled by their dense depth where its confidence (0..255) is at least this, else by the room surface their ray meets (256: never the dense depth).
   # an integer in 0..256; default: 128
   label_dense_confidence_min: 128

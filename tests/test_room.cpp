@@ -94,7 +94,7 @@ struct Built {
 
     void run(const cv::Mat& disparity_x16, const cv::Mat& depth_mm, const RectifiedGeometry& g) {
         planes.run(disparity_x16, cv::Mat(), cv::Mat());
-        room = builder.build(planes.planes(), planes.plane_count(), planes.cell_planes(), planes.cell_px(), depth_mm, g);
+        room = builder.build(planes.planes(), planes.plane_count(), planes.cell_planes(), planes.cell_px(), depth_mm, cv::Mat(), g);
         labels.create(g.image_size, CV_8UC1);
         builder.label(room, g, depth_mm, cv::Mat(), cv::Mat(), labels);
     }

@@ -12,6 +12,7 @@ namespace roomsense::algo {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr int kFitSamples = 6000;       // samples per surface's final fit, at most
 constexpr double kNoiseFloorPx = 0.05;  // a cell's own RMS is taken as at least this (sub-pixel steps)
 
 int find_root(int* parent, int i) {
@@ -123,19 +124,30 @@ PlaneStats PlaneSegmentation::run(const cv::Mat& disparity_x16, const cv::Mat& d
     cell_planes_.setTo(0);
     const int cells = cols_ * rows_;
     const int s = cfg_.cell_px;
-    // 1. Each cell's disparity moments and its own plane.
+    // 1. Each cell's disparity moments (one pass over the rows), then its own plane.
+    for (int c = 0; c < cells; ++c) cells_[c] = Cell{};
+    const bool dense = cfg_.use_dense && !dense_px.empty() && !confidence.empty();
+    for (int y = 0; y < size_.height; ++y) {
+        const auto* measured = disparity_x16.ptr<std::int16_t>(y);
+        const float* diffused = dense ? dense_px.ptr<float>(y) : nullptr;
+        const std::uint8_t* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
+        Cell* row = cells_ + (y / s) * cols_;
+        const double v = y - geometry_.cy;
+        for (int x = 0; x < size_.width; ++x) {
+            double disparity;
+            if (measured[x] > 0) disparity = measured[x] / static_cast<double>(kDisparityScale);
+            else if (dense && trust[x] >= cfg_.dense_confidence_min && diffused[x] > 0)
+                disparity = diffused[x];
+            else
+                continue;
+            row[x / s].m.add(x - geometry_.cx, v, disparity);
+        }
+    }
     int seeds = 0;
     for (int cy = 0; cy < rows_; ++cy)
         for (int cx = 0; cx < cols_; ++cx) {
             Cell& cell = cells_[cy * cols_ + cx];
-            cell = Cell{};
             const int x1 = std::min(size_.width, (cx + 1) * s), y1 = std::min(size_.height, (cy + 1) * s);
-            for (int y = cy * s; y < y1; ++y)
-                for (int x = cx * s; x < x1; ++x) {
-                    float disparity = 0;
-                    if (sample(x, y, disparity_x16, dense_px, confidence, disparity))
-                        cell.m.add(x - geometry_.cx, y - geometry_.cy, disparity);
-                }
             const double area = static_cast<double>((x1 - cx * s) * (y1 - cy * s));
             if (cell.m.n < cfg_.cell_min_valid * area || cell.m.least_spread_px() < 0.25 * s / std::sqrt(12.0) ||
                 !cell.m.fit(cell.plane))
@@ -262,6 +274,10 @@ void PlaneSegmentation::fit_region(int region, const cv::Mat& disparity_x16, con
     int n = 0;
     int x0 = size_.width, y0 = size_.height, x1 = 0, y1 = 0, cell_count = 0;
     const int id = plane_count_ + 1;
+    // The fit takes at most kFitSamples samples, evenly over the surface's (in scan order within each
+    // cell): the IRLS's medians cost n log n, and a plane needs no more.
+    const int stride = std::max(1, static_cast<int>(region_moments_[region].n / kFitSamples) + 1);
+    int seen = 0;
     for (int c = 0; c < cols_ * rows_; ++c) {
         if (cells_[c].region < 0 || find_root(region_parent_, cells_[c].region) != region) continue;
         ++cell_count;
@@ -272,7 +288,7 @@ void PlaneSegmentation::fit_region(int region, const cv::Mat& disparity_x16, con
         for (int y = cy * s; y < ye; ++y)
             for (int x = cx * s; x < xe; ++x) {
                 float disparity = 0;
-                if (!sample(x, y, disparity_x16, dense_px, confidence, disparity)) continue;
+                if (!sample(x, y, disparity_x16, dense_px, confidence, disparity) || seen++ % stride != 0) continue;
                 const float inverse = static_cast<float>((disparity + offset) / fb);
                 if (!(inverse > 0)) continue;
                 u_[n] = static_cast<float>(x), v_[n] = static_cast<float>(y), inverse_depth_[n] = inverse;

@@ -58,7 +58,7 @@ cv::Vec3d up_from_walls(const Plane* planes, int plane_count, double min_cells, 
 constexpr double kCeilingBeyondMax = 0.01;  // share of the swept points above a ceiling
 constexpr float kEdgeRows = 4;  // a contact this near the image's edge is where the view ends
 constexpr int kContactWeight = 4;       // a contact point stands for a short line of its surface
-constexpr int kHeadingStride = 4;       // every 4th swept point decides the heading
+constexpr int kHeadingPoints = 3000;    // the measured points that decide the heading, at most
 constexpr int kMinHeadingPoints = 50;   // fewer: no heading, no walls
 
 // Confidence of a swept surface from its span: half at twice the least span.
@@ -76,17 +76,22 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
     column_ = arena.array<std::uint16_t>(points, "room sweep point columns");
     row_ = arena.array<float>(points, "room sweep point rows");
     plane_of_ = arena.array<std::uint8_t>(points, "room sweep point planes");
+    wall_like_ = arena.array<bool>(points, "room sweep point wall-like");
     columns_ = (size.width + 1) / 2;
     column_point_ = arena.array<int>(static_cast<std::size_t>(columns_), "room contact per column");
     contact_ = arena.array<int>(static_cast<std::size_t>(2 * columns_), "room contact points");
     floor_contact_ = arena.array<int>(static_cast<std::size_t>(columns_), "room floor contact per column");
-    heading_point_ = arena.array<int>(points / kHeadingStride + 1, "room heading points");
+    const auto heading = static_cast<std::size_t>(kHeadingPoints + 2 * columns_);
+    heading_h1_ = arena.array<float>(heading, "room heading points e1");
+    heading_h2_ = arena.array<float>(heading, "room heading points e2");
+    heading_w_ = arena.array<int>(heading, "room heading point weights");
     counts_ = arena.array<int>(2 * kBins, "room sweep counts");
     sums_ = arena.array<double>(2 * kBins, "room sweep sums");
     masks_ = arena.array<std::uint64_t>(2 * kBins, "room sweep spans");
 }
 
-void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, const cv::Mat& plane_cells, int cell_px) {
+void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, const cv::Mat& plane_cells, int cell_px,
+                         const cv::Mat& wall_mask) {
     // Every second pixel of every second row: enough points for the sweeps at a quarter of the cost.
     points_ = 0;
     for (int y = 0; y < depth_mm.rows; y += 2) {
@@ -99,12 +104,25 @@ void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, co
             y_[points_] = static_cast<float>(ry * z);
             z_[points_] = static_cast<float>(z);
             slot_[points_] = static_cast<std::uint8_t>(x * kSlots / depth_mm.cols);
+            wall_like_[points_] = wall_mask.empty() || wall_mask.at<std::uint8_t>(y, x) != 0;
             plane_of_[points_] = plane_cells.empty() ? std::uint8_t{0} : plane_cells.at<std::uint8_t>(y / cell_px, x / cell_px);
             column_[points_] = static_cast<std::uint16_t>(x / 2);
             row_[points_] = static_cast<float>(y);
             ++points_;
         }
     }
+}
+
+bool RoomBuilder::looks_like_wall(const cv::Vec3d& n, double d, double half_window) const {
+    // Seed 000 ranks wall candidates by texture too: a wall is mostly the low-texture wall-like mask;
+    // cabinet fronts, shelves and sofas are not.
+    int in_window = 0, wall_like = 0;
+    for (int i = 0; i < points_; ++i) {
+        if (std::abs(-n.dot(cv::Vec3d(x_[i], y_[i], z_[i])) - d) > half_window) continue;
+        ++in_window;
+        wall_like += wall_like_[i];
+    }
+    return in_window > 0 && wall_like >= cfg_.wall_like_min * in_window;
 }
 
 bool RoomBuilder::stands_tall(const cv::Vec3d& n, double d, double half_window, const CameraPlane& floor) const {
@@ -199,7 +217,7 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, const CameraPlane* ski
         if (window_counts[b] < cfg_.sweep_prominence * std::max(window_counts[std::max(0, b - away)],
                                                       window_counts[std::min(kBins - 1, b + away)]))
             continue;
-        if (floor != nullptr && !stands_tall(n, d, half, *floor)) continue;
+        if (floor != nullptr && (!stands_tall(n, d, half, *floor) || !looks_like_wall(n, d, half))) continue;
         if (planes != nullptr && mostly_on_slanted_planes(n, d, half, planes)) continue;
         out.d = d;
         out.points = window_counts[b];
@@ -216,10 +234,10 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, const CameraPlane* ski
 }
 
 RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat& plane_cells, int cell_px,
-                              const cv::Mat& depth_mm, const RectifiedGeometry& g) {
+                              const cv::Mat& depth_mm, const cv::Mat& wall_mask, const RectifiedGeometry& g) {
     const int cells_total = plane_cells.rows * plane_cells.cols;
     RoomModel room;
-    gather(depth_mm, g, plane_cells, cell_px);
+    gather(depth_mm, g, plane_cells, cell_px, wall_mask);
     const double min_cells = std::max(1.0, cfg_.min_support_fraction * cells_total);
     const double cos_tilt = std::cos(radians(cfg_.floor_tilt_max_deg));
     const double pitch = radians(cfg_.nominal_pitch_deg);
@@ -267,8 +285,20 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
         }
     }
     if (!room.has_ceiling && room.has_floor) {
-        // Nothing is above a ceiling: a peak with points beyond it is a shelf or a cupboard's top.
-        const Sweep c = sweep(-up, &room.floor.plane, 1, nullptr, 0, nullptr, planes);
+        // The walls' top edge in each column (the highest point off the floor, where it is not the
+        // image's edge) is where a matte ceiling meets them: its contact line. Nothing is above a
+        // ceiling: a peak with points beyond it is a shelf or a cupboard's top.
+        std::fill(column_point_, column_point_ + columns_, -1);
+        for (int i = 0; i < points_; ++i) {
+            if (column_point_[column_[i]] >= 0 || row_[i] < kEdgeRows) continue;
+            const cv::Vec3d p(x_[i], y_[i], z_[i]);
+            const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
+            if (room.floor.plane.n.dot(p) + room.floor.plane.d > tolerance) column_point_[column_[i]] = i;
+        }
+        int tops = 0;
+        for (int c = 0; c < columns_; ++c)
+            if (column_point_[c] >= 0) contact_[tops++] = column_point_[c];
+        const Sweep c = sweep(-up, &room.floor.plane, 1, contact_, tops, nullptr, planes);
         if (c.d > 0 && c.beyond_fraction <= kCeilingBeyondMax) {
             room.has_ceiling = true;
             room.ceiling = RoomSurface{CameraPlane{-up, c.d}, -1, c.points, span_confidence(c.span, cfg_.min_span)};
@@ -329,42 +359,65 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     // measured points off the floor and ceiling, and the contact lines (where a matte wall stands on
     // the floor), fall into the fewest distance bins (the sum of squared bin counts, normalised), with
     // the planes' votes as the second opinion.
+    // Each point as its two horizontal coordinates (against e1, e2) and its weight: a few thousand at
+    // most, so that a heading costs a few thousand multiply-adds.
     int heading_points = 0;
-    for (int i = 0; i < points_; i += kHeadingStride) {
+    const int stride = std::max(1, points_ / kHeadingPoints);
+    for (int i = 0; i < points_ && heading_points < kHeadingPoints; i += stride) {
         const cv::Vec3d p(x_[i], y_[i], z_[i]);
         const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
         bool on = false;
         for (int k = 0; k < skips && !on; ++k) on = std::abs(skip[k].n.dot(p) + skip[k].d) < tolerance;
-        if (!on) heading_point_[heading_points++] = i;
+        if (on) continue;
+        heading_h1_[heading_points] = static_cast<float>(p.dot(e1));
+        heading_h2_[heading_points] = static_cast<float>(p.dot(e2));
+        heading_w_[heading_points++] = 1;
     }
-    if (contacts + heading_points >= kMinHeadingPoints) have_walls = true;
+    const int structure_points = heading_points;
+    for (int k = 0; k < contacts; ++k) {
+        const cv::Vec3d p(x_[contact_[k]], y_[contact_[k]], z_[contact_[k]]);
+        heading_h1_[heading_points] = static_cast<float>(p.dot(e1));
+        heading_h2_[heading_points] = static_cast<float>(p.dot(e2));
+        heading_w_[heading_points++] = kContactWeight;
+    }
+    if (structure_points + contacts >= kMinHeadingPoints) have_walls = true;
     auto concentration = [&](double theta_deg) {
         double total = 0;
         for (int axis = 0; axis < 2; ++axis) {
             const double a = radians(theta_deg + 90.0 * axis);
-            const cv::Vec3d dir = std::cos(a) * e1 + std::sin(a) * e2;
-            int* bins = counts_;  // the sweep's bins, as scratch: 2 kBins of 2 cm over -12..12 m
-            std::fill(bins, bins + 2 * kBins, 0);
-            auto add = [&](int i, int weight) {
-                const int b = static_cast<int>(std::floor(dir.dot(cv::Vec3d(x_[i], y_[i], z_[i])) / (2 * kBinM))) + kBins / 2;
-                if (b >= 0 && b < kBins) bins[b] += weight;
-            };
-            for (int k = 0; k < heading_points; ++k) add(heading_point_[k], 1);
-            for (int k = 0; k < contacts; ++k) add(contact_[k], kContactWeight);
+            const float c = static_cast<float>(std::cos(a) / (2 * kBinM)), s = static_cast<float>(std::sin(a) / (2 * kBinM));
+            int* bins = counts_;  // the sweep's bins, as scratch: 2 kBins of 4 cm over -12..12 m
+            std::fill(bins, bins + kBins, 0);
+            for (int k = 0; k < heading_points; ++k) {
+                const int b = static_cast<int>(std::floor(c * heading_h1_[k] + s * heading_h2_[k])) + kBins / 2;
+                if (b >= 0 && b < kBins) bins[b] += heading_w_[k];
+            }
             for (int b = 0; b < kBins; ++b) total += static_cast<double>(bins[b]) * bins[b];
         }
         return total;
     };
+    // Coarse (every 3 degrees) then fine (each degree near the best), normalised by the coarse maximum.
     double gathered[90];
-    for (int t = 0; t < 90; ++t) gathered[t] = have_walls ? concentration(t) : 0.0;
-    const double most_gathered = *std::max_element(gathered, gathered + 90);
+    bool computed[90] = {};
+    auto gathered_at = [&](int t) {
+        t = (t % 90 + 90) % 90;
+        if (!computed[t]) gathered[t] = have_walls ? concentration(t) : 0.0, computed[t] = true;
+        return gathered[t];
+    };
+    double most_gathered = 0;
+    for (int t = 0; t < 90; t += 3) most_gathered = std::max(most_gathered, gathered_at(t));
     const double most_votes = *std::max_element(votes, votes + 90);
     auto score = [&](int t) {
-        t = (t % 90 + 90) % 90;
-        return (most_gathered > 0 ? gathered[t] / most_gathered : 0.0) + (most_votes > 0 ? 0.5 * votes[t] / most_votes : 0.0);
+        const double share = most_gathered > 0 ? gathered_at(t) / most_gathered : 0.0;
+        return share + (most_votes > 0 ? 0.5 * votes[(t % 90 + 90) % 90] / most_votes : 0.0);
     };
-    int peak = 0;
-    for (int t = 1; t < 90; ++t)
+    int coarse = 0;
+    for (int t = 3; t < 90; t += 3)
+        if (score(t) > score(coarse)) coarse = t;
+    const int votes_peak = static_cast<int>(std::max_element(votes, votes + 90) - votes);
+    if (most_votes > 0 && score(votes_peak) > score(coarse)) coarse = votes_peak;
+    int peak = coarse;
+    for (int t = coarse - 2; t <= coarse + 2; ++t)
         if (score(t) > score(peak)) peak = t;
     // A parabola through the peak and its neighbours: the heading to a fraction of a degree.
     const double left = score(peak - 1), mid = score(peak), right = score(peak + 1);

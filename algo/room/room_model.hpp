@@ -35,6 +35,7 @@ struct RoomConfig {
     double camera_height_max_m = 3;
     double wall_min_height_m = 1.5;
     int label_dense_confidence_min = 128;
+    double wall_like_min = 0;
 };
 
 template <class V>
@@ -71,6 +72,9 @@ void describe(RoomConfig& c, V& v) {
       "A floor farther below the camera than this is not taken.");
     v("wall_min_height_m", c.wall_min_height_m, Range{.min = 0, .max = 10}, "m",
       "A wall's points reach this high above the floor (or the image's top tenth): clutter stops lower.");
+    v("wall_like_min", c.wall_like_min, Range{.min = 0, .max = 1}, "",
+      "A wall's points are at least this share in the texture stage's wall-like mask (seed 000 ranks walls by "
+      "texture); 0 = not asked.");
     v("label_dense_confidence_min", c.label_dense_confidence_min, Range{.min = 0, .max = 256}, "",
       "Pixels without a measured depth are labelled by their dense depth where its confidence (0..255) is at "
       "least this, else by the room surface their ray meets (256: never the dense depth).");
@@ -118,8 +122,9 @@ public:
 
     // `plane_cells`: the plane of each cell of `cell_px` pixels (PlaneSegmentation::cell_planes());
     // `depth_mm`: the measured depth (CV_16UC1, 0 = none), swept along each direction of the room.
+    // `wall_mask`: the texture stage's wall-like mask (CV_8UC1, or empty: every pixel may be wall).
     RoomModel build(const Plane* planes, int plane_count, const cv::Mat& plane_cells, int cell_px,
-                    const cv::Mat& depth_mm, const RectifiedGeometry& g);
+                    const cv::Mat& depth_mm, const cv::Mat& wall_mask, const RectifiedGeometry& g);
 
     // Labels every pixel (CV_8UC1 out): the first room surface along its ray, against the depth
     // `depth_mm` (CV_16UC1, 0 = none): on it, nearer (clutter) or farther (seen through an opening).
@@ -142,13 +147,15 @@ public:
     Sweep sweep(const cv::Vec3d& n, const CameraPlane* skip, int skip_count, const int* extra, int extra_count,
                 const CameraPlane* floor, const Plane* planes);
     bool mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const;
+    bool looks_like_wall(const cv::Vec3d& n, double d, double half_window) const;
     bool stands_tall(const cv::Vec3d& n, double d, double half_window, const CameraPlane& floor) const;
 
 private:
     static constexpr int kBins = 600;          // 2 cm bins from 0 to 12 m
     static constexpr double kBinM = 0.02;
     static constexpr int kSlots = 64;          // image columns, in 64 slots, for the span
-    void gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, const cv::Mat& plane_cells, int cell_px);
+    void gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, const cv::Mat& plane_cells, int cell_px,
+                const cv::Mat& wall_mask);
 
     RoomConfig cfg_;
     cv::Size size_;
@@ -157,8 +164,10 @@ private:
     std::uint16_t* column_ = nullptr;
     float* row_ = nullptr;
     std::uint8_t* plane_of_ = nullptr;
+    bool* wall_like_ = nullptr;
     int points_ = 0, columns_ = 0;
-    int *column_point_ = nullptr, *contact_ = nullptr, *floor_contact_ = nullptr, *heading_point_ = nullptr;
+    int *column_point_ = nullptr, *contact_ = nullptr, *floor_contact_ = nullptr, *heading_w_ = nullptr;
+    float *heading_h1_ = nullptr, *heading_h2_ = nullptr;
     int* counts_ = nullptr;
     double* sums_ = nullptr;
     std::uint64_t* masks_ = nullptr;

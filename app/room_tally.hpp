@@ -1,0 +1,28 @@
+// RoomTally: what the room stage found over a run, for its summary: frames with a room, a floor and a
+// ceiling, walls per frame, and the floor's stability (its normal's spread) and what it implies (the
+// camera's height, pitch and roll; medians). Fixed memory: the first kSamples frames' floors are kept.
+#pragma once
+
+#include "algo/room/room_model.hpp"
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+namespace roomsense::app {
+
+class RoomTally {
+public:
+    void record(const algo::RoomModel& room);
+    // Lines for the run's summary (allocates: at exit only); empty when no frame had a room stage.
+    std::string summary() const;
+
+private:
+    static constexpr int kSamples = 4096;
+    std::uint64_t frames_ = 0, rooms_ = 0, floors_ = 0, ceilings_ = 0, walls_ = 0;
+    int samples_ = 0;
+    std::array<cv::Vec3f, kSamples> normals_{};
+    std::array<float, kSamples> heights_m_{}, pitches_deg_{}, rolls_deg_{};
+};
+
+}  // namespace roomsense::app
