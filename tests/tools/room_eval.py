@@ -2,12 +2,17 @@
 """roomsense_room_eval: the room from one frame against rendered rooms with ground truth.
 
 usage: room_eval.py ROOMSENSE DEV_DIR SCORER [--set KEY=VALUE ...] [--compare KEY=VALUE] [--out DIR]
+       room_eval.py ROOMSENSE DEV_DIR SCORER --plane-fits [--set ...]
 
 Replays every frame directory DEV_DIR/d* with `ROOMSENSE replay DIR --json --labels`, scores the
 predictions with the reference scorer SCORER (score.py) and prints one line per room and the totals:
 walls (tp/fp/fn, precision, recall, median angle error), floor and ceiling found, height error, pixel
 mislabel. --compare KEY=VALUE runs everything a second time with that override (e.g.
 planes.fitter=ransac) and prints both, with the ratio of mislabelled pixels. --out keeps the outputs.
+--plane-fits judges the plane fits alone, seed 000's comparison: on the same surface regions (the
+planes stage's cells, planes.png), the IRLS fit and the RANSAC fit (planes.fitter=ransac) each label a
+region's pixels on-plane where the TRUE depth lies within max(5 cm, 4 %) of the plane along the ray;
+a pixel is mislabelled when that disagrees with it belonging to the region's majority truth instance.
 """
 import argparse, json, os, subprocess, sys, tempfile
 
@@ -74,6 +79,57 @@ def report(tag, frames, agg, pairs):
     print("AGGREGATE " + json.dumps(agg))
 
 
+def plane_fit_mislabels(roomsense, rooms, sets, out):
+    import cv2
+    import numpy as np
+    totals = {}
+    rows = []
+    for fitter in ("irls", "ransac"):
+        total = 0
+        for room in rooms:
+            name = os.path.basename(room)
+            dump = os.path.join(out, fitter, name)
+            pred = os.path.join(out, fitter, name + ".jsonl")
+            os.makedirs(dump, exist_ok=True)
+            cmd = [roomsense, "replay", room, "--json", pred, "--dump", dump, "--set", "planes.fitter=" + fitter]
+            for s in sets:
+                cmd += ["--set", s]
+            r = subprocess.run(cmd, capture_output=True, text=True)
+            if r.returncode != 0:
+                sys.exit("room_eval: %s failed: %s" % (" ".join(cmd), r.stderr.strip().splitlines()[-1:]))
+            with open(pred) as fh:
+                planes = json.loads(fh.readline())["planes"]["largest"]
+            scene = json.load(open(os.path.join(room, "scene.json")))
+            ids = cv2.imread(os.path.join(dump, "000000", "planes.png"), cv2.IMREAD_UNCHANGED)
+            depth = cv2.imread(os.path.join(room, "depth.png"), cv2.IMREAD_UNCHANGED).astype(np.float64) / 1000
+            inst = cv2.imread(os.path.join(room, "instances.png"), cv2.IMREAD_UNCHANGED)
+            h, w = depth.shape
+            u, v = np.meshgrid(np.arange(w), np.arange(h))
+            rays = np.stack([(u - scene["cx"]) / scene["fx"], (v - scene["cy"]) / scene["fy"], np.ones_like(u, float)], -1)
+            wrong = 0
+            for k, p in enumerate(planes):
+                region = (ids == k + 1) & (depth > 0)
+                if not region.any():
+                    continue
+                values, counts = np.unique(inst[region], return_counts=True)
+                majority = values[np.argmax(counts)]
+                facing = rays[region] @ np.asarray(p["n"], float)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    z_plane = np.where(facing < 0, -p["d"] / facing, np.inf)
+                z = depth[region]
+                on = np.abs(z - z_plane) <= np.maximum(0.05, 0.04 * z)
+                wrong += int(np.count_nonzero(on != (inst[region] == majority)))
+            rows.append((fitter, name, wrong))
+            total += wrong
+        totals[fitter] = total
+    print("%-6s %12s %12s" % ("room", "irls", "ransac"))
+    for name in [os.path.basename(r) for r in rooms]:
+        get = lambda f: [x[2] for x in rows if x[0] == f and x[1] == name][0]
+        print("%-6s %12d %12d" % (name, get("irls"), get("ransac")))
+    print("%-6s %12d %12d   ours / ransac %.3f" % ("all", totals["irls"], totals["ransac"],
+                                                  totals["irls"] / max(1, totals["ransac"])))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("roomsense")
@@ -82,6 +138,7 @@ def main():
     ap.add_argument("--set", action="append", default=[])
     ap.add_argument("--compare")
     ap.add_argument("--out")
+    ap.add_argument("--plane-fits", action="store_true")
     a = ap.parse_args()
     rooms = sorted(os.path.join(a.dev_dir, d) for d in os.listdir(a.dev_dir)
                    if os.path.isfile(os.path.join(a.dev_dir, d, "scene.json")))
@@ -89,6 +146,9 @@ def main():
         sys.exit("room_eval: no frame directories with scene.json in " + a.dev_dir)
     out = a.out or tempfile.mkdtemp(prefix="room_eval_")
     os.makedirs(out, exist_ok=True)
+    if a.plane_fits:
+        plane_fit_mislabels(a.roomsense, rooms, a.set, out)
+        return
     runs = [("ours", a.set)]
     if a.compare:
         runs.append((a.compare, a.set + [a.compare]))
