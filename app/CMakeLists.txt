@@ -28,6 +28,7 @@ add_library(roomsense_app STATIC
   dump_views.cpp
   link/descriptor.cpp
   reflectance_image.cpp
+  room_views.cpp
   config.cpp
   frame_loop.cpp
   pipeline.cpp

@@ -12,9 +12,12 @@
 #include "algo/depth/hysteresis_filter.hpp"
 #include "algo/depth/remap.hpp"
 #include "algo/depth/stereo_matcher.hpp"
+#include "algo/geometry/edges_stage.hpp"
+#include "algo/geometry/planes_stage.hpp"
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
 #include "algo/image/texture.hpp"
+#include "algo/room/room_stage.hpp"
 #include "hal/clock.hpp"
 #include "hal/source/sim/sim_camera.hpp"
 #include "hal/source/sim/sim_source.hpp"
@@ -140,7 +143,27 @@ struct SizeBench {
     std::uint8_t link_frame[link::kFrameBufferBytes] = {};
     std::uint64_t frames = 0;
     cv::Mat pipeline_left, pipeline_right;  // the pipeline's rectified grey pair, StereoSGBM's input
+    // The room's stages (edges, planes, room) built apart from the pipeline's, on the pipeline's
+    // geometry, each run on a copy of the pipeline's frame context (its inputs cloned).
+    algo::StageSetup room_setup;
+    std::unique_ptr<algo::EdgesStage> edges;
+    std::unique_ptr<algo::PlanesStage> planes, planes_ransac;
+    std::unique_ptr<algo::RoomStage> room;
+    FrameContext room_frame, ransac_frame;
 };
+
+// The simulated camera as the product's source, its first pair kept, and the pipeline built once for
+// the size. Its users warm it up past the first frames' one-off work (the exchanged-views check matches
+// the pair a second time on up to 30 of them, until it decides; a running camera pays it once), so that
+// the rows time the steady frame.
+void build_pipeline(SizeBench& sb, const Config& cfg, cv::Size size) {
+    if (sb.pipeline) return;
+    sb.source = std::make_unique<hal::sim::SimSource>(bench_sim_options(size));
+    const hal::sim::SimSource& src = *sb.source;
+    sb.pipeline =
+        std::make_unique<Pipeline>(cfg, src.calibration(), src.frame_size(), src.left_type(), src.right_type());
+    sb.source->next(sb.frame);  // one pair, kept: every repetition processes the same frame
+}
 
 // One frame of the product, pair to descriptor: Pipeline::process, then the RoomDescriptor filled and
 // framed as the link's writer does, into a buffer instead of a device. Returns the frame's length.
@@ -207,8 +230,9 @@ double max_residual(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd&
 }  // namespace
 
 const std::vector<std::string>& bench_stages() {
-    static const std::vector<std::string> stages{"rectify",     "stereo",  "filter",  "stereo+filter", "diffusion",
-                                                 "reflectance", "segment", "texture", "colour",        "pipeline"};
+    static const std::vector<std::string> stages{"rectify", "stereo",   "filter", "stereo+filter", "diffusion",
+                                                 "reflectance", "segment", "texture", "colour", "edges",
+                                                 "planes",  "room",     "room-total", "pipeline"};
     return stages;
 }
 
@@ -422,18 +446,99 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                     sb->filter->run(sb->disparity, sb->confidence, sb->filtered);
                 }
             });
+        if (want("edges") || want("planes") || want("room") || want("room-total")) {
+            // The room's stages on what the pipeline produced for the simulated camera's pair: the
+            // pipeline run on it (past its warm-up), its frame context copied with the inputs of the
+            // room's stages cloned, and stages of our own (the stage table's classes, the same config,
+            // the pipeline's geometry) run on the copy; each row times one stage's run() alone.
+            build_pipeline(*sb, cfg, size);
+            for (int i = 0; i < 32; ++i) pipeline_frame(*sb);
+            const FrameContext& result = sb->pipeline->process(sb->frame, sb->telemetry);
+            if (!result.valid)
+                throw std::runtime_error("bench: the simulated frame is not valid: " + std::string(result.reason));
+            FrameContext& f = sb->room_frame;
+            f = result;
+            f.disparity_filtered = result.disparity_filtered.clone();
+            f.depth_mm = result.depth_mm.clone();
+            f.disparity_dense = result.disparity_dense.clone();
+            f.depth_dense_mm = result.depth_dense_mm.clone();
+            f.depth_confidence = result.depth_confidence.clone();
+            sb->room_setup.frame_size = size;
+            sb->room_setup.geometry = sb->pipeline->geometry();
+            sb->edges = std::make_unique<algo::EdgesStage>(cfg.edges, sb->room_setup, sb->arena);
+            sb->planes = std::make_unique<algo::PlanesStage>(cfg.planes, sb->room_setup, sb->arena);
+            sb->room = std::make_unique<algo::RoomStage>(cfg.room, sb->room_setup, sb->arena);
+            algo::PlanesConfig ransac_cfg = cfg.planes;
+            ransac_cfg.fitter = "ransac";
+            sb->planes_ransac = std::make_unique<algo::PlanesStage>(ransac_cfg, sb->room_setup, sb->arena);
+            sb->edges->run(f);
+            sb->planes->run(f);
+            sb->room->run(f);
+            sb->ransac_frame = f;  // the planes stage's inputs are the same; its outputs its own
+            sb->planes_ransac->run(sb->ransac_frame);
+            // A stage's run() asks the heap for nothing; counted on one more run of each.
+            auto heap_of = [](auto&& run) {
+                const std::uint64_t before = heap_allocation_count();
+                run();
+                return heap_counting_enabled() ? std::to_string(heap_allocation_count() - before) : std::string("null");
+            };
+            const std::string heap_edges = heap_of([sb] { sb->edges->run(sb->room_frame); });
+            const std::string heap_planes = heap_of([sb] { sb->planes->run(sb->room_frame); });
+            const std::string heap_ransac = heap_of([sb] { sb->planes_ransac->run(sb->ransac_frame); });
+            const std::string heap_room = heap_of([sb] { sb->room->run(sb->room_frame); });
+            const std::string heap_total = heap_of([sb] {
+                sb->edges->run(sb->room_frame);
+                sb->planes->run(sb->room_frame);
+                sb->room->run(sb->room_frame);
+            });
+            const algo::RoomModel& model = f.room;
+            auto room_extra = [&model](const std::string& heap) {
+                return std::string("\"floor\": ") + (model.has_floor ? "true" : "false") +
+                       ", \"walls\": " + std::to_string(model.wall_count) +
+                       ", \"ceiling\": " + (model.has_ceiling ? "true" : "false") + ", \"heap_allocs\": " + heap;
+            };
+            if (want("edges")) {
+                add("edges", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) sb->edges->run(sb->room_frame);
+                });
+                rows[order.back()].extra = "\"chains\": " + std::to_string(f.edge_stats.chains) +
+                                           ", \"surface_regions\": " + std::to_string(f.edge_stats.regions) +
+                                           ", \"heap_allocs\": " + heap_edges;
+            }
+            if (want("planes")) {
+                add("planes", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) sb->planes->run(sb->room_frame);
+                });
+                rows[order.back()].extra =
+                    "\"planes\": " + std::to_string(f.plane_count) + ", \"heap_allocs\": " + heap_planes;
+                add("planes", "ransac", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) sb->planes_ransac->run(sb->ransac_frame);
+                });
+                rows[order.back()].extra =
+                    "\"planes\": " + std::to_string(sb->ransac_frame.plane_count) + ", \"heap_allocs\": " + heap_ransac;
+            }
+            if (want("room")) {
+                add("room", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) sb->room->run(sb->room_frame);
+                });
+                rows[order.back()].extra = room_extra(heap_room);
+            }
+            if (want("room") || want("room-total")) {
+                add("room-total", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) {
+                        sb->edges->run(sb->room_frame);
+                        sb->planes->run(sb->room_frame);
+                        sb->room->run(sb->room_frame);
+                    }
+                });
+                rows[order.back()].extra = room_extra(heap_total);
+            }
+        }
         if (want("pipeline")) {
             // The product's own cost in one figure: the pipeline on the simulated camera's pair (the room
             // the other rows see, from SimSource with its calibration, as a `source: sim` session takes
             // it), descriptor filled and framed; beside StereoSGBM alone on the pipeline's rectified pair.
-            sb->source = std::make_unique<hal::sim::SimSource>(bench_sim_options(size));
-            const hal::sim::SimSource& src = *sb->source;
-            sb->pipeline =
-                std::make_unique<Pipeline>(cfg, src.calibration(), src.frame_size(), src.left_type(), src.right_type());
-            sb->source->next(sb->frame);  // one pair, kept: every repetition processes the same frame
-            // Warm up past the first frames' one-off work (the exchanged-views check matches the pair a
-            // second time on up to 30 of them, until it decides; a running camera pays it once), so the
-            // rows time the steady frame.
+            build_pipeline(*sb, cfg, size);
             for (int i = 0; i < 32; ++i) pipeline_frame(*sb);
             // A steady frame asks the heap for nothing (its buffers are the pipeline's arena and the link's).
             const std::uint64_t heap_before = heap_allocation_count();

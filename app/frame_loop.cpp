@@ -4,6 +4,7 @@
 
 #include "app/heap_counter.hpp"
 #include "app/json_line.hpp"
+#include "app/room_views.hpp"
 #include "app/signals.hpp"
 #include "hal/clock.hpp"
 
@@ -203,11 +204,16 @@ private:
     bool failed_ = false;
 };
 
-// Writes the frame's intermediate images; false with `error` set when one cannot be written.
-bool dump_frame(hal::ImageWriter& dump, std::uint64_t index, const Pipeline& pipeline, std::string& error) {
+// Writes the frame's intermediate images, then, where the room stage ran, the drawings of its model
+// (app/room_views.hpp); false with `error` set when one cannot be written.
+bool dump_frame(hal::ImageWriter& dump, std::uint64_t index, const Pipeline& pipeline, const FrameContext& result,
+                std::string& error) {
     DumpImages images(dump, index, error);
     pipeline.images(images);
-    return !images.failed();
+    if (images.failed()) return false;
+    if (!result.valid || !result.room_built) return true;
+    return dump.write_frame_image(index, "overlay.png", room_overlay(result, pipeline.geometry()), error) &&
+           dump.write_frame_image(index, "topview.png", room_topview(result, pipeline.geometry()), error);
 }
 
 // The frame's pixel classes as DIR/<frame>.png; a frame without them (invalid, or no room stage ran)
@@ -346,7 +352,7 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
                 break;
             }
         }
-        if (outputs.dump != nullptr && !dump_frame(*outputs.dump, index, pipeline, dump_error)) {
+        if (outputs.dump != nullptr && !dump_frame(*outputs.dump, index, pipeline, result, dump_error)) {
             std::snprintf(outputs.error, sizeof outputs.error, "--dump: %s", dump_error.c_str());
             telemetry.stop_reason = StopReason::output_error;
             break;

@@ -212,6 +212,19 @@ class Replay(unittest.TestCase):
                 self.assertEqual(png_bit_depth(os.path.join(out, "%06d" % i, "labels.png")), 8)
             self.assertEqual(sorted(os.listdir(os.path.join(d, "labels"))), ["000000.png", "000001.png"])
 
+    def test_dump_writes_room_views(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = make_capture(os.path.join(d, "cap"), "--frames", "2", "--size", "200x150")
+            out = os.path.join(d, "dump")
+            r = roomsense("replay", cap, "--dump", out)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            for i in range(2):  # the room drawn on the left image, and seen from above
+                frame = os.path.join(out, "%06d" % i)
+                self.assertEqual(png_size(os.path.join(frame, "overlay.png")),
+                                 png_size(os.path.join(frame, "rectified_left.png")))
+                self.assertEqual(png_size(os.path.join(frame, "overlay.png")), (200, 150))
+                self.assertEqual(png_size(os.path.join(frame, "topview.png")), (480, 480))
+
     def test_frames_limits_the_run(self):
         need_data(self)
         r = roomsense("replay", euroc(), "--json", "-", "--frames", "5")
@@ -272,6 +285,20 @@ class Bench(unittest.TestCase):
         self.assertEqual(cg["unknowns"], ours["unknowns"])
         self.assertIsInstance(fgs["residual"], float)
         self.assertGreater(fgs["residual"], 0)
+
+    def test_bench_room_stage_rows(self):
+        r = roomsense("bench", "edges", "planes", "room", "--size", "160x120", "--json", "--repetitions", "3",
+                      timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        rows = [json.loads(l) for l in r.stdout.splitlines() if l.startswith("{")]
+        self.assertEqual([(row["stage"], row["impl"]) for row in rows],
+                         [("edges", "ours"), ("planes", "ours"), ("planes", "ransac"), ("room", "ours"),
+                          ("room-total", "ours")])
+        for row in rows:
+            self.assertEqual(row["size"], [160, 120])
+            self.assertGreater(row["median_ms"], 0)
+            self.assertEqual(row["runs"], 3)
+            self.assertIn(row["heap_allocs"], (0, None))  # the stages do not allocate
 
     def test_bench_unknown_stage_is_one_line(self):
         line = one_line_error(self, roomsense("bench", "warp"))
