@@ -12,7 +12,7 @@ namespace roomsense::algo {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kFitSamples = 6000;       // samples per surface's final fit, at most
+constexpr int kFitSamples = 2000;       // samples per surface's final fit, at most
 constexpr double kNoiseFloorPx = 0.05;  // a cell's own RMS is taken as at least this (sub-pixel steps)
 
 int find_root(int* parent, int i) {

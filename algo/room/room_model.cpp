@@ -58,6 +58,7 @@ cv::Vec3d up_from_walls(const Plane* planes, int plane_count, double min_cells, 
 constexpr double kCeilingBeyondMax = 0.01;  // share of the swept points above a ceiling
 constexpr float kEdgeRows = 4;  // a contact this near the image's edge is where the view ends
 constexpr int kContactWeight = 4;       // a contact point stands for a short line of its surface
+constexpr int kSweepPoints = 35000;     // measured points the sweeps look at, about
 constexpr int kHeadingPoints = 3000;    // the measured points that decide the heading, at most
 constexpr int kMinHeadingPoints = 50;   // fewer: no heading, no walls
 
@@ -68,7 +69,9 @@ double span_confidence(double span, double min_span) { return span / (span + std
 
 RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg), size_(size) {
     check_keys(cfg, "room");
-    const auto points = static_cast<std::size_t>(((size.width + 1) / 2) * ((size.height + 1) / 2));
+    // Every step-th pixel of every step-th row (every second at least): about kSweepPoints points.
+    step_ = std::max(2, static_cast<int>(std::lround(std::sqrt(static_cast<double>(size.area()) / kSweepPoints))));
+    const auto points = static_cast<std::size_t>(((size.width + step_ - 1) / step_) * ((size.height + step_ - 1) / step_));
     x_ = arena.array<float>(points, "room sweep points x");
     y_ = arena.array<float>(points, "room sweep points y");
     z_ = arena.array<float>(points, "room sweep points z");
@@ -77,7 +80,7 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
     row_ = arena.array<float>(points, "room sweep point rows");
     plane_of_ = arena.array<std::uint8_t>(points, "room sweep point planes");
     wall_like_ = arena.array<bool>(points, "room sweep point wall-like");
-    columns_ = (size.width + 1) / 2;
+    columns_ = (size.width + step_ - 1) / step_;
     column_point_ = arena.array<int>(static_cast<std::size_t>(columns_), "room contact per column");
     contact_ = arena.array<int>(static_cast<std::size_t>(2 * columns_), "room contact points");
     floor_contact_ = arena.array<int>(static_cast<std::size_t>(columns_), "room floor contact per column");
@@ -92,12 +95,11 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
 
 void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, const cv::Mat& plane_cells, int cell_px,
                          const cv::Mat& wall_mask) {
-    // Every second pixel of every second row: enough points for the sweeps at a quarter of the cost.
     points_ = 0;
-    for (int y = 0; y < depth_mm.rows; y += 2) {
+    for (int y = 0; y < depth_mm.rows; y += step_) {
         const auto* depth = depth_mm.ptr<std::uint16_t>(y);
         const double ry = (y - g.cy) / g.fy;
-        for (int x = 0; x < depth_mm.cols; x += 2) {
+        for (int x = 0; x < depth_mm.cols; x += step_) {
             if (depth[x] == 0) continue;
             const double z = depth[x] * 1e-3;
             x_[points_] = static_cast<float>((x - g.cx) / g.fx * z);
@@ -106,7 +108,7 @@ void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, co
             slot_[points_] = static_cast<std::uint8_t>(x * kSlots / depth_mm.cols);
             wall_like_[points_] = wall_mask.empty() || wall_mask.at<std::uint8_t>(y, x) != 0;
             plane_of_[points_] = plane_cells.empty() ? std::uint8_t{0} : plane_cells.at<std::uint8_t>(y / cell_px, x / cell_px);
-            column_[points_] = static_cast<std::uint16_t>(x / 2);
+            column_[points_] = static_cast<std::uint16_t>(x / step_);
             row_[points_] = static_cast<float>(y);
             ++points_;
         }
@@ -116,6 +118,7 @@ void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, co
 bool RoomBuilder::looks_like_wall(const cv::Vec3d& n, double d, double half_window) const {
     // Seed 000 ranks wall candidates by texture too: a wall is mostly the low-texture wall-like mask;
     // cabinet fronts, shelves and sofas are not.
+    if (cfg_.wall_like_min <= 0) return true;
     int in_window = 0, wall_like = 0;
     for (int i = 0; i < points_; ++i) {
         if (std::abs(-n.dot(cv::Vec3d(x_[i], y_[i], z_[i])) - d) > half_window) continue;
@@ -481,21 +484,23 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
         const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
         const double ry = (y - g.cy) * inv_fy;
         // n.r along the row is linear in x: its value at x = 0 and its step
-        double base[kMaxRoomWalls + 2], step[kMaxRoomWalls + 2];
+        // 1/Z of each surface along the ray, -(n.r) / d, is linear in x along the row: its value at
+        // x = 0 and its step. The nearest surface is the one with the largest 1/Z (one division a pixel).
+        float base[kMaxRoomWalls + 2], step[kMaxRoomWalls + 2];
         for (int s = 0; s < count; ++s) {
-            base[s] = surfaces[s].n[0] * (-g.cx * inv_fx) + surfaces[s].n[1] * ry + surfaces[s].n[2];
-            step[s] = surfaces[s].n[0] * inv_fx;
+            base[s] = static_cast<float>(
+                -(surfaces[s].n[0] * (-g.cx * inv_fx) + surfaces[s].n[1] * ry + surfaces[s].n[2]) / surfaces[s].d);
+            step[s] = static_cast<float>(-surfaces[s].n[0] * inv_fx / surfaces[s].d);
         }
         for (int x = 0; x < labels.cols; ++x) {
             // The box seen from inside: the ray leaves it through the nearest surface it faces.
-            double z_room = 0;
+            float inverse = 0;
             std::uint8_t room_label = kLabelUnknown;
             for (int s = 0; s < count; ++s) {
-                const double facing = base[s] + step[s] * x;
-                if (facing >= -1e-9) continue;
-                const double z = -surfaces[s].d / facing;
-                if (room_label == kLabelUnknown || z < z_room) z_room = z, room_label = surfaces[s].label;
+                const float w = base[s] + step[s] * static_cast<float>(x);
+                if (w > inverse) inverse = w, room_label = surfaces[s].label;
             }
+            const double z_room = room_label == kLabelUnknown ? 0.0 : 1.0 / inverse;
             std::uint8_t label = room_label;
             // The measured depth, else the dense one where the diffusion earned trust; else the box says.
             const std::uint16_t depth = measured[x] != 0 ? measured[x]

@@ -165,7 +165,7 @@ private:
     float* row_ = nullptr;
     std::uint8_t* plane_of_ = nullptr;
     bool* wall_like_ = nullptr;
-    int points_ = 0, columns_ = 0;
+    int points_ = 0, columns_ = 0, step_ = 2;
     int *column_point_ = nullptr, *contact_ = nullptr, *floor_contact_ = nullptr, *heading_w_ = nullptr;
     float *heading_h1_ = nullptr, *heading_h2_ = nullptr;
     int* counts_ = nullptr;
