@@ -78,6 +78,8 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
     slot_ = arena.array<std::uint8_t>(points, "room sweep point slots");
     column_ = arena.array<std::uint16_t>(points, "room sweep point columns");
     row_ = arena.array<float>(points, "room sweep point rows");
+    s_ = arena.array<double>(points, "room sweep point distances");
+    on_ = arena.array<std::uint8_t>(points, "room sweep point on floor or ceiling");
     plane_of_ = arena.array<std::uint8_t>(points, "room sweep point planes");
     wall_like_ = arena.array<bool>(points, "room sweep point wall-like");
     columns_ = (size.width + step_ - 1) / step_;
@@ -88,6 +90,7 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
     heading_h1_ = arena.array<float>(heading, "room heading points e1");
     heading_h2_ = arena.array<float>(heading, "room heading points e2");
     heading_w_ = arena.array<int>(heading, "room heading point weights");
+    heading_bin_ = arena.array<int>(heading, "room heading point bins");
     counts_ = arena.array<int>(2 * kBins, "room sweep counts");
     sums_ = arena.array<double>(2 * kBins, "room sweep sums");
     masks_ = arena.array<std::uint64_t>(2 * kBins, "room sweep spans");
@@ -96,8 +99,11 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
 void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, const cv::Mat& plane_cells, int cell_px,
                          const cv::Mat& wall_mask) {
     points_ = 0;
+    int max_id = 0;
     for (int y = 0; y < depth_mm.rows; y += step_) {
         const auto* depth = depth_mm.ptr<std::uint16_t>(y);
+        const auto* wall = wall_mask.empty() ? nullptr : wall_mask.ptr<std::uint8_t>(y);
+        const auto* cells = plane_cells.empty() ? nullptr : plane_cells.ptr<std::uint8_t>(y / cell_px);
         const double ry = (y - g.cy) / g.fy;
         for (int x = 0; x < depth_mm.cols; x += step_) {
             if (depth[x] == 0) continue;
@@ -106,36 +112,49 @@ void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, co
             y_[points_] = static_cast<float>(ry * z);
             z_[points_] = static_cast<float>(z);
             slot_[points_] = static_cast<std::uint8_t>(x * kSlots / depth_mm.cols);
-            wall_like_[points_] = wall_mask.empty() || wall_mask.at<std::uint8_t>(y, x) != 0;
-            plane_of_[points_] = plane_cells.empty() ? std::uint8_t{0} : plane_cells.at<std::uint8_t>(y / cell_px, x / cell_px);
+            wall_like_[points_] = wall == nullptr || wall[x] != 0;
+            const std::uint8_t id = cells == nullptr ? std::uint8_t{0} : cells[x / cell_px];
+            plane_of_[points_] = id;
+            max_id = std::max(max_id, static_cast<int>(id));
+            on_[points_] = 0;
             column_[points_] = static_cast<std::uint16_t>(x / step_);
             row_[points_] = static_cast<float>(y);
             ++points_;
         }
     }
+    max_plane_id_ = max_id;
 }
 
-bool RoomBuilder::looks_like_wall(const cv::Vec3d& n, double d, double half_window) const {
+void RoomBuilder::mark_on(const CameraPlane& plane, std::uint8_t bit) {
+    // A point is on a surface within the labels' tolerance at its depth.
+    for (int i = 0; i < points_; ++i) {
+        const cv::Vec3d p(x_[i], y_[i], z_[i]);
+        const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
+        on_[i] = static_cast<std::uint8_t>(std::abs(plane.n.dot(p) + plane.d) < tolerance ? on_[i] | bit : on_[i] & ~bit);
+    }
+}
+
+bool RoomBuilder::looks_like_wall(double d, double half_window) const {
     // Seed 000 ranks wall candidates by texture too: a wall is mostly the low-texture wall-like mask;
     // cabinet fronts, shelves and sofas are not.
     if (cfg_.wall_like_min <= 0) return true;
     int in_window = 0, wall_like = 0;
     for (int i = 0; i < points_; ++i) {
-        if (std::abs(-n.dot(cv::Vec3d(x_[i], y_[i], z_[i])) - d) > half_window) continue;
+        if (std::abs(s_[i] - d) > half_window) continue;
         ++in_window;
         wall_like += wall_like_[i];
     }
     return in_window > 0 && wall_like >= cfg_.wall_like_min * in_window;
 }
 
-bool RoomBuilder::stands_tall(const cv::Vec3d& n, double d, double half_window, const CameraPlane& floor) const {
+bool RoomBuilder::stands_tall(double d, double half_window, const CameraPlane& floor) const {
     // A wall rises from the floor to the ceiling; clutter (a cabinet, a sofa's back) stops lower. Its
     // points reach wall_min_height_m above the floor, or the top tenth of the image (a wall seen from
     // near, whose top is out of view).
     const float top_row = static_cast<float>(0.1 * size_.height);
     for (int i = 0; i < points_; ++i) {
+        if (std::abs(s_[i] - d) > half_window) continue;
         const cv::Vec3d p(x_[i], y_[i], z_[i]);
-        if (std::abs(-n.dot(p) - d) > half_window) continue;
         if (floor.n.dot(p) + floor.d >= cfg_.wall_min_height_m || row_[i] <= top_row) return true;
     }
     return false;
@@ -145,17 +164,20 @@ bool RoomBuilder::mostly_on_slanted_planes(const cv::Vec3d& n, double d, double 
     // A floor (or ceiling) is not made of a wall's points: the lowest points of a wall seen from near
     // gather at one height too. Most of a horizontal surface's points are on no plane or a level one.
     const double cos_level = std::cos(radians(cfg_.floor_tilt_max_deg));
+    // Per plane id (0: none) whether it is slanted to n: once, not per point.
+    bool slanted_plane[256];
+    slanted_plane[0] = false;
+    for (int id = 1; id <= max_plane_id_; ++id) slanted_plane[id] = std::abs(planes[id - 1].camera.n.dot(n)) < cos_level;
     int in_window = 0, slanted = 0;
     for (int i = 0; i < points_; ++i) {
-        const cv::Vec3d p(x_[i], y_[i], z_[i]);
-        if (std::abs(-n.dot(p) - d) > half_window) continue;
+        if (std::abs(s_[i] - d) > half_window) continue;
         ++in_window;
-        if (plane_of_[i] != 0 && std::abs(planes[plane_of_[i] - 1].camera.n.dot(n)) < cos_level) ++slanted;
+        slanted += slanted_plane[plane_of_[i]];
     }
     return 2 * slanted > in_window;
 }
 
-RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, const CameraPlane* skip, int skip_count, const int* extra,
+RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits, const int* extra,
                                       int extra_count, const CameraPlane* floor, const Plane* planes) {
     int* counts = counts_;
     double* sums = sums_;
@@ -163,13 +185,15 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, const CameraPlane* ski
     std::fill(counts, counts + kBins, 0);
     std::fill(sums, sums + kBins, 0.0);
     std::fill(masks, masks + kBins, 0ull);
+    // Every point's distance along n, once: the candidates' tests below read it.
+    const double n0 = n[0], n1 = n[1], n2 = n[2];
     for (int i = 0; i < points_; ++i) {
-        const cv::Vec3d p(x_[i], y_[i], z_[i]);
-        const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
-        bool skipped = false;
-        for (int k = 0; k < skip_count && !skipped; ++k) skipped = std::abs(skip[k].n.dot(p) + skip[k].d) < tolerance;
-        if (skipped) continue;
-        const double s = -n.dot(p);  // on a plane facing n at distance d: s = d
+        const double x = x_[i], y = y_[i], z = z_[i];
+        s_[i] = -(n0 * x + n1 * y + n2 * z);  // on a plane facing n at distance d: s = d
+    }
+    for (int i = 0; i < points_; ++i) {
+        if ((on_[i] & skip_bits) != 0) continue;
+        const double s = s_[i];
         const int b = static_cast<int>(s / kBinM);
         if (s <= 0 || b >= kBins) continue;
         ++counts[b];
@@ -179,7 +203,7 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, const CameraPlane* ski
     // Contact points stand for a line of the surface: they weigh as a few points each.
     for (int e = 0; e < extra_count; ++e) {
         const int i = extra[e];
-        const double s = -n.dot(cv::Vec3d(x_[i], y_[i], z_[i]));
+        const double s = s_[i];
         const int b = static_cast<int>(s / kBinM);
         if (s <= 0 || b >= kBins) continue;
         counts[b] += kContactWeight;
@@ -220,7 +244,7 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, const CameraPlane* ski
         if (window_counts[b] < cfg_.sweep_prominence * std::max(window_counts[std::max(0, b - away)],
                                                       window_counts[std::min(kBins - 1, b + away)]))
             continue;
-        if (floor != nullptr && (!stands_tall(n, d, half, *floor) || !looks_like_wall(n, d, half))) continue;
+        if (floor != nullptr && (!stands_tall(d, half, *floor) || !looks_like_wall(d, half))) continue;
         if (planes != nullptr && mostly_on_slanted_planes(n, d, half, planes)) continue;
         out.d = d;
         out.points = window_counts[b];
@@ -281,13 +305,14 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     // Floor and ceiling where no plane gave them (a floor seen only along its tiles' grout lines, a
     // ceiling only at its creases): the farthest well-spanned surface along up and down.
     if (!room.has_floor) {
-        const Sweep f = sweep(up, nullptr, 0, nullptr, 0, nullptr, planes);
+        const Sweep f = sweep(up, 0, nullptr, 0, nullptr, planes);
         if (f.d > 0 && f.d <= cfg_.camera_height_max_m) {
             room.has_floor = true;
             room.floor = RoomSurface{CameraPlane{up, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
         }
     }
     if (!room.has_ceiling && room.has_floor) {
+        mark_on(room.floor.plane, kOnFloor);
         // The walls' top edge in each column (the highest point off the floor, where it is not the
         // image's edge) is where a matte ceiling meets them: its contact line. Nothing is above a
         // ceiling: a peak with points beyond it is a shelf or a cupboard's top.
@@ -301,7 +326,7 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
         int tops = 0;
         for (int c = 0; c < columns_; ++c)
             if (column_point_[c] >= 0) contact_[tops++] = column_point_[c];
-        const Sweep c = sweep(-up, &room.floor.plane, 1, contact_, tops, nullptr, planes);
+        const Sweep c = sweep(-up, kOnFloor, contact_, tops, nullptr, planes);
         if (c.d > 0 && c.beyond_fraction <= kCeilingBeyondMax) {
             room.has_ceiling = true;
             room.ceiling = RoomSurface{CameraPlane{-up, c.d}, -1, c.points, span_confidence(c.span, cfg_.min_span)};
@@ -310,9 +335,15 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     // Per direction, the wall: the farthest well-spanned surface facing it among the measured points
     // (convexity: what stands in front is clutter), the floor and ceiling's points left out.
     CameraPlane skip[2];
+    std::uint8_t skip_bit[2] = {};
     int skips = 0;
-    if (room.has_floor) skip[skips++] = room.floor.plane;
-    if (room.has_ceiling) skip[skips++] = room.ceiling.plane;
+    if (room.has_floor) skip_bit[skips] = kOnFloor, skip[skips++] = room.floor.plane;
+    if (room.has_ceiling) skip_bit[skips] = kOnCeiling, skip[skips++] = room.ceiling.plane;
+    std::uint8_t skip_bits = 0;
+    for (int k = 0; k < skips; ++k) {
+        mark_on(skip[k], skip_bit[k]);
+        skip_bits = static_cast<std::uint8_t>(skip_bits | skip_bit[k]);
+    }
     // The floor's far edge in each column (and the ceiling's near one) is where a wall stands on it:
     // these points place a matte wall that has no measured point of its own (its contact lines).
     int contacts = 0;
@@ -321,9 +352,7 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
         const bool is_floor = room.has_floor && k == 0;
         std::fill(column_point_, column_point_ + columns_, -1);
         for (int i = 0; i < points_; ++i) {
-            const cv::Vec3d p(x_[i], y_[i], z_[i]);
-            const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
-            if (std::abs(skip[k].n.dot(p) + skip[k].d) >= tolerance) continue;
+            if ((on_[i] & skip_bit[k]) == 0) continue;
             // rows run downwards: the floor's first point in a column is its farthest, the ceiling's last
             if (!is_floor || column_point_[column_[i]] < 0) column_point_[column_[i]] = i;
         }
@@ -367,11 +396,8 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     int heading_points = 0;
     const int stride = std::max(1, points_ / kHeadingPoints);
     for (int i = 0; i < points_ && heading_points < kHeadingPoints; i += stride) {
+        if ((on_[i] & skip_bits) != 0) continue;
         const cv::Vec3d p(x_[i], y_[i], z_[i]);
-        const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
-        bool on = false;
-        for (int k = 0; k < skips && !on; ++k) on = std::abs(skip[k].n.dot(p) + skip[k].d) < tolerance;
-        if (on) continue;
         heading_h1_[heading_points] = static_cast<float>(p.dot(e1));
         heading_h2_[heading_points] = static_cast<float>(p.dot(e2));
         heading_w_[heading_points++] = 1;
@@ -391,9 +417,18 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
             const float c = static_cast<float>(std::cos(a) / (2 * kBinM)), s = static_cast<float>(std::sin(a) / (2 * kBinM));
             int* bins = counts_;  // the sweep's bins, as scratch: 2 kBins of 4 cm over -12..12 m
             std::fill(bins, bins + kBins, 0);
+            // The bins first (a loop without stores to the histogram, so it vectorises), then the counts.
+            // floor() as truncation stepped down where it rounded up: the points are metres, their bin
+            // numbers far inside int's range.
+            int* index = heading_bin_;
             for (int k = 0; k < heading_points; ++k) {
-                const int b = static_cast<int>(std::floor(c * heading_h1_[k] + s * heading_h2_[k])) + kBins / 2;
-                if (b >= 0 && b < kBins) bins[b] += heading_w_[k];
+                const float v = c * heading_h1_[k] + s * heading_h2_[k];
+                const int t = static_cast<int>(v);
+                index[k] = t - (static_cast<float>(t) > v ? 1 : 0) + kBins / 2;
+            }
+            for (int k = 0; k < heading_points; ++k) {
+                const int b = index[k];
+                if (static_cast<unsigned>(b) < static_cast<unsigned>(kBins)) bins[b] += heading_w_[k];
             }
             for (int b = 0; b < kBins; ++b) total += static_cast<double>(bins[b]) * bins[b];
         }
@@ -434,7 +469,7 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     double wall_d[4] = {-1, -1, -1, -1};
     if (have_walls) {
         for (int k = 0; k < 4; ++k) {
-            const Sweep w = sweep(room.directions[k], skip, skips, contact_, contacts, room.has_floor ? &room.floor.plane : nullptr, nullptr);
+            const Sweep w = sweep(room.directions[k], skip_bits, contact_, contacts, room.has_floor ? &room.floor.plane : nullptr, nullptr);
             if (w.d <= 0) continue;
             wall_d[k] = w.d;
             RoomSurface& surface = room.walls[room.wall_count];
@@ -500,13 +535,13 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
                 const float w = base[s] + step[s] * static_cast<float>(x);
                 if (w > inverse) inverse = w, room_label = surfaces[s].label;
             }
-            const double z_room = room_label == kLabelUnknown ? 0.0 : 1.0 / inverse;
             std::uint8_t label = room_label;
             // The measured depth, else the dense one where the diffusion earned trust; else the box says.
             const std::uint16_t depth = measured[x] != 0 ? measured[x]
                                         : dense && trust[x] >= confidence_min ? diffused[x]
                                                                               : std::uint16_t{0};
-            if (room_label != kLabelUnknown && depth != 0) {
+            if (room_label != kLabelUnknown && depth != 0) {  // the division only where a depth is compared
+                const double z_room = 1.0 / inverse;
                 const double z = depth * 1e-3;
                 const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_room);
                 if (z < z_room - tolerance) label = kLabelClutter;

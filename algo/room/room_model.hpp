@@ -133,7 +133,7 @@ public:
                const cv::Mat& confidence, cv::Mat& labels) const;
 
     // The farthest well-spanned surface facing `n` (into the room) among the measured points: its
-    // distance d (n.X + d = 0), or < 0. Points within `skip` surfaces' tolerance are left out.
+    // distance d (n.X + d = 0), or < 0.
     struct Sweep {
         double d = -1;
         int points = 0;
@@ -144,13 +144,19 @@ public:
     // `extra`: indices of points that always count (the floor's and ceiling's contact lines), weighted.
     // `floor`: when given, a surface must stand tall on it (a wall, not clutter); `planes`: when given,
     // a surface's points must not be mostly on slanted planes (a floor, not a wall's foot).
-    Sweep sweep(const cv::Vec3d& n, const CameraPlane* skip, int skip_count, const int* extra, int extra_count,
+    // `skip_bits`: points marked on these surfaces (kOnFloor, kOnCeiling, by mark_on()) are left out.
+    Sweep sweep(const cv::Vec3d& n, std::uint8_t skip_bits, const int* extra, int extra_count,
                 const CameraPlane* floor, const Plane* planes);
-    bool mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const;
-    bool looks_like_wall(const cv::Vec3d& n, double d, double half_window) const;
-    bool stands_tall(const cv::Vec3d& n, double d, double half_window, const CameraPlane& floor) const;
 
 private:
+    static constexpr std::uint8_t kOnFloor = 1, kOnCeiling = 2;
+    // Marks (bit) the points within the labels' tolerance of `plane`, clears it on the others.
+    void mark_on(const CameraPlane& plane, std::uint8_t bit);
+    // The candidate tests of sweep(): on the points' distances along its direction (s_).
+    bool mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const;
+    bool looks_like_wall(double d, double half_window) const;
+    bool stands_tall(double d, double half_window, const CameraPlane& floor) const;
+
     static constexpr int kBins = 600;          // 2 cm bins from 0 to 12 m
     static constexpr double kBinM = 0.02;
     static constexpr int kSlots = 64;          // image columns, in 64 slots, for the span
@@ -163,10 +169,14 @@ private:
     std::uint8_t* slot_ = nullptr;
     std::uint16_t* column_ = nullptr;
     float* row_ = nullptr;
+    double* s_ = nullptr;          // the points' distances along the current sweep's direction
+    std::uint8_t* on_ = nullptr;   // kOnFloor | kOnCeiling per point
+    int max_plane_id_ = 0;         // the largest plane id among the points
     std::uint8_t* plane_of_ = nullptr;
     bool* wall_like_ = nullptr;
     int points_ = 0, columns_ = 0, step_ = 2;
-    int *column_point_ = nullptr, *contact_ = nullptr, *floor_contact_ = nullptr, *heading_w_ = nullptr;
+    int *column_point_ = nullptr, *contact_ = nullptr, *floor_contact_ = nullptr, *heading_w_ = nullptr,
+        *heading_bin_ = nullptr;
     float *heading_h1_ = nullptr, *heading_h2_ = nullptr;
     int* counts_ = nullptr;
     double* sums_ = nullptr;
