@@ -94,20 +94,6 @@ PlaneSegmentation::PlaneSegmentation(const PlanesConfig& cfg, const RectifiedGeo
     planes_ = arena.array<Plane>(static_cast<std::size_t>(cfg.max_planes), "planes");
 }
 
-bool PlaneSegmentation::sample(int x, int y, const cv::Mat& disparity_x16, const cv::Mat& dense_px,
-                               const cv::Mat& confidence, float& disparity_px) const {
-    const std::int16_t measured = disparity_x16.at<std::int16_t>(y, x);
-    if (measured > 0) {
-        disparity_px = static_cast<float>(measured) / kDisparityScale;
-        return true;
-    }
-    if (cfg_.use_dense && !dense_px.empty() && confidence.at<std::uint8_t>(y, x) >= cfg_.dense_confidence_min) {
-        disparity_px = dense_px.at<float>(y, x);
-        return disparity_px > 0;
-    }
-    return false;
-}
-
 cv::Vec3d PlaneSegmentation::normal_of(const cv::Vec3d& p) const {
     // disparity = p0 (u - cx) + p1 (v - cy) + p2 and 1/Z = (disparity + offset) / (f B)
     const double fb = geometry_.fx * geometry_.baseline_m;
@@ -277,7 +263,9 @@ void PlaneSegmentation::fit_region(int region, const cv::Mat& disparity_x16, con
     // The fit takes at most kFitSamples samples, evenly over the surface's (in scan order within each
     // cell): the IRLS's medians cost n log n, and a plane needs no more.
     const int stride = std::max(1, static_cast<int>(region_moments_[region].n / kFitSamples) + 1);
-    int seen = 0;
+    int skip = 0;  // samples to pass over before the next taken (every stride-th, the first taken)
+    const bool use_dense = cfg_.use_dense && !dense_px.empty();
+    const int confidence_min = cfg_.dense_confidence_min;
     for (int c = 0; c < cols_ * rows_; ++c) {
         if (cells_[c].region < 0 || find_root(region_parent_, cells_[c].region) != region) continue;
         ++cell_count;
@@ -285,15 +273,33 @@ void PlaneSegmentation::fit_region(int region, const cv::Mat& disparity_x16, con
         cell_planes_.at<std::uint8_t>(cy, cx) = static_cast<std::uint8_t>(id);
         const int xe = std::min(size_.width, (cx + 1) * s), ye = std::min(size_.height, (cy + 1) * s);
         x0 = std::min(x0, cx * s), y0 = std::min(y0, cy * s), x1 = std::max(x1, xe), y1 = std::max(y1, ye);
-        for (int y = cy * s; y < ye; ++y)
+        for (int y = cy * s; y < ye; ++y) {
+            // sample() on row pointers: the measured disparity, else the trusted dense one.
+            const auto* measured_row = disparity_x16.ptr<std::int16_t>(y);
+            const auto* dense_row = use_dense ? dense_px.ptr<float>(y) : nullptr;
+            const auto* trust_row = use_dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
             for (int x = cx * s; x < xe; ++x) {
                 float disparity = 0;
-                if (!sample(x, y, disparity_x16, dense_px, confidence, disparity) || seen++ % stride != 0) continue;
+                const std::int16_t measured = measured_row[x];
+                if (measured > 0) {
+                    disparity = static_cast<float>(measured) / kDisparityScale;
+                } else if (use_dense && trust_row[x] >= confidence_min) {
+                    disparity = dense_row[x];
+                    if (!(disparity > 0)) continue;
+                } else {
+                    continue;
+                }
+                if (skip > 0) {
+                    --skip;
+                    continue;
+                }
+                skip = stride - 1;
                 const float inverse = static_cast<float>((disparity + offset) / fb);
                 if (!(inverse > 0)) continue;
                 u_[n] = static_cast<float>(x), v_[n] = static_cast<float>(y), inverse_depth_[n] = inverse;
                 ++n;
             }
+        }
     }
     Plane plane;
     plane.cells = cell_count;

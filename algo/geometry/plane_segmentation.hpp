@@ -119,8 +119,6 @@ private:
         bool usable = false, planar = false;
         int region = -1;
     };
-    bool sample(int x, int y, const cv::Mat& disparity_x16, const cv::Mat& dense_px, const cv::Mat& confidence,
-                float& disparity_px) const;
     cv::Vec3d normal_of(const cv::Vec3d& disparity_plane) const;
     void fit_region(int region, const cv::Mat& disparity_x16, const cv::Mat& dense_px, const cv::Mat& confidence,
                     PlaneStats& stats);
