@@ -10,16 +10,27 @@ namespace {
 
 // Weighted least squares of 1/Z = a u + b v + c; false when the system is singular (degenerate samples).
 bool solve(const float* u, const float* v, const float* z, const float* w, int n, double& a, double& b, double& c) {
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-    double weight = 0;
+    // The normal equations' sums in scalars: A += w x x^T, rhs += (w z) x with x = (u, v, 1), each term
+    // (w x_i) x_j as the matrix expression forms it; the lower triangle (LDLT reads no more).
+    double uu = 0, vu = 0, vv = 0, su = 0, sv = 0, weight = 0, zu = 0, zv = 0, z1 = 0;
     for (int i = 0; i < n; ++i) {
-        const Eigen::Vector3d x(u[i], v[i], 1.0);
-        A.noalias() += w[i] * x * x.transpose();
-        rhs.noalias() += w[i] * z[i] * x;
-        weight += w[i];
+        const double wi = w[i], x0 = u[i], x1 = v[i];
+        const double wu = wi * x0, wv = wi * x1;
+        uu += wu * x0;
+        vu += wv * x0;
+        vv += wv * x1;
+        su += wu;
+        sv += wv;
+        weight += wi;
+        const double wz = w[i] * z[i];  // in single precision, as the float operands multiply
+        zu += wz * x0;
+        zv += wz * x1;
+        z1 += wz;
     }
     if (!(weight > 0)) return false;
+    Eigen::Matrix3d A;
+    A << uu, vu, su, vu, vv, sv, su, sv, weight;
+    const Eigen::Vector3d rhs(zu, zv, z1);
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
     // A rank below 3 (samples on one line or one pixel) shows as a vanishing pivot relative to the largest.
     const Eigen::Vector3d pivots = ldlt.vectorD().cwiseAbs();
