@@ -1,6 +1,6 @@
 // What the loop puts on the link: a RoomDescriptor per frame and a Status every few frames, built
-// from the frame's result and the telemetry. Until the room stages exist the room fields stay empty
-// and the descriptor says so (STATUS_NO_ROOM).
+// from the frame's result and the telemetry: the room stage's floor, ceiling, walls and cuboid, or
+// STATUS_NO_ROOM when it found no floor and no wall.
 #pragma once
 
 #include "app/link/protocol.hpp"
