@@ -134,7 +134,7 @@ const ConfigKey* find_key(std::string_view path) {
         }
     }
     std::string hint = best != nullptr && best_d <= 3 ? " (did you mean '" + std::string(best->path) + "'?)" : "";
-    throw ConfigError(origin + ": unknown key '" + path + "'" + hint);
+    throw ConfigError(origin + ": unknown key '" + printable(path) + "'" + hint);
 }
 
 std::string expected_text(const ConfigKey& k) {
@@ -157,7 +157,7 @@ std::string expected_text(const ConfigKey& k) {
 // Parses the YAML text of a scalar by the key's type; throws with origin, key, value and expectation.
 ConfigValue parse_value(const ConfigKey& k, const std::string& text, const std::string& origin) {
     auto bad = [&](const std::string& why) {
-        throw ConfigError(origin + ": key '" + std::string(k.path) + "': value '" + text + "' " + why + " (expected " +
+        throw ConfigError(origin + ": key '" + std::string(k.path) + "': value '" + printable(text) + "' " + why + " (expected " +
                           expected_text(k) + ")");
     };
     ConfigValue v;
@@ -312,7 +312,7 @@ void ConfigStore::load_file(const std::string& path) {
         const int line = node.Mark().line + 1;
         const auto [it, inserted] = first_line.emplace(key_path, line);
         if (!inserted)
-            throw ConfigError(path + ":" + std::to_string(line) + ": key '" + key_path +
+            throw ConfigError(path + ":" + std::to_string(line) + ": key '" + printable(key_path) +
                               "' given twice (first at line " + std::to_string(it->second) + ")");
     }
     for (const auto& [key_path, node] : items) {

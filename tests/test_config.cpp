@@ -78,6 +78,23 @@ TEST(Config, FileOverridesDefaults) {
     EXPECT_EQ(cfg.memory.arena_mb, 128);
 }
 
+TEST(Config, AKeyOrValueWithAControlCharacterIsEchoedOnOneLine) {
+    // A quoted YAML key or value may hold a newline; the message shows it escaped, on one line.
+    ScratchDir dir;
+    for (const char* text : {"sim:\n  \"rectificati\\non_error_deg\": 1\n", "budget_ms: \"4\\n0\"\n",
+                             "budget_ms: 40\n\"budget\\n_ms\": 40\n"}) {
+        const auto path = write_text(dir, "c.yaml", text);
+        ConfigStore store;
+        try {
+            store.load_file(path);
+            store.typed();
+            ADD_FAILURE() << "accepted: " << text;
+        } catch (const ConfigError& e) {
+            EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+        }
+    }
+}
+
 TEST(Config, UnknownKeyNamesFileLineKeyAndSuggestion) {
     ScratchDir dir;
     const auto path = write_text(dir, "c.yaml", "budget_ms: 40\nstereo:\n  num_disparity: 128\n");
