@@ -2,6 +2,7 @@
 // of the region map and the pivots of the line recurrences; and between the multigrid levels the
 // restriction of the samples and regions and the prolongation of a solution.
 #include "algo/dense/diffusion.hpp"
+#include "algo/core/union_find.hpp"
 #include "algo/dense/diffusion_internal.hpp"
 
 #include <opencv2/core/hal/intrin.hpp>
@@ -15,24 +16,6 @@ namespace {
 
 inline int link_count(std::uint8_t links) {
     return ((links & kLeft) != 0) + ((links & kRight) != 0) + ((links & kUp) != 0) + ((links & kDown) != 0);
-}
-
-// Union-find with the smaller index as the root, so that parent[p] <= p always holds and one pass in
-// index order flattens every tree.
-inline std::int32_t find_root(std::int32_t* parent, std::int32_t p) {
-    while (parent[p] != p) {
-        parent[p] = parent[parent[p]];  // path halving
-        p = parent[p];
-    }
-    return p;
-}
-
-inline void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
-    a = find_root(parent, a);
-    b = find_root(parent, b);
-    if (a < b) parent[b] = a;
-    else if (b < a)
-        parent[a] = b;
 }
 
 // 1 / n for the weight sums of the prolongation and the restriction (0..16; of[0] = 0): a multiplication

@@ -1,5 +1,7 @@
 #include "algo/geometry/depth_edges.hpp"
 
+#include "algo/core/union_find.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -7,22 +9,6 @@
 
 namespace roomsense::algo {
 namespace {
-
-std::int32_t find_root(std::int32_t* parent, std::int32_t p) {
-    while (parent[p] != p) {
-        parent[p] = parent[parent[p]];
-        p = parent[p];
-    }
-    return p;
-}
-
-void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
-    a = find_root(parent, a);
-    b = find_root(parent, b);
-    if (a < b) parent[b] = a;
-    else if (b < a)
-        parent[a] = b;
-}
 
 // Occluding bits of a grid pixel.
 constexpr std::uint8_t kFront = 1, kBack = 2, kStrong = 4;

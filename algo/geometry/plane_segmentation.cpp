@@ -1,5 +1,6 @@
 #include "algo/geometry/plane_segmentation.hpp"
 
+#include "algo/core/union_find.hpp"
 #include "algo/depth/stereo_matcher.hpp"
 
 #include <Eigen/Dense>
@@ -15,9 +16,32 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kFitSamples = 2000;       // samples per surface's final fit, at most
 constexpr double kNoiseFloorPx = 0.05;  // a cell's own RMS is taken as at least this (sub-pixel steps)
 
-int find_root(int* parent, int i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
+// One row of a plane fit's inputs: the measured disparity, and the dense one with its confidence
+// where planes.use_dense asks for it (null otherwise).
+struct SampleRow {
+    const std::int16_t* measured = nullptr;
+    const float* dense = nullptr;
+    const std::uint8_t* trust = nullptr;
+    // The sample at x: the measured disparity, else the dense one where trusted; false where neither.
+    bool at(int x, int confidence_min, float& disparity) const {
+        if (measured[x] > 0) {
+            disparity = static_cast<float>(measured[x]) / kDisparityScale;
+            return true;
+        }
+        if (dense != nullptr && trust[x] >= confidence_min && dense[x] > 0) {
+            disparity = dense[x];
+            return true;
+        }
+        return false;
+    }
+};
+
+SampleRow sample_row(const cv::Mat& disparity_x16, const cv::Mat& dense_px, const cv::Mat& confidence, bool use_dense,
+                     int y) {
+    SampleRow r;
+    r.measured = disparity_x16.ptr<std::int16_t>(y);
+    if (use_dense) r.dense = dense_px.ptr<float>(y), r.trust = confidence.ptr<std::uint8_t>(y);
+    return r;
 }
 
 // A deterministic generator for RANSAC (splitmix64): the same frame gives the same planes.
@@ -84,7 +108,7 @@ PlaneSegmentation::PlaneSegmentation(const PlanesConfig& cfg, const RectifiedGeo
     queue_ = arena.array<int>(static_cast<std::size_t>(cells), "plane growth queue");
     region_moments_ = arena.array<Moments>(static_cast<std::size_t>(cells), "plane region moments");
     region_cells_ = arena.array<int>(static_cast<std::size_t>(cells), "plane region cells");
-    region_parent_ = arena.array<int>(static_cast<std::size_t>(cells), "plane region parents");
+    region_parent_ = arena.array<std::int32_t>(static_cast<std::size_t>(cells), "plane region parents");
     const auto pixels = static_cast<std::size_t>(size.area());
     u_ = arena.array<float>(pixels, "plane samples u");
     v_ = arena.array<float>(pixels, "plane samples v");
@@ -114,18 +138,12 @@ PlaneStats PlaneSegmentation::run(const cv::Mat& disparity_x16, const cv::Mat& d
     for (int c = 0; c < cells; ++c) cells_[c] = Cell{};
     const bool dense = cfg_.use_dense && !dense_px.empty() && !confidence.empty();
     for (int y = 0; y < size_.height; ++y) {
-        const auto* measured = disparity_x16.ptr<std::int16_t>(y);
-        const float* diffused = dense ? dense_px.ptr<float>(y) : nullptr;
-        const std::uint8_t* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
+        const SampleRow samples = sample_row(disparity_x16, dense_px, confidence, dense, y);
         Cell* row = cells_ + (y / s) * cols_;
         const double v = y - geometry_.cy;
         for (int x = 0; x < size_.width; ++x) {
-            double disparity;
-            if (measured[x] > 0) disparity = measured[x] / static_cast<double>(kDisparityScale);
-            else if (dense && trust[x] >= cfg_.dense_confidence_min && diffused[x] > 0)
-                disparity = diffused[x];
-            else
-                continue;
+            float disparity;
+            if (!samples.at(x, cfg_.dense_confidence_min, disparity)) continue;
             row[x / s].m.add(x - geometry_.cx, v, disparity);
         }
     }
@@ -264,7 +282,7 @@ void PlaneSegmentation::fit_region(int region, const cv::Mat& disparity_x16, con
     // cell): the IRLS's medians cost n log n, and a plane needs no more.
     const int stride = std::max(1, static_cast<int>(region_moments_[region].n / kFitSamples) + 1);
     int skip = 0;  // samples to pass over before the next taken (every stride-th, the first taken)
-    const bool use_dense = cfg_.use_dense && !dense_px.empty();
+    const bool use_dense = cfg_.use_dense && !dense_px.empty() && !confidence.empty();
     const int confidence_min = cfg_.dense_confidence_min;
     for (int c = 0; c < cols_ * rows_; ++c) {
         if (cells_[c].region < 0 || find_root(region_parent_, cells_[c].region) != region) continue;
@@ -274,21 +292,10 @@ void PlaneSegmentation::fit_region(int region, const cv::Mat& disparity_x16, con
         const int xe = std::min(size_.width, (cx + 1) * s), ye = std::min(size_.height, (cy + 1) * s);
         x0 = std::min(x0, cx * s), y0 = std::min(y0, cy * s), x1 = std::max(x1, xe), y1 = std::max(y1, ye);
         for (int y = cy * s; y < ye; ++y) {
-            // sample() on row pointers: the measured disparity, else the trusted dense one.
-            const auto* measured_row = disparity_x16.ptr<std::int16_t>(y);
-            const auto* dense_row = use_dense ? dense_px.ptr<float>(y) : nullptr;
-            const auto* trust_row = use_dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
+            const SampleRow samples = sample_row(disparity_x16, dense_px, confidence, use_dense, y);
             for (int x = cx * s; x < xe; ++x) {
                 float disparity = 0;
-                const std::int16_t measured = measured_row[x];
-                if (measured > 0) {
-                    disparity = static_cast<float>(measured) / kDisparityScale;
-                } else if (use_dense && trust_row[x] >= confidence_min) {
-                    disparity = dense_row[x];
-                    if (!(disparity > 0)) continue;
-                } else {
-                    continue;
-                }
+                if (!samples.at(x, confidence_min, disparity)) continue;
                 if (skip > 0) {
                     --skip;
                     continue;

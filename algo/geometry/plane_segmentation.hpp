@@ -135,7 +135,7 @@ private:
     int* queue_ = nullptr;
     Moments* region_moments_ = nullptr;
     int* region_cells_ = nullptr;
-    int* region_parent_ = nullptr;
+    std::int32_t* region_parent_ = nullptr;
     int region_count_ = 0;
     float *u_ = nullptr, *v_ = nullptr, *inverse_depth_ = nullptr, *scratch_ = nullptr;
     cv::Mat cell_planes_;
