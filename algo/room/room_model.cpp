@@ -474,7 +474,7 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
             wall_d[k] = w.d;
             RoomSurface& surface = room.walls[room.wall_count];
             surface.plane = CameraPlane{room.directions[k], w.d};
-            surface.support_cells = w.points;
+            surface.support = w.points;
             surface.confidence = span_confidence(w.span, cfg_.min_span);
             room.wall_direction[room.wall_count++] = k;
         }

@@ -96,7 +96,7 @@ enum Label : std::uint8_t {  // CONTRACT pixel classes
 struct RoomSurface {
     CameraPlane plane;
     int source_plane = -1;  // index into the frame's planes
-    int support_cells = 0;
+    int support = 0;        // its plane's cells (source_plane >= 0), else the sweep's points that placed it
     double confidence = 0;  // 0..1
 };
 
