@@ -17,6 +17,7 @@
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
 #include "algo/image/texture.hpp"
+#include "algo/room/doors_stage.hpp"
 #include "algo/room/room_stage.hpp"
 #include "hal/clock.hpp"
 #include "hal/source/sim/sim_camera.hpp"
@@ -149,6 +150,7 @@ struct SizeBench {
     std::unique_ptr<algo::EdgesStage> edges;
     std::unique_ptr<algo::PlanesStage> planes, planes_ransac;
     std::unique_ptr<algo::RoomStage> room;
+    std::unique_ptr<algo::DoorsStage> doors;
     FrameContext room_frame, ransac_frame;
 };
 
@@ -232,7 +234,7 @@ double max_residual(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd&
 const std::vector<std::string>& bench_stages() {
     static const std::vector<std::string> stages{"rectify", "stereo",   "filter", "stereo+filter", "diffusion",
                                                  "reflectance", "segment", "texture", "colour", "edges",
-                                                 "planes",  "room",     "room-total", "pipeline"};
+                                                 "planes",  "room",     "room-total", "doors", "pipeline"};
     return stages;
 }
 
@@ -446,7 +448,7 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                     sb->filter->run(sb->disparity, sb->confidence, sb->filtered);
                 }
             });
-        if (want("edges") || want("planes") || want("room") || want("room-total")) {
+        if (want("edges") || want("planes") || want("room") || want("room-total") || want("doors")) {
             // The room's stages on what the pipeline produced for the simulated camera's pair: the
             // pipeline run on it (past its warm-up), its frame context copied with the inputs of the
             // room's stages cloned, and stages of our own (the stage table's classes, the same config,
@@ -471,9 +473,11 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             algo::PlanesConfig ransac_cfg = cfg.planes;
             ransac_cfg.fitter = "ransac";
             sb->planes_ransac = std::make_unique<algo::PlanesStage>(ransac_cfg, sb->room_setup, sb->arena);
+            sb->doors = std::make_unique<algo::DoorsStage>(cfg.room, cfg.doors, sb->room_setup, sb->arena);
             sb->edges->run(f);
             sb->planes->run(f);
             sb->room->run(f);
+            sb->doors->run(f);
             sb->ransac_frame = f;  // the planes stage's inputs are the same; its outputs its own
             sb->planes_ransac->run(sb->ransac_frame);
             // A stage's run() asks the heap for nothing; counted on one more run of each.
@@ -486,6 +490,7 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             const std::string heap_planes = heap_of([sb] { sb->planes->run(sb->room_frame); });
             const std::string heap_ransac = heap_of([sb] { sb->planes_ransac->run(sb->ransac_frame); });
             const std::string heap_room = heap_of([sb] { sb->room->run(sb->room_frame); });
+            const std::string heap_doors = heap_of([sb] { sb->doors->run(sb->room_frame); });
             const std::string heap_total = heap_of([sb] {
                 sb->edges->run(sb->room_frame);
                 sb->planes->run(sb->room_frame);
@@ -532,6 +537,16 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                     }
                 });
                 rows[order.back()].extra = room_extra(heap_total);
+            }
+            if (want("doors")) {
+                // Its room is the one above, kept: the doors stage reads the room and writes only its own parts.
+                add("doors", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) sb->doors->run(sb->room_frame);
+                });
+                rows[order.back()].extra = "\"doors\": " + std::to_string(f.doors.count) +
+                                           ", \"candidates\": " + std::to_string(f.doors.candidates) +
+                                           ", \"walls\": " + std::to_string(model.wall_count) +
+                                           ", \"heap_allocs\": " + heap_doors;
             }
         }
         if (want("pipeline")) {

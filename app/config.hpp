@@ -14,6 +14,7 @@
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
 #include "algo/image/texture.hpp"
+#include "algo/room/doors.hpp"
 #include "algo/geometry/plane_segmentation.hpp"
 #include "algo/room/room_model.hpp"
 
@@ -173,6 +174,7 @@ struct Config {
     algo::EdgesConfig edges;
     algo::PlanesConfig planes;
     algo::RoomConfig room;
+    algo::DoorsConfig doors;
     LinkConfig link;
     MemoryConfig memory;
     TelemetryConfig telemetry;
@@ -201,6 +203,7 @@ void describe(Config& c, V& v) {
     v.section("edges", c.edges);
     v.section("planes", c.planes);
     v.section("room", c.room);
+    v.section("doors", c.doors);
     v.section("link", c.link);
     v.section("memory", c.memory);
     v.section("telemetry", c.telemetry);

@@ -65,6 +65,15 @@ std::string metres(double m) {
     return text;
 }
 
+cv::Scalar door_colour(algo::DoorState s) {
+    return s == algo::DoorState::open ? cv::Scalar(255, 255, 0) : s == algo::DoorState::closed ? cv::Scalar(255, 0, 255)
+                                                                                             : cv::Scalar(0, 150, 255);
+}
+
+const char* door_name(algo::DoorState s) {
+    return s == algo::DoorState::open ? "open door" : s == algo::DoorState::closed ? "closed door" : "open boundary";
+}
+
 std::string legend(const RoomModel& r) {
     char text[256];
     const std::string floor = r.has_floor ? "d=" + metres(r.floor.plane.d) : "-";
@@ -193,8 +202,33 @@ cv::Mat room_overlay(const algo::FrameContext& frame, const algo::RectifiedGeome
         view.setTo(kRoomEdgeColour, edge);
     }
 
+    // Doors and openings: the rectangle on its wall, projected (open cyan, closed magenta, boundary
+    // orange), with its state and width.
     const double scale = std::clamp(size.width / 1100.0, 0.3, 0.8);
+    for (int i = 0; i < frame.doors.count; ++i) {
+        const algo::Door& d = frame.doors.doors[i];
+        const cv::Scalar colour = door_colour(d.state);
+        for (int side = 0; side < 4; ++side) {
+            const cv::Vec3d& a = d.corners[side];
+            const cv::Vec3d& b = d.corners[(side + 1) % 4];
+            std::vector<cv::Point> line;  // sampled, the part in front of the camera
+            for (int t = 0; t <= 32; ++t) {
+                const cv::Vec3d q = a + (b - a) * (t / 32.0);
+                if (q[2] < 0.05) continue;
+                line.emplace_back(static_cast<int>(std::lround(g.fx * q[0] / q[2] + g.cx)),
+                                  static_cast<int>(std::lround(g.fy * q[1] / q[2] + g.cy)));
+            }
+            if (line.size() >= 2) cv::polylines(view, line, false, colour, 2, cv::LINE_AA);
+        }
+        char text[48];
+        std::snprintf(text, sizeof text, "%s %.2f m", door_name(d.state), d.width_m);
+        const cv::Point at(static_cast<int>(d.bbox[0]) + 3, std::max(static_cast<int>(d.bbox[1]) + 14, 40));
+        cv::putText(view, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv::LINE_AA);
+    }
     text_line(view, legend(frame.room), static_cast<int>(std::lround(22 * scale / 0.55)), scale);
+    if (frame.doors.count > 0)
+        text_line(view, "doors: open cyan, closed magenta, open boundary orange", size.height - 6 - static_cast<int>(std::lround(22 * scale / 0.55)),
+                  scale * 0.85);
     text_line(view, "room edges green, occluding red, convex blue, concave yellow, plane cells white", size.height - 6,
               scale * 0.85);
     return view;
@@ -366,6 +400,12 @@ cv::Mat room_topview(const algo::FrameContext& frame, const algo::RectifiedGeome
         const double tm = t_hi > t_lo ? 0.5 * (t_lo + t_hi) : 0.0;
         cv::putText(view, name, ipx(p0 + tm * dir + 0.25 * w.n), cv::FONT_HERSHEY_PLAIN, 0.9,
                     cv::Scalar(255, 200, 120));
+    }
+
+    // Doors and openings: their stretch of the wall line, thick, in the overlay's colours.
+    for (int i = 0; i < frame.doors.count; ++i) {
+        const algo::Door& d = frame.doors.doors[i];
+        cv::line(view, ipx(plan(d.corners[0])), ipx(plan(d.corners[1])), door_colour(d.state), 5, cv::LINE_AA);
     }
 
     // The camera at the origin: its optical axis and its horizontal field of view.

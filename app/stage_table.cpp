@@ -10,6 +10,7 @@
 #include "algo/image/reflectance_stage.hpp"
 #include "algo/image/segment_stage.hpp"
 #include "algo/image/texture_stage.hpp"
+#include "algo/room/doors_stage.hpp"
 #include "algo/room/room_stage.hpp"
 
 namespace roomsense::app {
@@ -45,6 +46,7 @@ const StageEntry kStages[] = {
     {"edges",       roomsense_v1_Stage_STAGE_EDGES,        3000,      nullptr,       make<algo::EdgesStage, &Config::edges>},
     {"planes",      roomsense_v1_Stage_STAGE_PLANES,       3000,      nullptr,       make<algo::PlanesStage, &Config::planes>},
     {"room",        roomsense_v1_Stage_STAGE_ROOM,         3000,      nullptr,       make<algo::RoomStage, &Config::room>},
+    {"doors",       roomsense_v1_Stage_STAGE_DOORS,        3000,      nullptr,       make<algo::DoorsStage, &Config::room, &Config::doors>},
     {"emit",        roomsense_v1_Stage_STAGE_EMIT,         1000,      nullptr,       nullptr},
     {"total",       roomsense_v1_Stage_STAGE_TOTAL,        0,         nullptr,       nullptr},
 };

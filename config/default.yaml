@@ -463,6 +463,68 @@ room:
   # an integer in 0..256; default: 128
   label_dense_confidence_min: 128
 
+doors:
+  # Cell of the grid in a wall's plane (seed 001's projection of the depth onto the wall).
+  # unit: m; a number in 0.01..0.5; default: 0.05
+  cell_m: 0.05
+  # The grid covers this much of a wall along it, centred on the camera (memory: length x height / cell^2).
+  # unit: m; a number in 1..100; default: 16
+  wall_length_max_m: 16
+  # The grid covers the wall from the floor up to this height.
+  # unit: m; a number in 1..20; default: 3.2
+  wall_height_max_m: 3.2
+  # A doorway is at least this wide (seed 001: 0.6-1.3 m).
+  # unit: m; a number in 0.1..5; default: 0.6
+  door_width_min_m: 0.6
+  # A doorway is at most this wide; between it and boundary_width_min_m the nearer one is taken.
+  # unit: m; a number in 0.1..5; default: 1.3
+  door_width_max_m: 1.3
+  # An opening whose top is seen is at least this high (seed 001: doorways 1.8-2.4 m).
+  # unit: m; a number in 0.1..5; default: 1.8
+  door_height_min_m: 1.8
+  # An open boundary (seed 000: a kitchen or dining area joined to a hall) is at least this wide.
+  # unit: m; a number in 0.1..20; default: 1.4
+  boundary_width_min_m: 1.4
+  # An opening whose top is out of the image is taken when at least this much of it is seen.
+  # unit: m; a number in 0.1..5; default: 1
+  seen_height_min_m: 1
+  # Least share of an opening's cells that see beyond the wall (the rest hidden by clutter or without depth).
+  # a number in 0..1; default: 0.35
+  open_share_min: 0.35
+  # An opening stands on the floor line: its lowest seen empty cell is at most this high.
+  # unit: m; a number in 0..2; default: 0.3
+  floor_gap_max_m: 0.3
+  # Doors and openings kept per frame (the largest); more are counted in `overflow`.
+  # an integer in 0..32; default: 8
+  max_doors: 8
+  # Look for closed doors in the walls' ortho-images (seed 003's Hough transform).
+  # true or false; default: true
+  closed_doors: true
+  # Pixel of a wall's ortho-image (seed 003: the wall rendered to a fixed scale).
+  # unit: m; a number in 0.005..0.2; default: 0.02
+  ortho_cell_m: 0.02
+  # A closed door's outline is at least this wide (seed 003: 70-120 cm).
+  # unit: m; a number in 0.1..5; default: 0.7
+  closed_width_min_m: 0.7
+  # A closed door's outline is at most this wide.
+  # unit: m; a number in 0.1..5; default: 1.2
+  closed_width_max_m: 1.2
+  # A closed door's outline is at least this high (seed 003: 200-240 cm).
+  # unit: m; a number in 0.1..5; default: 2
+  closed_height_min_m: 2
+  # A closed door's outline is at most this high.
+  # unit: m; a number in 0.1..5; default: 2.4
+  closed_height_max_m: 2.4
+  # Least grey-level step across an ortho-image edge for it to vote (per pixel, Sobel scaled to one level).
+  # unit: grey levels; a number in 0..255; default: 12
+  edge_min: 12
+  # Least share of each side of a door outline (jambs and head) covered by voting edges.
+  # a number in 0..1; default: 0.55
+  outline_support_min: 0.55
+  # Least share of a closed door's cells with depth that lie on the wall's plane (not clutter in front).
+  # a number in 0..1; default: 0.5
+  on_wall_share_min: 0.5
+
 link:
   # Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link (--link PATH overrides).
   # a string; default: ""

@@ -39,6 +39,37 @@ def png_bit_depth(path):
         return f.read(25)[24]
 
 
+def png_pixels(path):
+    """The set of values of an 8-bit one-channel PNG (the label images), decoded with zlib alone."""
+    import zlib
+    with open(path, "rb") as f:
+        data = f.read()
+    width, height = struct.unpack(">II", data[16:24])
+    assert data[24] == 8 and data[25] == 0, path  # 8-bit grey
+    pos, idat = 8, b""
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        if kind == b"IDAT":
+            idat += data[pos + 8:pos + 8 + n]
+        pos += 12 + n
+    raw, prev, values = zlib.decompress(idat), bytearray(width), set()
+    for y in range(height):
+        f, line = raw[y * (width + 1)], bytearray(raw[y * (width + 1) + 1:(y + 1) * (width + 1)])
+        for x in range(width):
+            a, b = line[x - 1] if x else 0, prev[x]
+            c = prev[x - 1] if x else 0
+            if f == 1: line[x] = (line[x] + a) & 255
+            elif f == 2: line[x] = (line[x] + b) & 255
+            elif f == 3: line[x] = (line[x] + (a + b) // 2) & 255
+            elif f == 4:
+                p_ = a + b - c
+                pa, pb, pc = abs(p_ - a), abs(p_ - b), abs(p_ - c)
+                line[x] = (line[x] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        values.update(line)
+        prev = line
+    return values
+
+
 def euroc():
     return os.path.join(ARGS.data, "euroc_v1_01_easy")
 
@@ -224,6 +255,29 @@ class Replay(unittest.TestCase):
                                  png_size(os.path.join(frame, "rectified_left.png")))
                 self.assertEqual(png_size(os.path.join(frame, "overlay.png")), (200, 150))
                 self.assertEqual(png_size(os.path.join(frame, "topview.png")), (480, 480))
+
+    def test_doors_of_a_rendered_room_are_in_the_json_the_labels_and_the_dumps(self):
+        need_data(self)
+        # d006: an open doorway 0.77 m wide straight ahead; d000: a closed door 0.70 m wide.
+        with tempfile.TemporaryDirectory() as d:
+            for name, state, width in (("d006", "open", 0.77), ("d000", "closed", 0.70)):
+                room = os.path.join(ARGS.data, "dev", name)
+                with open(os.path.join(room, "scene.json")) as f:
+                    truth = json.load(f)["doors"][0]
+                dump = os.path.join(d, name)
+                r = roomsense("replay", room, "--json", "-", "--dump", dump)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                frame = json.loads(r.stdout.splitlines()[0])
+                self.assertIn("doors", frame["timing_ms"])
+                doors = frame["room"]["doors"]
+                self.assertEqual([x["state"] for x in doors], [state], doors)
+                self.assertLess(abs(doors[0]["width_m"] - width), 0.12, doors)
+                centre_error = sum((a - b) ** 2 for a, b in zip(doors[0]["center"], truth["center"])) ** 0.5
+                self.assertLess(centre_error, 0.3, doors)
+                self.assertEqual(frame["room"]["openings"], [])
+                labels = png_pixels(os.path.join(dump, "000000", "labels.png"))
+                self.assertIn(4 if state == "open" else 5, labels)
+                self.assertTrue(os.path.isfile(os.path.join(dump, "000000", "door_grids.png")))
 
     def test_frames_limits_the_run(self):
         need_data(self)
@@ -646,13 +700,13 @@ class Run(unittest.TestCase):
             self.assertEqual(len(r.stdout.splitlines()), 3)
 
     def test_sigint_stops_cleanly_with_a_summary(self):
-        need_data(self)
-        # At the capture's own pace (20 Hz) the 40 frames take 2 s; stop after the third line.
-        proc = subprocess.Popen([ARGS.roomsense, "replay", euroc(), "--json", "-", "--set", "replay.realtime=true"],
+        # The simulated camera never ends, so only the signal can stop the run, however slow the build
+        # (a replay could run out of frames first under a sanitizer build).
+        proc = subprocess.Popen([ARGS.roomsense, "run", "--json", "-"],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         lines = [proc.stdout.readline() for _ in range(3)]
         proc.send_signal(signal.SIGINT)
-        rest, err = proc.communicate(timeout=30)
+        rest, err = proc.communicate(timeout=60)
         self.assertEqual(proc.returncode, 0, err)
         lines += rest.splitlines()
         for l in lines:
@@ -661,10 +715,10 @@ class Run(unittest.TestCase):
         self.assertEqual(len(m), 1, err)
         n = int(m[0])
         self.assertGreaterEqual(n, 3)
-        self.assertLess(n, 40)
         self.assertEqual(n, len(lines))
         self.assertIn("p50 ms", err)
         self.assertIn("roomsense: stopped by SIGINT", err)
+        self.assertNotIn("the source ended", err)
 
 
 def main():

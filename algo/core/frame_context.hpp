@@ -11,6 +11,7 @@
 #include "algo/geometry/depth_edges.hpp"
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
+#include "algo/room/doors.hpp"
 #include "algo/room/room_model.hpp"
 
 #include <opencv2/core.hpp>
@@ -77,7 +78,10 @@ struct FrameContext {
     // room: the cuboid, and every left-image pixel's class (CV_8UC1, CONTRACT codes).
     bool room_built = false;
     RoomModel room;
-    cv::Mat labels;
+    cv::Mat labels;  // refined by the doors stage (4 and 5)
+
+    // doors: the room's open doors, closed doors and open boundaries.
+    DoorList doors;
 };
 
 }  // namespace roomsense::algo

@@ -60,6 +60,7 @@ struct DescriptorFacts {
     double dense_fraction = -1;  // share of the image with a dense estimate; < 0: no such stage ran
     double wall_fraction = -1;   // share of the image that is wall-like; < 0: no such stage ran
     const RoomModel* room = nullptr;  // the room stage's model, or none
+    const DoorList* doors = nullptr;  // the doors stage's, or none
 };
 
 class Stage {

@@ -66,10 +66,6 @@ void RoomStage::fields(const FrameContext& frame, FieldSink& sink) const {
     metres_or_null(sink, "depth", r.depth_m);
     metres_or_null(sink, "height", r.height_m);
     sink.end();
-    sink.begin_array("doors");
-    sink.end();
-    sink.begin_array("openings");
-    sink.end();
     // The camera against the room (radians; the summary says degrees).
     sink.begin_object("camera");
     metres_or_null(sink, "height_m", r.camera_height_m);

@@ -39,6 +39,27 @@ void fill_room(const algo::RoomModel& room, roomsense_v1_RoomDescriptor& out) {
     out.cuboid.yaw_cdeg = static_cast<std::int32_t>(std::lround(room.yaw_deg * 100));
 }
 
+// Doors and openings: centre in mm in the camera frame, size, the wall they are in.
+void fill_doors(const algo::DoorList& doors, roomsense_v1_RoomDescriptor& out) {
+    constexpr auto kWireDoors = sizeof(out.doors) / sizeof(out.doors[0]);
+    for (int i = 0; i < doors.count && out.doors_count < kWireDoors; ++i) {
+        const algo::Door& d = doors.doors[i];
+        roomsense_v1_Door& w = out.doors[out.doors_count++];
+        w = roomsense_v1_Door_init_zero;
+        w.state = d.state == algo::DoorState::closed ? roomsense_v1_DoorState_DOOR_CLOSED
+                  : d.state == algo::DoorState::open ? roomsense_v1_DoorState_DOOR_OPEN
+                                                     : roomsense_v1_DoorState_DOOR_OPEN_BOUNDARY;
+        auto mm = [](double m) { return static_cast<std::int32_t>(std::lround(std::clamp(m, -2e6, 2e6) * 1e3)); };
+        w.centre_x_mm = mm(d.centre[0]);
+        w.centre_y_mm = mm(d.centre[1]);
+        w.centre_z_mm = mm(d.centre[2]);
+        w.width_mm = to_mm(d.width_m);
+        w.height_mm = to_mm(d.height_m);
+        w.confidence_pct = static_cast<std::uint32_t>(std::lround(std::clamp(d.confidence, 0.0, 1.0) * 100));
+        w.wall = static_cast<std::uint32_t>(d.wall);
+    }
+}
+
 }  // namespace
 
 void fill_descriptor(const hal::StereoFrame& frame, bool valid, const algo::DescriptorFacts& stages,
@@ -62,6 +83,7 @@ void fill_descriptor(const hal::StereoFrame& frame, bool valid, const algo::Desc
         if (stages.wall_fraction >= 0) out.wall_permille = permille(stages.wall_fraction);
     }
     if (room) fill_room(*stages.room, out);
+    if (room && stages.doors != nullptr) fill_doors(*stages.doors, out);
 }
 
 void fill_status(const Telemetry& telemetry, const hal::ByteLinkStats& link, std::uint64_t source_drops,

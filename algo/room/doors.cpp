@@ -1,0 +1,560 @@
+#include "algo/room/doors.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace roomsense::algo {
+namespace {
+
+constexpr int kSurfaces = kMaxRoomWalls + 2;
+constexpr double kTrimShare = 0.15;   // an opening's edge column or top row sees beyond the wall at least this much
+constexpr int kFrameCells = 3;        // a jamb's wall is this near the opening's side
+constexpr double kFrameShare = 0.25;  // ... in at least this share of its rows
+constexpr double kArchitraveMaxM = 0.15;  // a door's architrave and lining are at most this wide
+constexpr double kNestedScoreShare = 0.85;
+constexpr double kDepthShareMin = 0.1;  // of a closed door's cells, those with depth
+constexpr int kRecessBins = 201;      // 1 mm bins from -100 to +100 mm behind the wall's plane
+
+// The room's surfaces along one pixel's ray: 1/Z of each is linear in x along a row.
+struct RaySurfaces {
+    int count = 0;
+    int wall[kSurfaces] = {};  // wall index, or -1 for floor and ceiling
+    float base[kSurfaces] = {}, step[kSurfaces] = {};
+
+    RaySurfaces(const RoomModel& room, const RectifiedGeometry& g, double ry) {
+        auto add = [&](const CameraPlane& p, int wall_index) {
+            base[count] = static_cast<float>(-(p.n[0] * (-g.cx / g.fx) + p.n[1] * ry + p.n[2]) / p.d);
+            step[count] = static_cast<float>(-p.n[0] / g.fx / p.d);
+            wall[count++] = wall_index;
+        };
+        if (room.has_floor) add(room.floor.plane, -1);
+        if (room.has_ceiling) add(room.ceiling.plane, -1);
+        for (int k = 0; k < room.wall_count; ++k) add(room.walls[k].plane, k);
+    }
+    // The first surface the ray through column x leaves the box by: its wall index (-1: floor, ceiling,
+    // none) and 1/Z there (0: none).
+    int nearest(int x, float& inverse) const {
+        inverse = 0;
+        int out = -1;
+        for (int s = 0; s < count; ++s) {
+            const float w = base[s] + step[s] * static_cast<float>(x);
+            if (w > inverse) inverse = w, out = wall[s];
+        }
+        return out;
+    }
+};
+
+std::uint16_t depth_at(const std::uint16_t* measured, const std::uint16_t* dense, const std::uint8_t* trust, int x,
+                       int confidence_min) {
+    if (measured[x] != 0) return measured[x];
+    if (dense != nullptr && trust[x] >= confidence_min) return dense[x];
+    return 0;
+}
+
+}  // namespace
+
+DoorFinder::DoorFinder(const DoorsConfig& cfg, const RoomConfig& room_cfg, cv::Size size, Arena& arena)
+    : cfg_(cfg),
+      tolerance_m_(room_cfg.label_tolerance_m),
+      tolerance_rel_(room_cfg.label_tolerance_rel),
+      dense_confidence_min_(room_cfg.label_dense_confidence_min),
+      size_(size) {
+    cols_ = std::max(1, static_cast<int>(std::ceil(cfg.wall_length_max_m / cfg.cell_m)));
+    rows_ = std::max(1, static_cast<int>(std::ceil(cfg.wall_height_max_m / cfg.cell_m)));
+    for (int k = 0; k < kMaxRoomWalls; ++k) {
+        counts_[k] = arena.mat(cv::Size(cols_, rows_), CV_16UC4, "door grid counts");
+        state_[k] = arena.mat(cv::Size(cols_, rows_), CV_8UC1, "door grid");
+        state_[k] = kNotSeen;
+    }
+    const std::size_t sums = static_cast<std::size_t>(cols_) * static_cast<std::size_t>(rows_ + 1);
+    beyond_sum_ = arena.array<int>(sums, "door grid sums");
+    on_sum_ = arena.array<int>(sums, "door grid sums");
+    none_sum_ = arena.array<int>(sums, "door grid sums");
+    candidates_ = arena.array<Candidate>(kMaxCandidates, "opening candidates");
+    ortho_cols_ = std::max(3, static_cast<int>(std::ceil(cfg.wall_length_max_m / cfg.ortho_cell_m)) + 1);
+    ortho_rows_ = std::max(3, static_cast<int>(std::ceil((cfg.closed_height_max_m + 0.3) / cfg.ortho_cell_m)) + 1);
+    const cv::Size ortho(ortho_cols_, ortho_rows_);
+    ortho_ = arena.mat(ortho, CV_8UC1, "wall ortho-image");
+    grad_x_ = arena.mat(ortho, CV_16SC1, "wall ortho-image gradient x");
+    grad_y_ = arena.mat(ortho, CV_16SC1, "wall ortho-image gradient y");
+    vertical_ = arena.mat(cv::Size(ortho_cols_, ortho_rows_ + 1), CV_32SC1, "jamb votes");
+    horizontal_ = arena.mat(cv::Size(ortho_cols_ + 1, ortho_rows_), CV_32SC1, "head votes");
+    sampled_vertical_ = arena.mat(cv::Size(ortho_cols_, ortho_rows_ + 1), CV_32SC1, "ortho-image samples");
+    sampled_horizontal_ = arena.mat(cv::Size(ortho_cols_ + 1, ortho_rows_), CV_32SC1, "ortho-image samples");
+}
+
+DoorFinder::WallFrame DoorFinder::frame_of(const RoomModel& room, int k) const {
+    WallFrame f;
+    if (!room.has_floor || k < 0 || k >= room.wall_count) return f;
+    const cv::Vec3d& up = room.floor.plane.n;
+    f.n = room.walls[k].plane.n;
+    f.along = up.cross(f.n);  // to the right of someone in the room facing the wall
+    const double norm = cv::norm(f.along);
+    if (!(norm > 0.5)) return f;  // a wall this far from vertical is not one
+    f.along /= norm;
+    f.rise = f.n.cross(f.along);
+    f.origin = -room.walls[k].plane.d * f.n;
+    f.height_at_origin = up.dot(f.origin) + room.floor.plane.d;
+    f.height_per_along = up.dot(f.along);
+    f.height_per_rise = up.dot(f.rise);
+    f.ok = f.height_per_rise > 0.5;
+    return f;
+}
+
+cv::Vec3d DoorFinder::point_at(const WallFrame& f, double along_m, double height_m) const {
+    const double rise = (height_m - f.height_at_origin - f.height_per_along * along_m) / f.height_per_rise;
+    return f.origin + along_m * f.along + rise * f.rise;
+}
+
+void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm,
+                            const cv::Mat& dense_mm, const cv::Mat& confidence) {
+    for (int k = 0; k < kMaxRoomWalls; ++k) {
+        frames_[k] = frame_of(room, k);
+        counts_[k] = cv::Scalar::all(0);
+        state_[k] = kNotSeen;
+    }
+    const bool dense = !dense_mm.empty() && !confidence.empty();
+    const int step = size_.width >= 480 ? 2 : 1;  // a cell at 5 m is still a few samples at 640 px
+    const double inv_cell = 1.0 / cfg_.cell_m;
+    const cv::Vec3d& up = room.floor.plane.n;
+    for (int y = 0; y < size_.height; y += step) {
+        const double ry = (y - g.cy) / g.fy;
+        const RaySurfaces surfaces(room, g, ry);
+        const auto* measured = depth_mm.ptr<std::uint16_t>(y);
+        const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
+        const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
+        for (int x = 0; x < size_.width; x += step) {
+            float inverse = 0;
+            const int k = surfaces.nearest(x, inverse);
+            if (k < 0 || !frames_[k].ok) continue;
+            const double z_wall = 1.0 / inverse;
+            const cv::Vec3d p((x - g.cx) / g.fx * z_wall, ry * z_wall, z_wall);
+            const int column = static_cast<int>(std::floor(frames_[k].along.dot(p) * inv_cell)) + cols_ / 2;
+            const int row = static_cast<int>(std::floor((up.dot(p) + room.floor.plane.d) * inv_cell));
+            if (column < 0 || column >= cols_ || row < 0 || row >= rows_) continue;
+            const std::uint16_t depth = depth_at(measured, diffused, trust, x, dense_confidence_min_);
+            int slot = 3;  // no depth
+            if (depth != 0) {
+                const double z = depth * 1e-3;
+                const double tolerance = std::max(tolerance_m_, tolerance_rel_ * z_wall);
+                slot = z < z_wall - tolerance ? 2 : z > z_wall + tolerance ? 1 : 0;
+            }
+            auto& c = counts_[k].at<cv::Vec<std::uint16_t, 4>>(row, column)[slot];
+            if (c < 65535) ++c;
+        }
+    }
+    for (int k = 0; k < room.wall_count && k < kMaxRoomWalls; ++k) {
+        if (!frames_[k].ok) continue;
+        for (int r = 0; r < rows_; ++r) {
+            const auto* c = counts_[k].ptr<cv::Vec<std::uint16_t, 4>>(r);
+            auto* s = state_[k].ptr<std::uint8_t>(r);
+            for (int i = 0; i < cols_; ++i) {
+                const int on = c[i][0], beyond = c[i][1], hidden = c[i][2], none = c[i][3];
+                if (on + beyond + hidden + none == 0) s[i] = kNotSeen;
+                else if (on + beyond + hidden == 0) s[i] = kNoDepth;
+                else if (beyond > on && beyond >= hidden) s[i] = kBeyond;
+                else if (hidden > on) s[i] = kHidden;
+                else
+                    s[i] = kOnWall;
+            }
+        }
+    }
+}
+
+void DoorFinder::add(const RoomModel& room, const RectifiedGeometry& g, int k, DoorState state, double a0, double a1,
+                     double top_m, bool top_seen, double confidence, DoorList& out) const {
+    if (out.count >= cfg_.max_doors || out.count >= static_cast<int>(std::size(out.doors))) {
+        ++out.overflow;
+        return;
+    }
+    (void)room;
+    const WallFrame& f = frames_[k];
+    Door& d = out.doors[out.count++];
+    d = Door{};
+    d.state = state;
+    d.wall = k;
+    d.along0_m = a0, d.along1_m = a1;
+    d.width_m = a1 - a0;
+    d.height_m = top_m;
+    d.top_seen = top_seen;
+    d.confidence = std::clamp(confidence, 0.0, 1.0);
+    d.corners[0] = point_at(f, a0, 0);
+    d.corners[1] = point_at(f, a1, 0);
+    d.corners[2] = point_at(f, a1, top_m);
+    d.corners[3] = point_at(f, a0, top_m);
+    d.centre = 0.25 * (d.corners[0] + d.corners[1] + d.corners[2] + d.corners[3]);
+    // The image box of the rectangle: sampled along its outline, the part in front of the camera.
+    float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;
+    for (int side = 0; side < 4; ++side) {
+        const cv::Vec3d& p = d.corners[side];
+        const cv::Vec3d& q = d.corners[(side + 1) % 4];
+        for (int t = 0; t <= 16; ++t) {
+            const cv::Vec3d s = p + (q - p) * (t / 16.0);
+            if (s[2] < 0.01) continue;
+            const float u = static_cast<float>(g.fx * s[0] / s[2] + g.cx), v = static_cast<float>(g.fy * s[1] / s[2] + g.cy);
+            x0 = std::min(x0, u), x1 = std::max(x1, u), y0 = std::min(y0, v), y1 = std::max(y1, v);
+        }
+    }
+    const float w = static_cast<float>(size_.width - 1), h = static_cast<float>(size_.height - 1);
+    d.bbox[0] = std::clamp(x0, 0.0f, w), d.bbox[1] = std::clamp(y0, 0.0f, h);
+    d.bbox[2] = std::clamp(x1, 0.0f, w), d.bbox[3] = std::clamp(y1, 0.0f, h);
+}
+
+// Seed 001: empty rectangles of the wall's grid standing on the floor line. Stereo leaves strays and
+// holes in an opening, so "empty" is scored, not required: for each top row, the columns whose cells
+// below it mostly see beyond the wall form spans, and each span is a rectangle scored by its cells
+// seen beyond less its cells on the wall (hidden cells and those without depth count neither way).
+// The best-scoring rectangles that do not overlap are the openings.
+void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g, int k, DoorList& out) {
+    const cv::Mat& s = state_[k];
+    // Per column, running counts from the floor up: cells beyond, on the wall, without depth.
+    const int stride = rows_ + 1;
+    for (int c = 0; c < cols_; ++c) {
+        int* beyond = beyond_sum_ + c * stride;
+        int* on = on_sum_ + c * stride;
+        int* none = none_sum_ + c * stride;
+        beyond[0] = on[0] = none[0] = 0;
+        for (int r = 0; r < rows_; ++r) {
+            const std::uint8_t v = s.at<std::uint8_t>(r, c);
+            beyond[r + 1] = beyond[r] + (v == kBeyond);
+            on[r + 1] = on[r] + (v == kOnWall);
+            none[r + 1] = none[r] + (v == kNoDepth);
+        }
+    }
+    auto open_column = [&](int c, int top) {
+        const int b = beyond_sum_[c * stride + top], w = on_sum_[c * stride + top];
+        return b > 0 && b >= cfg_.open_share_min * (b + w) && b >= kTrimShare * top;
+    };
+    const int width_min = static_cast<int>(std::ceil(cfg_.door_width_min_m / cfg_.cell_m - 1e-9));
+    const int top_min = static_cast<int>(std::ceil(cfg_.seen_height_min_m / cfg_.cell_m - 1e-9));
+    int count = 0;
+    for (int top = top_min; top <= rows_; ++top) {
+        int c = 0;
+        while (c < cols_) {
+            if (!open_column(c, top)) {
+                ++c;
+                continue;
+            }
+            int end = c + 1;  // a span, across single columns that fail (a stray on the wall)
+            while (end < cols_ && (open_column(end, top) || (end + 1 < cols_ && open_column(end + 1, top)))) ++end;
+            while (end > c && !open_column(end - 1, top)) --end;
+            if (end - c >= width_min) {
+                ++out.candidates;
+                int score = 0, beyond = 0, evidence = 0;
+                for (int col = c; col < end; ++col) {
+                    const int b = beyond_sum_[col * stride + top], w = on_sum_[col * stride + top];
+                    score += b - w;
+                    beyond += b;
+                    evidence += b + w;
+                }
+                if (count < kMaxCandidates) candidates_[count++] = {c, end - 1, top, score, beyond, evidence};
+            }
+            c = end;
+        }
+    }
+    std::sort(candidates_, candidates_ + count, [](const Candidate& x, const Candidate& y) { return x.score > y.score; });
+    const double cell2 = cfg_.cell_m * cfg_.cell_m;
+    const double min_open_m2 = cfg_.door_width_min_m * cfg_.seen_height_min_m * cfg_.open_share_min;
+    int taken = 0;
+    for (int i = 0; i < count; ++i) {
+        const Candidate& c = candidates_[i];
+        bool overlaps = false;
+        for (int j = 0; j < taken; ++j) overlaps |= c.c0 <= candidates_[j].c1 && candidates_[j].c0 <= c.c1;
+        if (overlaps || c.beyond * cell2 < min_open_m2) continue;
+        // Its top: the wall (the head or a bulkhead) or the ceiling seen above it; else it leaves the image.
+        int above_wall = 0, above_unseen = 0;
+        const int above = std::min(rows_ - 1, c.top + 1);
+        for (int col = c.c0; col <= c.c1; ++col) {
+            const std::uint8_t v = s.at<std::uint8_t>(above, col);
+            above_wall += v == kOnWall || v == kNoDepth;
+            above_unseen += v == kNotSeen;
+        }
+        const double top_m = c.top * cfg_.cell_m;
+        const bool at_ceiling = room.has_ceiling && room.height_m > 0 && top_m >= room.height_m - 3 * cfg_.cell_m;
+        const bool top_seen = at_ceiling || (c.top < rows_ && above_wall >= above_unseen);
+        if (top_seen && top_m < cfg_.door_height_min_m) continue;
+        // Framed by the wall: its jambs are wall on both sides, or on one side under a head. A misplaced
+        // wall (everything behind it "beyond") has no frame.
+        auto framed = [&](int from, int step) {
+            int rows_with_wall = 0;
+            for (int r = 0; r < c.top; ++r)
+                for (int d = 0, col = from; d < kFrameCells && col >= 0 && col < cols_; ++d, col += step)
+                    if (s.at<std::uint8_t>(r, col) == kOnWall) {
+                        ++rows_with_wall;
+                        break;
+                    }
+            return rows_with_wall >= kFrameShare * c.top;
+        };
+        const int sides = framed(c.c0 - 1, -1) + framed(c.c1 + 1, 1);
+        const bool head = c.top < rows_ && above_wall > above_unseen;
+        if (sides < 2 && !(sides == 1 && head)) continue;
+        candidates_[taken++] = c;  // kept in front: the later ones are checked against it
+        const double width_m = (c.c1 - c.c0 + 1) * cfg_.cell_m;
+        const bool door = width_m <= cfg_.door_width_max_m ||
+                          (width_m < cfg_.boundary_width_min_m &&
+                           width_m - cfg_.door_width_max_m < cfg_.boundary_width_min_m - width_m);
+        const double share = c.evidence > 0 ? static_cast<double>(c.beyond) / c.evidence : 0;
+        add(room, g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(c.c1 + 1), top_m, top_seen,
+            share * (top_seen ? 1.0 : 0.8), out);
+    }
+}
+
+// Seed 003: a generalized Hough transform for the door outline in the wall's ortho-image. The edge
+// pixels vote by orientation (vertical ones for the jambs, horizontal ones for the head); the votes are
+// kept as running sums along columns and rows, so each outline (left jamb, width, height) is scored in
+// constant time. Hand-written sampling and gradients: OpenCV's warp and Sobel take heap scratch.
+void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, int k, const cv::Mat& gray,
+                             const cv::Mat& depth_mm, DoorList& out) {
+    const cv::Mat& s = state_[k];
+    const WallFrame& f = frames_[k];
+    int first = cols_, last = -1;
+    for (int r = 0; r < rows_; ++r) {
+        const auto* row = s.ptr<std::uint8_t>(r);
+        for (int c = 0; c < cols_; ++c)
+            if (row[c] != kNotSeen) first = std::min(first, c), last = std::max(last, c);
+    }
+    if (last < 0) return;
+    const double oc = cfg_.ortho_cell_m;
+    const double a0 = along_m(first), a1 = along_m(last + 1);
+    const int width = std::min(ortho_cols_, static_cast<int>(std::ceil((a1 - a0) / oc)) + 1);
+    const int height = ortho_rows_;
+    const double top_m = (height - 1) * oc;  // row 0 is this high above the floor; the last row is the floor
+    if (width < static_cast<int>(cfg_.closed_width_min_m / oc) + 3) return;
+    // Ortho pixel (i, j) -> the wall point, projected: a homography from the pixel to the image.
+    const cv::Vec3d p00 = point_at(f, a0, top_m);
+    const cv::Vec3d di = point_at(f, a0 + oc, top_m) - p00, dj = point_at(f, a0, top_m - oc) - p00;
+    const double inv_cell = 1.0 / cfg_.cell_m;
+    for (int j = 0; j < height; ++j) {
+        auto* o = ortho_.ptr<std::uint8_t>(j);
+        const int grid_row = static_cast<int>(std::floor((top_m - j * oc) * inv_cell));
+        for (int i = 0; i < width; ++i) {
+            o[i] = 0;
+            const int grid_col = static_cast<int>(std::floor((a0 + i * oc) * inv_cell)) + cols_ / 2;
+            if (grid_row < 0 || grid_row >= rows_ || grid_col < 0 || grid_col >= cols_) continue;
+            if (s.at<std::uint8_t>(grid_row, grid_col) != kOnWall && s.at<std::uint8_t>(grid_row, grid_col) != kNoDepth)
+                continue;  // clutter in front, an opening or another surface: no vote from here
+            const cv::Vec3d p = p00 + i * di + j * dj;
+            if (p[2] < 0.05) continue;
+            const double u = g.fx * p[0] / p[2] + g.cx, v = g.fy * p[1] / p[2] + g.cy;
+            const int x = static_cast<int>(std::floor(u)), y = static_cast<int>(std::floor(v));
+            if (x < 0 || y < 0 || x + 1 >= gray.cols || y + 1 >= gray.rows) continue;
+            const double fx = u - x, fy = v - y;
+            const auto* r0 = gray.ptr<std::uint8_t>(y);
+            const auto* r1 = gray.ptr<std::uint8_t>(y + 1);
+            const double value = (r0[x] * (1 - fx) + r0[x + 1] * fx) * (1 - fy) + (r1[x] * (1 - fx) + r1[x + 1] * fx) * fy;
+            o[i] = static_cast<std::uint8_t>(std::clamp(value, 1.0, 255.0));  // 0 is kept for "no sample"
+        }
+    }
+    // Votes: a pixel whose step across it is vertical (a jamb) or horizontal (a head), between two samples.
+    std::fill_n(vertical_.ptr<std::int32_t>(0), width, 0);  // (Mat::setTo takes heap memory)
+    std::fill_n(sampled_vertical_.ptr<std::int32_t>(0), width, 0);
+    for (int j = 0; j < height; ++j) {
+        const auto* o = ortho_.ptr<std::uint8_t>(j);
+        const auto* up = ortho_.ptr<std::uint8_t>(std::max(0, j - 1));
+        const auto* down = ortho_.ptr<std::uint8_t>(std::min(height - 1, j + 1));
+        auto* gx = grad_x_.ptr<std::int16_t>(j);
+        auto* gy = grad_y_.ptr<std::int16_t>(j);
+        for (int i = 0; i < width; ++i) {
+            const int l = i > 0 ? o[i - 1] : 0, r = i + 1 < width ? o[i + 1] : 0;
+            gx[i] = static_cast<std::int16_t>(l != 0 && r != 0 ? (r - l) / 2 : 0);
+            gy[i] = static_cast<std::int16_t>(up[i] != 0 && down[i] != 0 && j > 0 && j + 1 < height ? (down[i] - up[i]) / 2 : 0);
+        }
+    }
+    const int edge_min = static_cast<int>(std::lround(cfg_.edge_min));
+    for (int j = 0; j < height; ++j) {
+        const auto* gx = grad_x_.ptr<std::int16_t>(j);
+        const auto* gy = grad_y_.ptr<std::int16_t>(j);
+        const auto* above = vertical_.ptr<std::int32_t>(j);
+        auto* vsum = vertical_.ptr<std::int32_t>(j + 1);
+        auto* hsum = horizontal_.ptr<std::int32_t>(j);
+        const auto* o = ortho_.ptr<std::uint8_t>(j);
+        const auto* sampled_above = sampled_vertical_.ptr<std::int32_t>(j);
+        auto* ssum = sampled_vertical_.ptr<std::int32_t>(j + 1);
+        auto* srow = sampled_horizontal_.ptr<std::int32_t>(j);
+        hsum[0] = 0;
+        srow[0] = 0;
+        for (int i = 0; i < width; ++i) {
+            // The central difference marks the two pixels beside a step: a jamb's or a head's edge.
+            const int ax = std::abs(gx[i]), ay = std::abs(gy[i]);
+            const bool jamb = ax >= edge_min && ax >= 2 * ay;
+            const bool head = ay >= edge_min && ay >= 2 * ax;
+            vsum[i] = above[i] + (jamb ? 1 : 0);
+            hsum[i + 1] = hsum[i] + (head ? 1 : 0);
+            ssum[i] = sampled_above[i] + (o[i] != 0 ? 1 : 0);
+            srow[i + 1] = srow[i] + (o[i] != 0 ? 1 : 0);
+        }
+    }
+    const int floor_row = height - 1;
+    const int skirting = static_cast<int>(std::ceil(0.15 / oc));  // skirting and clutter at the foot: not asked
+    const int w_min = static_cast<int>(std::lround(cfg_.closed_width_min_m / oc));
+    const int w_max = static_cast<int>(std::lround(cfg_.closed_width_max_m / oc));
+    const int h_min = static_cast<int>(std::lround(cfg_.closed_height_min_m / oc));
+    const int h_max = std::min(floor_row - 1, static_cast<int>(std::lround(cfg_.closed_height_max_m / oc)));
+    const double support_min = cfg_.outline_support_min;
+    struct Outline {
+        int i0, i1, h;
+        double score;
+        bool head_seen;
+    };
+    // An outline's score: the share of each side's sampled pixels with a vote, averaged; < 0 when a side
+    // falls short. A head above the image (not sampled) is not asked; the jambs then must be seen a
+    // metre up, and the outline's height is the model's least.
+    const int seen_rows_min = static_cast<int>(std::lround(1.0 / oc));
+    auto score_outline = [&](int i0, int i1, int h, bool& head_seen) {
+        const int head_row = floor_row - h;
+        const int jamb_bottom = floor_row - skirting;  // jamb rows [head_row, jamb_bottom)
+        auto jamb = [&](int i) {
+            const int sampled = sampled_vertical_.at<std::int32_t>(jamb_bottom, i) - sampled_vertical_.at<std::int32_t>(head_row, i);
+            if (sampled < seen_rows_min) return -1.0;
+            return static_cast<double>(vertical_.at<std::int32_t>(jamb_bottom, i) - vertical_.at<std::int32_t>(head_row, i)) / sampled;
+        };
+        const double left = jamb(i0);
+        if (left < support_min) return -1.0;
+        const double right = jamb(i1);
+        if (right < support_min) return -1.0;
+        const auto* srow = sampled_horizontal_.ptr<std::int32_t>(head_row);
+        const int head_sampled = srow[i1 + 1] - srow[i0];
+        head_seen = head_sampled * 2 > i1 - i0 + 1;
+        if (!head_seen) {
+            if (h != h_min || head_sampled * 10 > i1 - i0 + 1) return -1.0;  // half seen: neither way
+            return 0.9 * (left + right) / 2;
+        }
+        const auto* hsum = horizontal_.ptr<std::int32_t>(head_row);
+        const double head = static_cast<double>(hsum[i1 + 1] - hsum[i0]) / head_sampled;
+        if (head < support_min) return -1.0;
+        return (left + right + head) / 3;
+    };
+    Outline best[16];
+    int best_count = 0;
+    for (int h = h_min; h <= h_max; ++h) {
+        for (int i0 = 0; i0 + w_min < width; ++i0) {
+            for (int w = w_min; w <= w_max && i0 + w < width; ++w) {
+                const int i1 = i0 + w;
+                bool head_seen = false;
+                const double score = score_outline(i0, i1, h, head_seen);
+                if (score < 0) continue;
+                ++out.candidates;
+                // Keep the best outlines that do not overlap one kept before (per wall, a few at most).
+                bool replaced = false;
+                for (int b = 0; b < best_count; ++b)
+                    if (i0 <= best[b].i1 && best[b].i0 <= i1) {
+                        if (score > best[b].score) best[b] = {i0, i1, h, score, head_seen};
+                        replaced = true;
+                        break;
+                    }
+                if (!replaced && best_count < 16) best[best_count++] = {i0, i1, h, score, head_seen};
+            }
+        }
+    }
+    // The door's own outline, not its architrave's: the innermost nested outline that scores nearly as
+    // well (the clear opening is inside the lining).
+    const int nest = static_cast<int>(std::lround(kArchitraveMaxM / oc));
+    for (int b = 0; b < best_count; ++b) {
+        Outline o = best[b];
+        for (int h = std::max(h_min, o.h - nest); h <= o.h; ++h)
+            for (int i0 = o.i0; i0 <= o.i0 + nest; ++i0)
+                for (int i1 = o.i1; i1 >= o.i1 - nest && i1 - i0 >= w_min; --i1) {
+                    bool head_seen = false;
+                    const double score = score_outline(i0, i1, h, head_seen);
+                    if (score >= kNestedScoreShare * best[b].score && head_seen == best[b].head_seen &&
+                        (i1 - i0) + h < (o.i1 - o.i0) + o.h)
+                        o = {i0, i1, h, score, head_seen};
+                }
+        best[b] = o;
+    }
+    for (int b = 0; b < best_count; ++b) {
+        const Outline& o = best[b];
+        const double d0 = a0 + o.i0 * oc, d1 = a0 + o.i1 * oc, door_top = o.h * oc;
+        // In the wall, not in front of it (a wardrobe), nor an opening.
+        const int c0 = static_cast<int>(std::floor(d0 * inv_cell)) + cols_ / 2;
+        const int c1 = static_cast<int>(std::floor(d1 * inv_cell)) + cols_ / 2;
+        const int r1 = static_cast<int>(std::floor(door_top * inv_cell));
+        int on = 0, with_depth = 0, cells = 0;
+        for (int r = 0; r < r1 && r < rows_; ++r)
+            for (int c = std::max(0, c0); c <= c1 && c < cols_; ++c) {
+                const std::uint8_t v = s.at<std::uint8_t>(r, c);
+                on += v == kOnWall;
+                with_depth += v == kOnWall || v == kHidden || v == kBeyond;
+                cells += v != kNotSeen;
+            }
+        // The depth must say where it stands: an outline with no depth inside could be a doorway or a
+        // panel as well as a door.
+        if (with_depth < kDepthShareMin * cells || on < cfg_.on_wall_share_min * with_depth) continue;
+        bool inside_opening = false;
+        for (int d = 0; d < out.count; ++d)
+            inside_opening |= out.doors[d].wall == k && out.doors[d].state != DoorState::closed &&
+                              d0 < out.doors[d].along1_m && out.doors[d].along0_m < d1;
+        if (inside_opening) continue;
+        add(room, g, k, DoorState::closed, d0, d1, door_top, o.head_seen, o.score, out);
+        if (out.count == 0 || out.doors[out.count - 1].state != DoorState::closed) continue;
+        // The depth's word: the median depth behind the wall's plane inside the outline (a leaf is recessed).
+        Door& door = out.doors[out.count - 1];
+        int histogram[kRecessBins] = {};
+        int samples = 0;
+        const int x0 = static_cast<int>(door.bbox[0]), x1 = static_cast<int>(door.bbox[2]);
+        const int y0 = static_cast<int>(door.bbox[1]), y1 = static_cast<int>(door.bbox[3]);
+        const CameraPlane& wall = room.walls[k].plane;
+        for (int y = y0; y <= y1; y += 2) {
+            const auto* z = depth_mm.ptr<std::uint16_t>(y);
+            for (int x = x0; x <= x1; x += 2) {
+                if (z[x] == 0) continue;
+                const double zm = z[x] * 1e-3;
+                const cv::Vec3d p((x - g.cx) / g.fx * zm, (y - g.cy) / g.fy * zm, zm);
+                const double along = f.along.dot(p);
+                const double above = room.floor.plane.n.dot(p) + room.floor.plane.d;
+                if (along < d0 + 0.1 || along > d1 - 0.1 || above < 0.2 || above > door_top - 0.1) continue;
+                const int mm = static_cast<int>(std::lround(-(wall.n.dot(p) + wall.d) * 1000));  // > 0: behind
+                if (mm < -100 || mm > 100) continue;
+                ++histogram[mm + 100];
+                ++samples;
+            }
+        }
+        door.recess_samples = samples;
+        if (samples > 0) {
+            int seen = 0, bin = 0;
+            while (bin < kRecessBins && (seen += histogram[bin]) * 2 < samples) ++bin;
+            door.recess_m = (bin - 100) * 1e-3;
+        }
+    }
+}
+
+void DoorFinder::find(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm,
+                      const cv::Mat& dense_mm, const cv::Mat& confidence, const cv::Mat& gray, DoorList& out) {
+    out.count = 0;
+    out.overflow = 0;
+    out.candidates = 0;
+    for (int k = 0; k < kMaxRoomWalls; ++k) state_[k] = kNotSeen;
+    if (!room.found || !room.has_floor || room.wall_count == 0 || depth_mm.empty()) return;
+    fill_grids(room, g, depth_mm, dense_mm, confidence);
+    for (int k = 0; k < room.wall_count; ++k)
+        if (frames_[k].ok) find_openings(room, g, k, out);
+    if (cfg_.closed_doors && !gray.empty())
+        for (int k = 0; k < room.wall_count; ++k)
+            if (frames_[k].ok) find_closed(room, g, k, gray, depth_mm, out);
+}
+
+void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const DoorList& doors, cv::Mat& labels) const {
+    for (int i = 0; i < doors.count; ++i) {
+        const Door& d = doors.doors[i];
+        const WallFrame& f = frames_[d.wall];
+        if (!f.ok) continue;
+        const std::uint8_t inside = d.state == DoorState::closed ? kLabelDoor : kLabelBeyond;
+        const cv::Vec3d& up = room.floor.plane.n;
+        for (int y = static_cast<int>(d.bbox[1]); y <= static_cast<int>(std::ceil(d.bbox[3])) && y < labels.rows; ++y) {
+            const double ry = (y - g.cy) / g.fy;
+            const RaySurfaces surfaces(room, g, ry);
+            auto* out = labels.ptr<std::uint8_t>(y);
+            for (int x = static_cast<int>(d.bbox[0]); x <= static_cast<int>(std::ceil(d.bbox[2])) && x < labels.cols; ++x) {
+                float inverse = 0;
+                if (surfaces.nearest(x, inverse) != d.wall || out[x] == kLabelClutter) continue;
+                const double z = 1.0 / inverse;
+                const cv::Vec3d p((x - g.cx) / g.fx * z, ry * z, z);
+                const double along = f.along.dot(p), above = up.dot(p) + room.floor.plane.d;
+                if (along >= d.along0_m && along <= d.along1_m && above >= 0 && above <= d.height_m) out[x] = inside;
+            }
+        }
+    }
+}
+
+}  // namespace roomsense::algo

@@ -1,0 +1,102 @@
+#include "algo/room/doors_stage.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+namespace roomsense::algo {
+namespace {
+
+const char* state_name(DoorState s) {
+    switch (s) {
+        case DoorState::open: return "open";
+        case DoorState::closed: return "closed";
+        case DoorState::boundary: return "boundary";
+    }
+    return "open";
+}
+
+void door_fields(FieldSink& sink, const Door& d, bool with_state) {
+    sink.begin_element();
+    sink.count("wall", d.wall);
+    if (with_state) sink.text("state", state_name(d.state));
+    const double centre[3] = {d.centre[0], d.centre[1], d.centre[2]};
+    sink.numbers("center", centre, 3, 3);
+    sink.number("width_m", d.width_m, 3);
+    sink.number("height_m", d.height_m, 3);
+    sink.flag("top_seen", d.top_seen);
+    sink.number("conf", d.confidence, 2);
+    const double bbox[4] = {d.bbox[0], d.bbox[1], d.bbox[2], d.bbox[3]};
+    sink.numbers("bbox", bbox, 4, 1);
+    if (d.state == DoorState::closed) {
+        if (d.recess_samples > 0) sink.number("recess_m", d.recess_m, 3);
+        else
+            sink.null("recess_m");
+    }
+    sink.end();
+}
+
+}  // namespace
+
+DoorsStage::DoorsStage(const RoomConfig& room_cfg, const DoorsConfig& cfg, StageSetup& setup, Arena& arena)
+    : finder_(cfg, room_cfg, setup.frame_size, arena), geometry_(setup.geometry) {
+    labels_ = arena.mat(setup.frame_size, CV_8UC1, "pixel labels with doors");
+    const cv::Mat one = finder_.grid(0);
+    grids_ = arena.mat(cv::Size(one.cols, one.rows * kMaxRoomWalls), CV_8UC3, "door grids for --dump");
+}
+
+void DoorsStage::run(FrameContext& frame) {
+    frame.doors.count = 0;
+    if (!frame.room_built) return;
+    finder_.find(frame.room, geometry_, frame.depth_mm, frame.diffused ? frame.depth_dense_mm : cv::Mat(),
+                 frame.diffused ? frame.depth_confidence : cv::Mat(), frame.rectified_left_gray, frame.doors);
+    frame.labels.copyTo(labels_);
+    finder_.label(frame.room, geometry_, frame.doors, labels_);
+    frame.labels = labels_;
+}
+
+void DoorsStage::fields(const FrameContext& frame, FieldSink& sink) const {
+    // CONTRACT's doors (open and closed) and openings (open boundaries), in the room object.
+    sink.object("room");
+    sink.begin_array("doors");
+    for (int i = 0; i < frame.doors.count; ++i)
+        if (frame.doors.doors[i].state != DoorState::boundary) door_fields(sink, frame.doors.doors[i], true);
+    sink.end();
+    sink.begin_array("openings");
+    for (int i = 0; i < frame.doors.count; ++i)
+        if (frame.doors.doors[i].state == DoorState::boundary) door_fields(sink, frame.doors.doors[i], false);
+    sink.end();
+    sink.object("doors");
+    sink.count("found", frame.doors.count);
+    sink.count("candidates", frame.doors.candidates);
+    sink.count("overflow", frame.doors.overflow);
+}
+
+void DoorsStage::images(const FrameContext& frame, ImageSink& sink) const {
+    // For people: each wall's grid (floor at the bottom; one wall under the other), what each cell saw:
+    // black not seen, light grey on the wall, red beyond it, green hidden by clutter, dark grey no depth;
+    // the doors and openings found outlined in white.
+    static const cv::Vec3b kColours[] = {{0, 0, 0}, {200, 200, 200}, {0, 0, 255}, {0, 190, 0}, {70, 70, 70}};
+    cv::Mat view = grids_;  // dump-only drawing into the stage's own buffer
+    const int rows = finder_.grid(0).rows;
+    for (int k = 0; k < kMaxRoomWalls; ++k) {
+        const cv::Mat g = finder_.grid(k);
+        for (int r = 0; r < g.rows; ++r) {
+            const auto* cell = g.ptr<std::uint8_t>(r);
+            auto* out = view.ptr<cv::Vec3b>(k * rows + rows - 1 - r);
+            for (int c = 0; c < g.cols; ++c) out[c] = kColours[cell[c] < 5 ? cell[c] : 0];
+        }
+        view.row(k * rows).setTo(cv::Scalar(255, 128, 0));  // the walls' separator
+    }
+    const double cell = finder_.cell_m();
+    for (int i = 0; i < frame.doors.count; ++i) {
+        const Door& d = frame.doors.doors[i];
+        const int c0 = finder_.column_of(d.along0_m), c1 = finder_.column_of(d.along1_m);
+        const int top = static_cast<int>(d.height_m / cell);
+        const int base = d.wall * rows + rows - 1;
+        cv::rectangle(view, cv::Point(c0, base - top), cv::Point(c1, base), cv::Scalar(255, 255, 255), 1);
+    }
+    sink.image("door_grids.png", view, ImageKind::picture);
+}
+
+void DoorsStage::facts(const FrameContext& frame, DescriptorFacts& facts) const { facts.doors = &frame.doors; }
+
+}  // namespace roomsense::algo

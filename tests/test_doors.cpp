@@ -1,0 +1,246 @@
+// The doors stage's parts on rendered depth and grey images of a known wall: an open doorway, an open
+// boundary, a closed door (seed 003's outline), a door-like panel on a wardrobe in front of the wall
+// (a hard negative), and the bad inputs (no depth, no floor, a wall seen edge-on, a door cut by the
+// image border) that must give no door or a finite one, never a crash.
+#include "algo/room/doors.hpp"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+
+#include <cmath>
+
+using namespace roomsense::algo;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+RectifiedGeometry geometry() {
+    RectifiedGeometry g;
+    g.image_size = cv::Size(320, 240);
+    g.fx = g.fy = 160;  // a wide view: about 90 degrees across
+    g.cx = g.cx_right = 159.5;
+    g.cy = 119.5;
+    g.baseline_m = 0.06;
+    return g;
+}
+
+// A camera `height_m` above the floor, pitched up by `pitch_deg`, facing a wall `wall_m` ahead. In the
+// wall, a rectangle from `along0_m` to `along1_m` (to the camera's right) and up to `top_m`: an
+// opening (the ray goes on 2 m beyond), a door (recessed `recess_m`, brighter) or a panel standing
+// `proud_m` in front of the wall.
+struct WallScene {
+    double height_m = 0.5, pitch_deg = 5, wall_m = 3;
+    double along0_m = -0.45, along1_m = 0.45, top_m = 2.05;
+    enum Kind { opening, door, panel } kind = opening;
+    double recess_m = 0.02, proud_m = 0.5;
+    bool depth = true;
+
+    cv::Vec3d up() const {
+        const double p = pitch_deg * kPi / 180;
+        return {0, -std::cos(p), std::sin(p)};
+    }
+    cv::Vec3d forward() const {
+        const double p = pitch_deg * kPi / 180;
+        return {0, std::sin(p), std::cos(p)};
+    }
+    RoomModel room() const {
+        RoomModel r;
+        r.found = r.has_floor = true;
+        r.floor.plane = {up(), height_m};
+        r.wall_count = 1;
+        r.walls[0].plane = {-forward(), wall_m};
+        r.up = up();
+        r.up_measured = true;
+        return r;
+    }
+    void render(const RectifiedGeometry& g, cv::Mat& depth_mm, cv::Mat& gray, cv::Mat& truth) const {
+        depth_mm.create(g.image_size, CV_16UC1);
+        gray.create(g.image_size, CV_8UC1);
+        truth.create(g.image_size, CV_8UC1);
+        const cv::Vec3d n = -forward(), u = up(), right(1, 0, 0);
+        for (int y = 0; y < g.image_size.height; ++y)
+            for (int x = 0; x < g.image_size.width; ++x) {
+                const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+                double t = 1e9;
+                std::uint8_t label = kLabelUnknown, grey = 0;
+                const double to_floor = u.dot(ray) < 0 ? height_m / -u.dot(ray) : 1e9;
+                const double to_wall = n.dot(ray) < 0 ? wall_m / -n.dot(ray) : 1e9;
+                if (to_floor < to_wall) t = to_floor, label = kLabelFloor, grey = 90;
+                else if (to_wall < 1e9) {
+                    t = to_wall, label = kLabelWall, grey = 150;
+                    const cv::Vec3d p = ray * to_wall;
+                    const double along = right.dot(p), above = u.dot(p) + height_m;
+                    const bool inside = along > along0_m && along < along1_m && above < top_m;
+                    if (inside && kind == opening) t = (wall_m + 2) / -n.dot(ray), label = kLabelBeyond, grey = 60;
+                    if (inside && kind == door) t = (wall_m + recess_m) / -n.dot(ray), label = kLabelDoor, grey = 210;
+                    if (kind == panel && along > along0_m - 0.1 && along < along1_m + 0.1 && above < top_m + 0.3) {
+                        t = (wall_m - proud_m) / -n.dot(ray), label = kLabelClutter, grey = 120;  // the wardrobe
+                        const cv::Vec3d q = ray * t;
+                        const double a = right.dot(q), h = u.dot(q) + height_m;
+                        if (a > along0_m && a < along1_m && h > 0.1 && h < top_m) grey = 200;  // its door-like panel
+                    }
+                }
+                // A faint texture so the grey image is not flat.
+                grey = static_cast<std::uint8_t>(std::clamp(grey + ((x * 7 + y * 13) % 5) - 2, 1, 255));
+                depth_mm.at<std::uint16_t>(y, x) = depth && t < 1e8 ? static_cast<std::uint16_t>(std::lround(t * 1000)) : 0;
+                gray.at<std::uint8_t>(y, x) = grey;
+                truth.at<std::uint8_t>(y, x) = label;
+            }
+    }
+};
+
+struct Found {
+    Arena arena{64u << 20, "test"};
+    DoorFinder finder;
+    DoorList doors;
+    cv::Mat labels;
+    Found(const DoorsConfig& cfg, const RectifiedGeometry& g) : finder(cfg, RoomConfig{}, g.image_size, arena) {}
+    void run(const WallScene& scene, const RectifiedGeometry& g, const cv::Mat& depth, const cv::Mat& gray,
+             const cv::Mat& room_labels) {
+        const RoomModel room = scene.room();
+        finder.find(room, g, depth, cv::Mat(), cv::Mat(), gray, doors);
+        room_labels.copyTo(labels);
+        finder.label(room, g, doors, labels);
+    }
+};
+
+void expect_finite(const DoorList& doors) {
+    for (int i = 0; i < doors.count; ++i) {
+        const Door& d = doors.doors[i];
+        EXPECT_TRUE(std::isfinite(d.width_m) && std::isfinite(d.height_m) && std::isfinite(d.confidence));
+        for (int c = 0; c < 3; ++c) EXPECT_TRUE(std::isfinite(d.centre[c]));
+        for (float b : d.bbox) EXPECT_TRUE(std::isfinite(b));
+    }
+}
+
+// The room's labels for the scene: wall where the truth says beyond or door (the room stage knows no doors).
+cv::Mat room_labels(const cv::Mat& truth) {
+    cv::Mat out = truth.clone();
+    out.setTo(kLabelWall, (truth == kLabelBeyond) | (truth == kLabelDoor));
+    return out;
+}
+
+}  // namespace
+
+TEST(Doors, AnOpenDoorwayIsFoundWithItsWidthAndItsPixelsSeenThrough) {
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(f.doors.count, 1);
+    const Door& d = f.doors.doors[0];
+    EXPECT_EQ(d.state, DoorState::open);
+    EXPECT_EQ(d.wall, 0);
+    EXPECT_NEAR(d.width_m, 0.9, 0.1);
+    EXPECT_NEAR(d.height_m, 2.05, 0.1);
+    EXPECT_TRUE(d.top_seen);
+    const cv::Vec3d centre = -scene.wall_m * scene.room().walls[0].plane.n + (1.025 - scene.height_m) * scene.up();
+    EXPECT_LT(cv::norm(d.centre - centre), 0.1) << d.centre;
+    const cv::Mat beyond = truth == kLabelBeyond;
+    const double seen = static_cast<double>(cv::countNonZero(beyond & (f.labels == kLabelBeyond))) / cv::countNonZero(beyond);
+    EXPECT_GT(seen, 0.9);
+    expect_finite(f.doors);
+}
+
+TEST(Doors, AWideOpeningIsAnOpenBoundary) {
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    scene.along0_m = -1.2, scene.along1_m = 1.0, scene.top_m = 2.3;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(f.doors.count, 1);
+    EXPECT_EQ(f.doors.doors[0].state, DoorState::boundary);
+    EXPECT_NEAR(f.doors.doors[0].width_m, 2.2, 0.15);
+}
+
+TEST(Doors, AClosedDoorIsFoundByItsOutlineAndLabelled) {
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    scene.kind = WallScene::door;
+    scene.along0_m = -0.6, scene.along1_m = 0.25;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(f.doors.count, 1);
+    const Door& d = f.doors.doors[0];
+    EXPECT_EQ(d.state, DoorState::closed);
+    EXPECT_NEAR(d.width_m, 0.85, 0.06);
+    EXPECT_NEAR(d.height_m, 2.05, 0.06);
+    EXPECT_NEAR(0.5 * (d.along0_m + d.along1_m), -0.175, 0.05);
+    EXPECT_GT(d.recess_samples, 0);
+    EXPECT_NEAR(d.recess_m, 0.02, 0.01);
+    const cv::Mat leaf = truth == kLabelDoor;
+    const double labelled = static_cast<double>(cv::countNonZero(leaf & (f.labels == kLabelDoor))) / cv::countNonZero(leaf);
+    EXPECT_GT(labelled, 0.9);
+    // Without the outline search, no closed door.
+    DoorsConfig off;
+    off.closed_doors = false;
+    Found none(off, g);
+    none.run(scene, g, depth, gray, room_labels(truth));
+    EXPECT_EQ(none.doors.count, 0);
+}
+
+TEST(Doors, ADoorLikePanelOnAWardrobeInFrontOfTheWallIsNoDoor) {
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    scene.kind = WallScene::panel;
+    scene.top_m = 2.0;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    EXPECT_EQ(f.doors.count, 0);
+}
+
+TEST(DoorsBadInput, NoDepthNoFloorOrAnEdgeOnWallGiveNoDoorAndNoCrash) {
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    // No depth at all.
+    const cv::Mat zeros = cv::Mat::zeros(g.image_size, CV_16UC1);
+    f.finder.find(scene.room(), g, zeros, cv::Mat(), cv::Mat(), gray, f.doors);
+    EXPECT_EQ(f.doors.count, 0);
+    // No floor: nothing to stand a door on.
+    RoomModel no_floor = scene.room();
+    no_floor.has_floor = false;
+    f.finder.find(no_floor, g, depth, cv::Mat(), cv::Mat(), gray, f.doors);
+    EXPECT_EQ(f.doors.count, 0);
+    // A wall seen edge-on (its plane through the camera's side) and one that is not vertical.
+    RoomModel edge_on = scene.room();
+    edge_on.walls[0].plane = {cv::Vec3d(1, 0, 0), 1e-3};
+    f.finder.find(edge_on, g, depth, cv::Mat(), cv::Mat(), gray, f.doors);
+    expect_finite(f.doors);
+    RoomModel tilted = scene.room();
+    tilted.walls[0].plane = {scene.up(), 2.0};
+    f.finder.find(tilted, g, depth, cv::Mat(), cv::Mat(), gray, f.doors);
+    EXPECT_EQ(f.doors.count, 0);
+    // An empty image: no closed doors looked for, the rest as ever.
+    f.finder.find(scene.room(), g, depth, cv::Mat(), cv::Mat(), cv::Mat(), f.doors);
+    EXPECT_EQ(f.doors.count, 1);
+}
+
+TEST(DoorsBadInput, ADoorCutByTheImageBorderGivesAFiniteDoorOrNone) {
+    const RectifiedGeometry g = geometry();
+    for (double along0 : {1.6, 2.2, 2.8}) {  // the image's right edge meets the wall about 2.9 m right
+        WallScene scene;
+        scene.along0_m = along0, scene.along1_m = along0 + 0.9;
+        for (auto kind : {WallScene::opening, WallScene::door}) {
+            scene.kind = kind;
+            cv::Mat depth, gray, truth;
+            scene.render(g, depth, gray, truth);
+            Found f(DoorsConfig{}, g);
+            f.run(scene, g, depth, gray, room_labels(truth));
+            expect_finite(f.doors);
+            for (int i = 0; i < f.doors.count; ++i) EXPECT_GT(f.doors.doors[i].along1_m, along0 - 0.2);
+        }
+    }
+}
