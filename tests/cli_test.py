@@ -278,6 +278,14 @@ class Replay(unittest.TestCase):
                 labels = png_pixels(os.path.join(dump, "000000", "labels.png"))
                 self.assertIn(4 if state == "open" else 5, labels)
                 self.assertTrue(os.path.isfile(os.path.join(dump, "000000", "door_grids.png")))
+                # On the link too: the descriptor's door, in mm.
+                link = os.path.join(d, name + ".link")
+                self.assertEqual(roomsense("replay", room, "--link", link).returncode, 0)
+                decoded = roomsense("decode", link)
+                self.assertEqual(decoded.returncode, 0, decoded.stderr)
+                wire = json.loads(decoded.stdout.splitlines()[0])["message"]["doors"]
+                self.assertEqual([x["state"] for x in wire], [state])
+                self.assertLess(abs(wire[0]["width_mm"] - 1000 * doors[0]["width_m"]), 1.5)
 
     def test_frames_limits_the_run(self):
         need_data(self)

@@ -95,14 +95,15 @@ struct Found {
     Arena arena{64u << 20, "test"};
     DoorFinder finder;
     DoorList doors;
-    cv::Mat labels;
+    cv::Mat labels, wall_mask;
     Found(const DoorsConfig& cfg, const RectifiedGeometry& g) : finder(cfg, RoomConfig{}, g.image_size, arena) {}
     void run(const WallScene& scene, const RectifiedGeometry& g, const cv::Mat& depth, const cv::Mat& gray,
              const cv::Mat& room_labels) {
         const RoomModel room = scene.room();
         finder.find(room, g, depth, cv::Mat(), cv::Mat(), gray, doors);
         room_labels.copyTo(labels);
-        finder.label(room, g, doors, labels);
+        wall_mask = cv::Mat(labels.size(), CV_8UC1, cv::Scalar(255));
+        finder.label(room, g, doors, labels, wall_mask);
     }
 };
 
@@ -143,6 +144,7 @@ TEST(Doors, AnOpenDoorwayIsFoundWithItsWidthAndItsPixelsSeenThrough) {
     const cv::Mat beyond = truth == kLabelBeyond;
     const double seen = static_cast<double>(cv::countNonZero(beyond & (f.labels == kLabelBeyond))) / cv::countNonZero(beyond);
     EXPECT_GT(seen, 0.9);
+    EXPECT_EQ(cv::countNonZero(f.wall_mask == 0), cv::countNonZero(f.labels == kLabelBeyond));  // not wall-like
     expect_finite(f.doors);
 }
 

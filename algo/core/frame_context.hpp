@@ -80,8 +80,10 @@ struct FrameContext {
     RoomModel room;
     cv::Mat labels;  // refined by the doors stage (4 and 5)
 
-    // doors: the room's open doors, closed doors and open boundaries.
+    // doors: the room's open doors, closed doors and open boundaries; the wall-like mask less their
+    // pixels (CV_8UC1, where the colour stages ran; else empty).
     DoorList doors;
+    cv::Mat wall_mask_doors;
 };
 
 }  // namespace roomsense::algo

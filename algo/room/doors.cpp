@@ -534,7 +534,9 @@ void DoorFinder::find(const RoomModel& room, const RectifiedGeometry& g, const c
             if (frames_[k].ok) find_closed(room, g, k, gray, depth_mm, out);
 }
 
-void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const DoorList& doors, cv::Mat& labels) const {
+void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const DoorList& doors, cv::Mat& labels,
+                       cv::Mat& wall_mask) const {
+    const bool mask = !wall_mask.empty();
     for (int i = 0; i < doors.count; ++i) {
         const Door& d = doors.doors[i];
         const WallFrame& f = frames_[d.wall];
@@ -545,13 +547,17 @@ void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const 
             const double ry = (y - g.cy) / g.fy;
             const RaySurfaces surfaces(room, g, ry);
             auto* out = labels.ptr<std::uint8_t>(y);
+            auto* wall_like = mask ? wall_mask.ptr<std::uint8_t>(y) : nullptr;
             for (int x = static_cast<int>(d.bbox[0]); x <= static_cast<int>(std::ceil(d.bbox[2])) && x < labels.cols; ++x) {
                 float inverse = 0;
                 if (surfaces.nearest(x, inverse) != d.wall || out[x] == kLabelClutter) continue;
                 const double z = 1.0 / inverse;
                 const cv::Vec3d p((x - g.cx) / g.fx * z, ry * z, z);
                 const double along = f.along.dot(p), above = up.dot(p) + room.floor.plane.d;
-                if (along >= d.along0_m && along <= d.along1_m && above >= 0 && above <= d.height_m) out[x] = inside;
+                if (along >= d.along0_m && along <= d.along1_m && above >= 0 && above <= d.height_m) {
+                    out[x] = inside;
+                    if (mask) wall_like[x] = 0;
+                }
             }
         }
     }

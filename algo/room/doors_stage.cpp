@@ -39,18 +39,23 @@ void door_fields(FieldSink& sink, const Door& d, bool with_state) {
 DoorsStage::DoorsStage(const RoomConfig& room_cfg, const DoorsConfig& cfg, StageSetup& setup, Arena& arena)
     : finder_(cfg, room_cfg, setup.frame_size, arena), geometry_(setup.geometry) {
     labels_ = arena.mat(setup.frame_size, CV_8UC1, "pixel labels with doors");
+    wall_mask_ = arena.mat(setup.frame_size, CV_8UC1, "wall-like mask less doors");
     const cv::Mat one = finder_.grid(0);
     grids_ = arena.mat(cv::Size(one.cols, one.rows * kMaxRoomWalls), CV_8UC3, "door grids for --dump");
 }
 
 void DoorsStage::run(FrameContext& frame) {
     frame.doors.count = 0;
+    frame.wall_mask_doors = cv::Mat();
     if (!frame.room_built) return;
     finder_.find(frame.room, geometry_, frame.depth_mm, frame.diffused ? frame.depth_dense_mm : cv::Mat(),
                  frame.diffused ? frame.depth_confidence : cv::Mat(), frame.rectified_left_gray, frame.doors);
     frame.labels.copyTo(labels_);
-    finder_.label(frame.room, geometry_, frame.doors, labels_);
+    cv::Mat no_mask;
+    if (frame.segmented) frame.wall_mask.copyTo(wall_mask_);
+    finder_.label(frame.room, geometry_, frame.doors, labels_, frame.segmented ? wall_mask_ : no_mask);
     frame.labels = labels_;
+    if (frame.segmented) frame.wall_mask_doors = wall_mask_;
 }
 
 void DoorsStage::fields(const FrameContext& frame, FieldSink& sink) const {
@@ -95,6 +100,7 @@ void DoorsStage::images(const FrameContext& frame, ImageSink& sink) const {
         cv::rectangle(view, cv::Point(c0, base - top), cv::Point(c1, base), cv::Scalar(255, 255, 255), 1);
     }
     sink.image("door_grids.png", view, ImageKind::picture);
+    if (!frame.wall_mask_doors.empty()) sink.image("wall_mask_doors.png", frame.wall_mask_doors, ImageKind::mask);
 }
 
 void DoorsStage::facts(const FrameContext& frame, DescriptorFacts& facts) const { facts.doors = &frame.doors; }

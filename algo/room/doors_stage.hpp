@@ -18,7 +18,7 @@ public:
 private:
     DoorFinder finder_;
     RectifiedGeometry geometry_;
-    cv::Mat labels_;
+    cv::Mat labels_, wall_mask_;
     cv::Mat grids_;  // the walls' grids side by side, for --dump
 };
 

@@ -11,13 +11,16 @@
 //   (NYU40: 1 wall, 2 floor, 22 ceiling). --out DIR writes each frame's masks and regions as PNGs to look at,
 //   and NAME_errors.png: ours right (green), marked wrongly (red), missed (blue). --fh-k sets FH's k (300).
 //   --drop-class CODE (4..7, repeatable) takes the dev truth's pixels of that class out of every mask
-//   before counting: what a later stage that found them (doors, openings) would buy.
+//   before counting: what a later stage that found them (doors, openings) would buy. Last, the whole
+//   pipeline on each dev frame: its wall-like mask as the texture stage leaves it and as the doors stage
+//   leaves it (the doors' and openings' pixels taken out), against the same FH total.
 #include "algo/core/arena.hpp"
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
 #include "algo/image/texture.hpp"
 #include "app/config.hpp"
 #include "app/reflectance_image.hpp"
+#include "app/session.hpp"
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -282,6 +285,33 @@ int main(int argc, char** argv) {
                     "dev total, %s, where: missed wall %ld, floor %ld, ceiling %ld; marked seen-through-opening %ld, "
                     "closed door %ld, furniture %ld, window %ld\n",
                     name, w[1], w[2], w[3], w[4], w[5], w[6], w[7]);
+        // The pipeline itself: the texture stage's mask, and the doors stage's (less doors and openings).
+        long total_stage = 0, total_doors = 0, removed_right = 0, removed_wrong = 0;
+        for (const auto& dir : scenes) {
+            const cv::Mat labels = cv::imread((dir / "labels.png").string(), cv::IMREAD_UNCHANGED);
+            if (labels.empty()) continue;
+            const cv::Mat truth = (labels == 1) | (labels == 2) | (labels == 3);
+            const cv::Mat evaluated(labels.size(), CV_8UC1, cv::Scalar(1));
+            app::Session session(cfg, dir.string());
+            hal::StereoFrame frame;
+            if (session.source().next(frame) != hal::NextResult::Frame) continue;
+            const algo::FrameContext& r = session.pipeline().process(frame, session.telemetry());
+            if (!r.valid || !r.segmented) continue;
+            const cv::Mat after = r.wall_mask_doors.empty() ? r.wall_mask : r.wall_mask_doors;
+            const int a = mislabelled(r.wall_mask, truth, evaluated), b = mislabelled(after, truth, evaluated);
+            total_stage += a, total_doors += b;
+            const cv::Mat removed = (r.wall_mask != 0) & (after == 0);
+            removed_right += cv::countNonZero(removed & ~truth), removed_wrong += cv::countNonZero(removed & truth);
+            std::printf("%-8s pipeline: texture stage %d, after the doors stage %d mislabelled\n",
+                        dir.filename().string().c_str(), a, b);
+        }
+        if (!scenes.empty())
+            std::printf(
+                "dev total, the pipeline: texture stage %ld, after the doors stage %ld mislabelled: / FH = %.2f and "
+                "%.2f (target <= 0.50); the doors stage took %ld pixels out of the mask rightly, %ld wrongly\n",
+                total_stage, total_doors, static_cast<double>(total_stage) / static_cast<double>(std::max(total_fh, 1L)),
+                static_cast<double>(total_doors) / static_cast<double>(std::max(total_fh, 1L)), removed_right,
+                removed_wrong);
         const fs::path nyu = data / "rgbd" / "nyuv2_labeled_samples" / "vainf_train_idx0003";
         const cv::Mat nyu_bgr = cv::imread((nyu / "image.png").string(), cv::IMREAD_COLOR);
         const cv::Mat nyu_labels = cv::imread((nyu / "label40_ids_decoded.png").string(), cv::IMREAD_UNCHANGED);
