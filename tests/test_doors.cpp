@@ -201,6 +201,37 @@ TEST(Doors, ADoorLikePanelOnAWardrobeInFrontOfTheWallIsNoDoor) {
     EXPECT_EQ(f.doors.count, 0);
 }
 
+TEST(Doors, AMirrorOrAWindowAboveTheWallsFootIsNoOpening) {
+    // Depth beyond the wall in a rectangle from 0.9 to 1.9 m (a mirror shows the room behind the camera,
+    // farther than the wall; a window the outside): not standing on the floor line, no opening.
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    scene.along0_m = -0.4, scene.along1_m = 0.4, scene.top_m = 1.9;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    const cv::Vec3d n = -scene.forward(), u = scene.up();
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 0; x < g.image_size.width; ++x) {
+            if (truth.at<std::uint8_t>(y, x) != kLabelBeyond) continue;
+            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+            const double above = u.dot(ray * (scene.wall_m / -n.dot(ray))) + scene.height_m;
+            if (above < 0.9) {  // below the mirror: the wall
+                depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(scene.wall_m / -n.dot(ray) * 1000));
+                truth.at<std::uint8_t>(y, x) = kLabelWall;
+            }
+        }
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    for (int i = 0; i < f.doors.count; ++i) EXPECT_EQ(f.doors.doors[i].state, DoorState::closed) << "an opening in a mirror";
+    // A glass door standing on the floor (the depth sees through it): a finite opening, no crash.
+    WallScene glass;
+    glass.along0_m = -0.4, glass.along1_m = 0.4;
+    glass.render(g, depth, gray, truth);
+    Found h(DoorsConfig{}, g);
+    h.run(glass, g, depth, gray, room_labels(truth));
+    expect_finite(h.doors);
+}
+
 TEST(DoorsBadInput, NoDepthNoFloorOrAnEdgeOnWallGiveNoDoorAndNoCrash) {
     const RectifiedGeometry g = geometry();
     WallScene scene;

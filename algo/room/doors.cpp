@@ -9,6 +9,9 @@ namespace {
 
 constexpr int kSurfaces = kMaxRoomWalls + 2;
 constexpr double kTrimShare = 0.15;   // an opening's edge column or top row sees beyond the wall at least this much
+constexpr double kFloorLineShare = 0.25;  // of an opening column's lowest cells with depth, those beyond
+constexpr double kThresholdM = 0.15;      // ... above this: the floor just past a threshold is within the wall's tolerance
+constexpr int kSideCells = 1;         // columns an opening's side may take beyond its open columns
 constexpr int kFrameCells = 3;        // a jamb's wall is this near the opening's side
 constexpr double kFrameShare = 0.25;  // ... in at least this share of its rows
 constexpr double kArchitraveMaxM = 0.15;  // a door's architrave and lining are at most this wide
@@ -222,9 +225,16 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
             none[r + 1] = none[r] + (v == kNoDepth);
         }
     }
+    // A column is open below `top` when its cells with depth there mostly see beyond the wall, and it
+    // stands on the floor line: its lowest floor_gap_max_m sees beyond too (a mirror or a window above a
+    // wall's foot is no opening; hidden or without depth is allowed: clutter, the view's edge).
+    const int gap_rows = std::min(rows_, std::max(1, static_cast<int>(std::lround(cfg_.floor_gap_max_m / cfg_.cell_m))));
+    const int threshold_rows = std::min(gap_rows - 1, static_cast<int>(std::lround(kThresholdM / cfg_.cell_m)));
     auto open_column = [&](int c, int top) {
         const int b = beyond_sum_[c * stride + top], w = on_sum_[c * stride + top];
-        return b > 0 && b >= cfg_.open_share_min * (b + w) && b >= kTrimShare * top;
+        const int b_low = beyond_sum_[c * stride + gap_rows] - beyond_sum_[c * stride + threshold_rows],
+                  w_low = on_sum_[c * stride + gap_rows] - on_sum_[c * stride + threshold_rows];
+        return b > 0 && b >= cfg_.open_share_min * (b + w) && b >= kTrimShare * top && b_low >= kFloorLineShare * (b_low + w_low);
     };
     const int width_min = static_cast<int>(std::ceil(cfg_.door_width_min_m / cfg_.cell_m - 1e-9));
     const int top_min = static_cast<int>(std::ceil(cfg_.seen_height_min_m / cfg_.cell_m - 1e-9));
@@ -239,16 +249,21 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
             int end = c + 1;  // a span, across single columns that fail (a stray on the wall)
             while (end < cols_ && (open_column(end, top) || (end + 1 < cols_ && open_column(end + 1, top)))) ++end;
             while (end > c && !open_column(end - 1, top)) --end;
-            if (end - c >= width_min) {
+            // Its sides: the columns a jamb's edge cuts (part wall, part beyond) belong to it.
+            int start = c, right = end;
+            auto side_column = [&](int col) { return beyond_sum_[col * stride + top] >= kTrimShare * top; };
+            for (int n = 0; n < kSideCells && start > 0 && side_column(start - 1); ++n) --start;
+            for (int n = 0; n < kSideCells && right < cols_ && side_column(right); ++n) ++right;
+            if (end - c >= width_min) {  // the open columns alone must be a door's width; the sides measure it
                 ++out.candidates;
                 int score = 0, beyond = 0, evidence = 0;
-                for (int col = c; col < end; ++col) {
+                for (int col = start; col < right; ++col) {
                     const int b = beyond_sum_[col * stride + top], w = on_sum_[col * stride + top];
                     score += b - w;
                     beyond += b;
                     evidence += b + w;
                 }
-                if (count < kMaxCandidates) candidates_[count++] = {c, end - 1, top, score, beyond, evidence};
+                if (count < kMaxCandidates) candidates_[count++] = {start, right - 1, top, score, beyond, evidence};
             }
             c = end;
         }
@@ -263,16 +278,20 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
         for (int j = 0; j < taken; ++j) overlaps |= c.c0 <= candidates_[j].c1 && candidates_[j].c0 <= c.c1;
         if (overlaps || c.beyond * cell2 < min_open_m2) continue;
         // Its top: the wall (the head or a bulkhead) or the ceiling seen above it; else it leaves the image.
-        int above_wall = 0, above_unseen = 0;
+        int above_wall = 0, above_unseen = 0, above_beyond = 0;
         const int above = std::min(rows_ - 1, c.top + 1);
         for (int col = c.c0; col <= c.c1; ++col) {
             const std::uint8_t v = s.at<std::uint8_t>(above, col);
             above_wall += v == kOnWall || v == kNoDepth;
             above_unseen += v == kNotSeen;
+            above_beyond += v == kBeyond;
         }
         const double top_m = c.top * cfg_.cell_m;
         const bool at_ceiling = room.has_ceiling && room.height_m > 0 && top_m >= room.height_m - 3 * cfg_.cell_m;
-        const bool top_seen = at_ceiling || (c.top < rows_ && above_wall >= above_unseen);
+        const bool top_seen =
+            at_ceiling || (c.top < rows_ && above_wall >= above_unseen && above_wall > above_beyond);
+        const bool leaves_view = c.top >= rows_ || (above_unseen > above_wall && above_unseen > above_beyond);
+        if (!top_seen && !leaves_view) continue;  // more of the empty region above: a part of something larger
         if (top_seen && top_m < cfg_.door_height_min_m) continue;
         // Framed by the wall: its jambs are wall on both sides, or on one side under a head. A misplaced
         // wall (everything behind it "beyond") has no frame.
