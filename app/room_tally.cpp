@@ -7,8 +7,13 @@
 
 namespace roomsense::app {
 
-void RoomTally::record(const algo::RoomModel& room) {
+void RoomTally::record(const algo::RoomModel& room, const algo::DoorList& doors) {
     ++frames_;
+    for (int i = 0; i < doors.count; ++i) {
+        const algo::DoorState s = doors.doors[i].state;
+        open_ += s == algo::DoorState::open, closed_ += s == algo::DoorState::closed, boundaries_ += s == algo::DoorState::boundary;
+    }
+    door_frames_ += doors.count > 0;
     rooms_ += room.found;
     ceilings_ += room.has_ceiling;
     walls_ += static_cast<std::uint64_t>(room.wall_count);
@@ -39,6 +44,12 @@ std::string RoomTally::summary() const {
                   static_cast<unsigned long long>(floors_), static_cast<unsigned long long>(ceilings_),
                   static_cast<double>(walls_) / static_cast<double>(frames_));
     std::string out = line;
+    std::snprintf(line, sizeof line,
+                  "roomsense: doors: %llu open, %llu closed, %llu open boundaries found, in %llu of %llu frames\n",
+                  static_cast<unsigned long long>(open_), static_cast<unsigned long long>(closed_),
+                  static_cast<unsigned long long>(boundaries_), static_cast<unsigned long long>(door_frames_),
+                  static_cast<unsigned long long>(frames_));
+    out += line;
     if (samples_ == 0) return out;
     // The floor's stability: each frame's normal against their mean, the largest and the median angle.
     cv::Vec3d mean(0, 0, 0);

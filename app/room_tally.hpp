@@ -1,8 +1,9 @@
 // RoomTally: what the room stage found over a run, for its summary: frames with a room, a floor and a
-// ceiling, walls per frame, and the floor's stability (its normal's spread) and what it implies (the
+// ceiling, walls per frame, doors and openings found, and the floor's stability (its normal's spread) and what it implies (the
 // camera's height, pitch and roll; medians). Fixed memory: the first kSamples frames' floors are kept.
 #pragma once
 
+#include "algo/room/doors.hpp"
 #include "algo/room/room_model.hpp"
 
 #include <array>
@@ -13,13 +14,14 @@ namespace roomsense::app {
 
 class RoomTally {
 public:
-    void record(const algo::RoomModel& room);
+    void record(const algo::RoomModel& room, const algo::DoorList& doors);
     // Lines for the run's summary (allocates: at exit only); empty when no frame had a room stage.
     std::string summary() const;
 
 private:
     static constexpr int kSamples = 4096;
     std::uint64_t frames_ = 0, rooms_ = 0, floors_ = 0, ceilings_ = 0, walls_ = 0;
+    std::uint64_t open_ = 0, closed_ = 0, boundaries_ = 0, door_frames_ = 0;  // doors found, frames with one
     int samples_ = 0;
     std::array<cv::Vec3f, kSamples> normals_{};
     std::array<float, kSamples> heights_m_{}, pitches_deg_{}, rolls_deg_{};

@@ -275,6 +275,8 @@ class Replay(unittest.TestCase):
                 centre_error = sum((a - b) ** 2 for a, b in zip(doors[0]["center"], truth["center"])) ** 0.5
                 self.assertLess(centre_error, 0.3, doors)
                 self.assertEqual(frame["room"]["openings"], [])
+                self.assertIn("roomsense: doors: %d open, %d closed, 0 open boundaries found, in 1 of 1 frames"
+                              % (state == "open", state == "closed"), r.stderr)
                 labels = png_pixels(os.path.join(dump, "000000", "labels.png"))
                 self.assertIn(4 if state == "open" else 5, labels)
                 self.assertTrue(os.path.isfile(os.path.join(dump, "000000", "door_grids.png")))
