@@ -35,6 +35,7 @@ struct WallScene {
     double along0_m = -0.45, along1_m = 0.45, top_m = 2.05;
     enum Kind { opening, door, panel } kind = opening;
     double recess_m = 0.02, proud_m = 0.5;
+    bool gap_only = false;  // a door: leaf and wall alike but for the one-pixel dark gap around the leaf
     bool depth = true;
 
     cv::Vec3d up() const {
@@ -74,7 +75,12 @@ struct WallScene {
                     const double along = right.dot(p), above = u.dot(p) + height_m;
                     const bool inside = along > along0_m && along < along1_m && above < top_m;
                     if (inside && kind == opening) t = (wall_m + 2) / -n.dot(ray), label = kLabelBeyond, grey = 60;
-                    if (inside && kind == door) t = (wall_m + recess_m) / -n.dot(ray), label = kLabelDoor, grey = 210;
+                    if (inside && kind == door) t = (wall_m + recess_m) / -n.dot(ray), label = kLabelDoor, grey = gap_only ? 150 : 210;
+                    const double half_px = 0.5 * to_wall / g.fx;  // half a pixel on the wall
+                    const bool on_gap = above < top_m + half_px && along > along0_m - half_px && along < along1_m + half_px &&
+                                        (std::abs(along - along0_m) < half_px || std::abs(along - along1_m) < half_px ||
+                                         std::abs(above - top_m) < half_px);
+                    if (kind == door && gap_only && on_gap) grey = 60;
                     if (kind == panel && along > along0_m - 0.1 && along < along1_m + 0.1 && above < top_m + 0.3) {
                         t = (wall_m - proud_m) / -n.dot(ray), label = kLabelClutter, grey = 120;  // the wardrobe
                         const cv::Vec3d q = ray * t;
@@ -187,6 +193,30 @@ TEST(Doors, AClosedDoorIsFoundByItsOutlineAndLabelled) {
     Found none(off, g);
     none.run(scene, g, depth, gray, room_labels(truth));
     EXPECT_EQ(none.doors.count, 0);
+}
+
+TEST(Doors, AClosedDoorSeenOnlyByItsGapFromCloseIsFound) {
+    // A narrow view at 1.6 m: a 2 cm ortho pixel covers six image pixels and the gap one of them, so
+    // the votes are the image's own differences over the footprint, not a sample of it.
+    RectifiedGeometry g = geometry();
+    g.image_size = cv::Size(640, 480);
+    g.fx = g.fy = 480;
+    g.cx = g.cx_right = 319.5;
+    g.cy = 239.5;
+    WallScene scene;
+    scene.kind = WallScene::door;
+    scene.gap_only = true;
+    scene.wall_m = 1.6;
+    scene.height_m = 0.9;
+    scene.pitch_deg = 0;  // the wall from 0.1 to 1.7 m in view: the jambs, not the head
+    scene.along0_m = -0.4, scene.along1_m = 0.4;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(f.doors.count, 1);
+    EXPECT_EQ(f.doors.doors[0].state, DoorState::closed);
+    EXPECT_NEAR(f.doors.doors[0].width_m, 0.8, 0.06);
 }
 
 TEST(Doors, ADoorLikePanelOnAWardrobeInFrontOfTheWallIsNoDoor) {

@@ -14,6 +14,9 @@ constexpr double kThresholdM = 0.15;      // ... above this: the floor just past
 constexpr int kSideCells = 1;         // columns an opening's side may take beyond its open columns
 constexpr int kFrameCells = 3;        // a jamb's wall is this near the opening's side
 constexpr double kFrameShare = 0.25;  // ... in at least this share of its rows
+constexpr int kFootprintMax = 12;        // image pixels looked at per ortho pixel and direction
+constexpr int kFootprintReuse = 16;      // ortho pixels along a row that share one footprint
+constexpr double kJambSeenMinM = 0.8;     // a door's jambs are seen at least this high
 constexpr double kArchitraveMaxM = 0.15;  // a door's architrave and lining are at most this wide
 constexpr double kNestedScoreShare = 0.85;
 constexpr double kDepthShareMin = 0.1;  // of a closed door's cells, those with depth
@@ -83,6 +86,9 @@ DoorFinder::DoorFinder(const DoorsConfig& cfg, const RoomConfig& room_cfg, cv::S
     grad_y_ = arena.mat(ortho, CV_16SC1, "wall ortho-image gradient y");
     vertical_ = arena.mat(cv::Size(ortho_cols_, ortho_rows_ + 1), CV_32SC1, "jamb votes");
     horizontal_ = arena.mat(cv::Size(ortho_cols_ + 1, ortho_rows_), CV_32SC1, "head votes");
+    jamb_ok_ = arena.array<bool>(static_cast<std::size_t>(ortho_cols_), "jamb columns");
+    ortho_u_ = arena.array<float>(2 * (static_cast<std::size_t>(ortho_cols_) + 1), "ortho-image positions");
+    ortho_v_ = arena.array<float>(2 * (static_cast<std::size_t>(ortho_cols_) + 1), "ortho-image positions");
     sampled_vertical_ = arena.mat(cv::Size(ortho_cols_, ortho_rows_ + 1), CV_32SC1, "ortho-image samples");
     sampled_horizontal_ = arena.mat(cv::Size(ortho_cols_ + 1, ortho_rows_), CV_32SC1, "ortho-image samples");
 }
@@ -121,9 +127,21 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
     const int step = size_.width >= 480 ? 2 : 1;  // a cell at 5 m is still a few samples at 640 px
     const double inv_cell = 1.0 / cfg_.cell_m;
     const cv::Vec3d& up = room.floor.plane.n;
+    const float floor_d_cells = static_cast<float>(room.floor.plane.d * inv_cell);
+    const float tolerance_m = static_cast<float>(tolerance_m_), tolerance_rel = static_cast<float>(tolerance_rel_);
     for (int y = 0; y < size_.height; y += step) {
         const double ry = (y - g.cy) / g.fy;
         const RaySurfaces surfaces(room, g, ry);
+        // Along the row, a wall point's grid coordinates are Z times a linear function of x: their value
+        // at x = 0 and their step, per wall (in cells per metre of Z).
+        float along0[kMaxRoomWalls], along_step[kMaxRoomWalls], up0 = 0, up_step = 0;
+        for (int k = 0; k < room.wall_count && k < kMaxRoomWalls; ++k) {
+            const cv::Vec3d& a = frames_[k].along;
+            along0[k] = static_cast<float>((a[0] * (-g.cx / g.fx) + a[1] * ry + a[2]) * inv_cell);
+            along_step[k] = static_cast<float>(a[0] / g.fx * inv_cell);
+        }
+        up0 = static_cast<float>((up[0] * (-g.cx / g.fx) + up[1] * ry + up[2]) * inv_cell);
+        up_step = static_cast<float>(up[0] / g.fx * inv_cell);
         const auto* measured = depth_mm.ptr<std::uint16_t>(y);
         const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
         const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
@@ -131,16 +149,15 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
             float inverse = 0;
             const int k = surfaces.nearest(x, inverse);
             if (k < 0 || !frames_[k].ok) continue;
-            const double z_wall = 1.0 / inverse;
-            const cv::Vec3d p((x - g.cx) / g.fx * z_wall, ry * z_wall, z_wall);
-            const int column = static_cast<int>(std::floor(frames_[k].along.dot(p) * inv_cell)) + cols_ / 2;
-            const int row = static_cast<int>(std::floor((up.dot(p) + room.floor.plane.d) * inv_cell));
+            const float z_wall = 1.0f / inverse, xf = static_cast<float>(x);
+            const int column = static_cast<int>(std::floor(z_wall * (along0[k] + along_step[k] * xf))) + cols_ / 2;
+            const int row = static_cast<int>(std::floor(z_wall * (up0 + up_step * xf) + floor_d_cells));
             if (column < 0 || column >= cols_ || row < 0 || row >= rows_) continue;
             const std::uint16_t depth = depth_at(measured, diffused, trust, x, dense_confidence_min_);
             int slot = 3;  // no depth
             if (depth != 0) {
-                const double z = depth * 1e-3;
-                const double tolerance = std::max(tolerance_m_, tolerance_rel_ * z_wall);
+                const float z = static_cast<float>(depth) * 1e-3f;
+                const float tolerance = std::max(tolerance_m, tolerance_rel * z_wall);
                 slot = z < z_wall - tolerance ? 2 : z > z_wall + tolerance ? 1 : 0;
             }
             auto& c = counts_[k].at<cv::Vec<std::uint16_t, 4>>(row, column)[slot];
@@ -234,7 +251,11 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
         const int b = beyond_sum_[c * stride + top], w = on_sum_[c * stride + top];
         const int b_low = beyond_sum_[c * stride + gap_rows] - beyond_sum_[c * stride + threshold_rows],
                   w_low = on_sum_[c * stride + gap_rows] - on_sum_[c * stride + threshold_rows];
-        return b > 0 && b >= cfg_.open_share_min * (b + w) && b >= kTrimShare * top && b_low >= kFloorLineShare * (b_low + w_low);
+        // ... and is empty from the floor up: its lower half too (not a wall's foot under an empty top).
+        const int b_half = beyond_sum_[c * stride + top / 2], w_half = on_sum_[c * stride + top / 2];
+        return b > 0 && b >= cfg_.open_share_min * (b + w) && b >= kTrimShare * top &&
+               b_low >= kFloorLineShare * (b_low + w_low) && b_half >= kTrimShare * (top / 2) &&
+               b_half >= cfg_.open_share_min * (b_half + w_half);
     };
     const int width_min = static_cast<int>(std::ceil(cfg_.door_width_min_m / cfg_.cell_m - 1e-9));
     const int top_min = static_cast<int>(std::ceil(cfg_.seen_height_min_m / cfg_.cell_m - 1e-9));
@@ -344,42 +365,82 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
     const cv::Vec3d p00 = point_at(f, a0, top_m);
     const cv::Vec3d di = point_at(f, a0 + oc, top_m) - p00, dj = point_at(f, a0, top_m - oc) - p00;
     const double inv_cell = 1.0 / cfg_.cell_m;
+    // The image's central differences, projected on the wall's two directions as the image sees them
+    // there, the strongest over the ortho pixel's footprint: at 1 m a 2 cm ortho pixel covers about ten
+    // image pixels, and a door's gap is one of them (point sampling would miss it).
+    // The ortho pixels' image positions, row by row (this row's and the next's): the steps to the next
+    // pixel along and down are their differences.
+    float* pos_u = ortho_u_, *pos_v = ortho_v_, *next_u = ortho_u_ + ortho_cols_ + 1, *next_v = ortho_v_ + ortho_cols_ + 1;
+    auto project_row = [&](int j, float* us, float* vs) {
+        for (int i = 0; i <= width; ++i) {
+            const cv::Vec3d p = p00 + i * di + j * dj;
+            if (p[2] < 0.05) {
+                us[i] = vs[i] = -1e9f;
+                continue;
+            }
+            us[i] = static_cast<float>(g.fx * p[0] / p[2] + g.cx), vs[i] = static_cast<float>(g.fy * p[1] / p[2] + g.cy);
+        }
+    };
+    // A footprint: the step (su, sv) to the next ortho pixel in the image, its unit direction and the
+    // samples across it. It changes slowly over the wall, so it is taken anew every kFootprintReuse pixels.
+    struct Footprint {
+        float su = 0, sv = 0, eu = 0, ev = 0, step = 1;
+        int n = 0;
+        void set(float u_step, float v_step) {
+            su = u_step, sv = v_step;
+            const float len = std::sqrt(su * su + sv * sv);
+            n = len > 1e-6f && len < 1e4f ? std::min(kFootprintMax, static_cast<int>(len) + 1) : 0;
+            eu = n > 0 ? su / len : 0, ev = n > 0 ? sv / len : 0;
+            step = n > 0 ? 1.0f / static_cast<float>(n) : 1.0f;
+        }
+    };
+    const int row_step = static_cast<int>(gray.step);
+    auto strongest = [&](float u, float v, const Footprint& fp) {
+        int best = 0;
+        for (int t = 0; t < fp.n; ++t) {
+            const float at = (static_cast<float>(t) + 0.5f) * fp.step - 0.5f;
+            const int x = static_cast<int>(u + at * fp.su + 0.5f), y = static_cast<int>(v + at * fp.sv + 0.5f);
+            if (x < 1 || y < 1 || x + 1 >= gray.cols || y + 1 >= gray.rows) continue;
+            const auto* px = gray.ptr<std::uint8_t>(y) + x;
+            const int gx2 = px[1] - px[-1], gy2 = px[row_step] - px[-row_step];  // twice the central differences
+            const int along = static_cast<int>(0.5f * (static_cast<float>(gx2) * fp.eu + static_cast<float>(gy2) * fp.ev));
+            if (std::abs(along) > std::abs(best)) best = along;
+        }
+        return best;
+    };
+    const float u_max = static_cast<float>(gray.cols - 2), v_max = static_cast<float>(gray.rows - 2);
+    project_row(0, pos_u, pos_v);
     for (int j = 0; j < height; ++j) {
+        project_row(j + 1, next_u, next_v);
         auto* o = ortho_.ptr<std::uint8_t>(j);
+        auto* gx = grad_x_.ptr<std::int16_t>(j);
+        auto* gy = grad_y_.ptr<std::int16_t>(j);
         const int grid_row = static_cast<int>(std::floor((top_m - j * oc) * inv_cell));
+        Footprint across_jamb, across_head;
+        int footprint_age = kFootprintReuse;
         for (int i = 0; i < width; ++i) {
-            o[i] = 0;
+            o[i] = 0, gx[i] = 0, gy[i] = 0;
             const int grid_col = static_cast<int>(std::floor((a0 + i * oc) * inv_cell)) + cols_ / 2;
             if (grid_row < 0 || grid_row >= rows_ || grid_col < 0 || grid_col >= cols_) continue;
             if (s.at<std::uint8_t>(grid_row, grid_col) != kOnWall && s.at<std::uint8_t>(grid_row, grid_col) != kNoDepth)
                 continue;  // clutter in front, an opening or another surface: no vote from here
-            const cv::Vec3d p = p00 + i * di + j * dj;
-            if (p[2] < 0.05) continue;
-            const double u = g.fx * p[0] / p[2] + g.cx, v = g.fy * p[1] / p[2] + g.cy;
-            const int x = static_cast<int>(std::floor(u)), y = static_cast<int>(std::floor(v));
-            if (x < 0 || y < 0 || x + 1 >= gray.cols || y + 1 >= gray.rows) continue;
-            const double fx = u - x, fy = v - y;
-            const auto* r0 = gray.ptr<std::uint8_t>(y);
-            const auto* r1 = gray.ptr<std::uint8_t>(y + 1);
-            const double value = (r0[x] * (1 - fx) + r0[x + 1] * fx) * (1 - fy) + (r1[x] * (1 - fx) + r1[x + 1] * fx) * fy;
-            o[i] = static_cast<std::uint8_t>(std::clamp(value, 1.0, 255.0));  // 0 is kept for "no sample"
+            const float u = pos_u[i], v = pos_v[i];
+            if (u < 1 || v < 1 || u >= u_max || v >= v_max || pos_u[i + 1] < -1e8f || next_u[i] < -1e8f)
+                continue;
+            o[i] = 1;  // sampled
+            if (++footprint_age >= kFootprintReuse) {
+                across_jamb.set(pos_u[i + 1] - u, pos_v[i + 1] - v);
+                across_head.set(next_u[i] - u, next_v[i] - v);
+                footprint_age = 0;
+            }
+            gx[i] = static_cast<std::int16_t>(strongest(u, v, across_jamb));
+            gy[i] = static_cast<std::int16_t>(strongest(u, v, across_head));
         }
+        std::swap(pos_u, next_u);
+        std::swap(pos_v, next_v);
     }
-    // Votes: a pixel whose step across it is vertical (a jamb) or horizontal (a head), between two samples.
     std::fill_n(vertical_.ptr<std::int32_t>(0), width, 0);  // (Mat::setTo takes heap memory)
     std::fill_n(sampled_vertical_.ptr<std::int32_t>(0), width, 0);
-    for (int j = 0; j < height; ++j) {
-        const auto* o = ortho_.ptr<std::uint8_t>(j);
-        const auto* up = ortho_.ptr<std::uint8_t>(std::max(0, j - 1));
-        const auto* down = ortho_.ptr<std::uint8_t>(std::min(height - 1, j + 1));
-        auto* gx = grad_x_.ptr<std::int16_t>(j);
-        auto* gy = grad_y_.ptr<std::int16_t>(j);
-        for (int i = 0; i < width; ++i) {
-            const int l = i > 0 ? o[i - 1] : 0, r = i + 1 < width ? o[i + 1] : 0;
-            gx[i] = static_cast<std::int16_t>(l != 0 && r != 0 ? (r - l) / 2 : 0);
-            gy[i] = static_cast<std::int16_t>(up[i] != 0 && down[i] != 0 && j > 0 && j + 1 < height ? (down[i] - up[i]) / 2 : 0);
-        }
-    }
     const int edge_min = static_cast<int>(std::lround(cfg_.edge_min));
     for (int j = 0; j < height; ++j) {
         const auto* gx = grad_x_.ptr<std::int16_t>(j);
@@ -394,7 +455,7 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
         hsum[0] = 0;
         srow[0] = 0;
         for (int i = 0; i < width; ++i) {
-            // The central difference marks the two pixels beside a step: a jamb's or a head's edge.
+            // A step across the wall's horizontal is a jamb's edge; one across its vertical a head's.
             const int ax = std::abs(gx[i]), ay = std::abs(gy[i]);
             const bool jamb = ax >= edge_min && ax >= 2 * ay;
             const bool head = ay >= edge_min && ay >= 2 * ax;
@@ -417,9 +478,9 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
         bool head_seen;
     };
     // An outline's score: the share of each side's sampled pixels with a vote, averaged; < 0 when a side
-    // falls short. A head above the image (not sampled) is not asked; the jambs then must be seen a
-    // metre up, and the outline's height is the model's least.
-    const int seen_rows_min = static_cast<int>(std::lround(1.0 / oc));
+    // falls short. A head above the image (not sampled) is not asked; the jambs then must be seen
+    // kJambSeenMinM up, and the outline's height is the model's least.
+    const int seen_rows_min = static_cast<int>(std::lround(kJambSeenMinM / oc));
     auto score_outline = [&](int i0, int i1, int h, bool& head_seen) {
         const int head_row = floor_row - h;
         const int jamb_bottom = floor_row - skirting;  // jamb rows [head_row, jamb_bottom)
@@ -447,9 +508,18 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
     Outline best[16];
     int best_count = 0;
     for (int h = h_min; h <= h_max; ++h) {
+        // The columns that can be a jamb at this height, once (most cannot).
+        const int head_row = floor_row - h, jamb_bottom = floor_row - skirting;
+        for (int i = 0; i < width; ++i) {
+            const int sampled = sampled_vertical_.at<std::int32_t>(jamb_bottom, i) - sampled_vertical_.at<std::int32_t>(head_row, i);
+            const int votes = vertical_.at<std::int32_t>(jamb_bottom, i) - vertical_.at<std::int32_t>(head_row, i);
+            jamb_ok_[i] = sampled >= seen_rows_min && votes >= support_min * sampled;
+        }
         for (int i0 = 0; i0 + w_min < width; ++i0) {
+            if (!jamb_ok_[i0]) continue;
             for (int w = w_min; w <= w_max && i0 + w < width; ++w) {
                 const int i1 = i0 + w;
+                if (!jamb_ok_[i1]) continue;
                 bool head_seen = false;
                 const double score = score_outline(i0, i1, h, head_seen);
                 if (score < 0) continue;

@@ -168,7 +168,9 @@ private:
     int ortho_cols_ = 0, ortho_rows_ = 0;
     cv::Mat ortho_, grad_x_, grad_y_;  // the wall's ortho-image and its Sobel gradients
     cv::Mat vertical_, horizontal_;    // CV_32SC1 column- and row-wise running sums of the voting edges
-    cv::Mat sampled_vertical_, sampled_horizontal_;  // ... and of the pixels sampled (in the image, on the wall)
+    cv::Mat sampled_vertical_, sampled_horizontal_;
+    float *ortho_u_ = nullptr, *ortho_v_ = nullptr;
+    bool* jamb_ok_ = nullptr;  // per ortho column, at the height being searched  // two rows of the ortho pixels' image positions  // ... and of the pixels sampled (in the image, on the wall)
 };
 
 }  // namespace roomsense::algo
