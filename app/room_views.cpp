@@ -222,7 +222,7 @@ cv::Mat room_overlay(const algo::FrameContext& frame, const algo::RectifiedGeome
         }
         char text[48];
         std::snprintf(text, sizeof text, "%s %.2f m", door_name(d.state), d.width_m);
-        const cv::Point at(static_cast<int>(d.bbox[0]) + 3, std::max(static_cast<int>(d.bbox[1]) + 14, 40));
+        const cv::Point at(static_cast<int>(d.bbox[0]) + 3, std::max(static_cast<int>(d.bbox[1]) + 14, static_cast<int>(std::lround(22 * scale / 0.55)) + 20));
         cv::putText(view, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv::LINE_AA);
     }
     text_line(view, legend(frame.room), static_cast<int>(std::lround(22 * scale / 0.55)), scale);

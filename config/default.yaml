@@ -516,7 +516,7 @@ doors:
   # unit: m; a number in 0.1..5; default: 2.4
   closed_height_max_m: 2.4
   # Least grey-level step across an ortho-image edge for it to vote (per pixel, Sobel scaled to one level).
-  # unit: grey levels; a number in 0..255; default: 12
+  # unit: grey levels; a number in 0..180; default: 12
   edge_min: 12
   # Least share of each side of a door outline (jambs and head) covered by voting edges.
   # a number in 0..1; default: 0.55

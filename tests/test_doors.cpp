@@ -195,6 +195,34 @@ TEST(Doors, AClosedDoorIsFoundByItsOutlineAndLabelled) {
     EXPECT_EQ(none.doors.count, 0);
 }
 
+TEST(Doors, MoreDoorsThanMaxDoorsAreCountedAsOverflow) {
+    const RectifiedGeometry g = geometry();
+    WallScene scene;  // an open doorway, and a closed door drawn beside it
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    WallScene door = scene;
+    door.kind = WallScene::door;
+    door.along0_m = 0.9, door.along1_m = 1.75;
+    cv::Mat depth2, gray2, truth2;
+    door.render(g, depth2, gray2, truth2);
+    const cv::Mat leaf = truth2 == kLabelDoor;
+    depth2.copyTo(depth, leaf);
+    gray2.copyTo(gray, leaf | ((gray2 != gray) & (truth == kLabelWall)));
+    truth2.copyTo(truth, leaf);
+    Found all(DoorsConfig{}, g);
+    all.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(all.doors.count, 2);
+    EXPECT_EQ(all.doors.overflow, 0);
+    DoorsConfig one;
+    one.max_doors = 1;
+    Found f(one, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(f.doors.count, 1);
+    EXPECT_EQ(f.doors.overflow, 1);
+    EXPECT_EQ(f.doors.doors[0].state, DoorState::open);  // the openings come first
+    expect_finite(f.doors);
+}
+
 TEST(Doors, AClosedDoorSeenOnlyByItsGapFromCloseIsFound) {
     // A narrow view at 1.6 m: a 2 cm ortho pixel covers six image pixels and the gap one of them, so
     // the votes are the image's own differences over the footprint, not a sample of it.

@@ -14,6 +14,7 @@ constexpr double kThresholdM = 0.15;      // ... above this: the floor just past
 constexpr int kSideCells = 1;         // columns an opening's side may take beyond its open columns
 constexpr int kFrameCells = 3;        // a jamb's wall is this near the opening's side
 constexpr double kFrameShare = 0.25;  // ... in at least this share of its rows
+constexpr float kInverseDepthMin = 1e-3f;  // 1/m: a wall farther than 1 km is none (its grid cell would overflow)
 constexpr int kFootprintMax = 12;        // image pixels looked at per ortho pixel and direction
 constexpr int kFootprintReuse = 16;      // ortho pixels along a row that share one footprint
 constexpr double kJambSeenMinM = 0.8;     // a door's jambs are seen at least this high
@@ -118,10 +119,9 @@ cv::Vec3d DoorFinder::point_at(const WallFrame& f, double along_m, double height
 
 void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm,
                             const cv::Mat& dense_mm, const cv::Mat& confidence) {
-    for (int k = 0; k < kMaxRoomWalls; ++k) {
+    for (int k = 0; k < kMaxRoomWalls; ++k) {  // (find() has cleared the states)
         frames_[k] = frame_of(room, k);
         counts_[k] = cv::Scalar::all(0);
-        state_[k] = kNotSeen;
     }
     const bool dense = !dense_mm.empty() && !confidence.empty();
     const int step = size_.width >= 480 ? 2 : 1;  // a cell at 5 m is still a few samples at 640 px
@@ -148,7 +148,7 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
         for (int x = 0; x < size_.width; x += step) {
             float inverse = 0;
             const int k = surfaces.nearest(x, inverse);
-            if (k < 0 || !frames_[k].ok) continue;
+            if (k < 0 || !frames_[k].ok || inverse < kInverseDepthMin) continue;  // nothing, or a wall km away
             const float z_wall = 1.0f / inverse, xf = static_cast<float>(x);
             const int column = static_cast<int>(std::floor(z_wall * (along0[k] + along_step[k] * xf))) + cols_ / 2;
             const int row = static_cast<int>(std::floor(z_wall * (up0 + up_step * xf) + floor_d_cells));
@@ -182,13 +182,12 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
     }
 }
 
-void DoorFinder::add(const RoomModel& room, const RectifiedGeometry& g, int k, DoorState state, double a0, double a1,
-                     double top_m, bool top_seen, double confidence, DoorList& out) const {
+bool DoorFinder::add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double top_m, bool top_seen,
+                     double confidence, DoorList& out) const {
     if (out.count >= cfg_.max_doors || out.count >= static_cast<int>(std::size(out.doors))) {
         ++out.overflow;
-        return;
+        return false;
     }
-    (void)room;
     const WallFrame& f = frames_[k];
     Door& d = out.doors[out.count++];
     d = Door{};
@@ -219,6 +218,7 @@ void DoorFinder::add(const RoomModel& room, const RectifiedGeometry& g, int k, D
     const float w = static_cast<float>(size_.width - 1), h = static_cast<float>(size_.height - 1);
     d.bbox[0] = std::clamp(x0, 0.0f, w), d.bbox[1] = std::clamp(y0, 0.0f, h);
     d.bbox[2] = std::clamp(x1, 0.0f, w), d.bbox[3] = std::clamp(y1, 0.0f, h);
+    return true;
 }
 
 // Seed 001: empty rectangles of the wall's grid standing on the floor line. Stereo leaves strays and
@@ -300,7 +300,7 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
         if (overlaps || c.beyond * cell2 < min_open_m2) continue;
         // Its top: the wall (the head or a bulkhead) or the ceiling seen above it; else it leaves the image.
         int above_wall = 0, above_unseen = 0, above_beyond = 0;
-        const int above = std::min(rows_ - 1, c.top + 1);
+        const int above = std::min(rows_ - 1, c.top + 1);  // a cell's margin: the first row above may be cut
         for (int col = c.c0; col <= c.c1; ++col) {
             const std::uint8_t v = s.at<std::uint8_t>(above, col);
             above_wall += v == kOnWall || v == kNoDepth;
@@ -335,7 +335,7 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
                           (width_m < cfg_.boundary_width_min_m &&
                            width_m - cfg_.door_width_max_m < cfg_.boundary_width_min_m - width_m);
         const double share = c.evidence > 0 ? static_cast<double>(c.beyond) / c.evidence : 0;
-        add(room, g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(c.c1 + 1), top_m, top_seen,
+        add(g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(c.c1 + 1), top_m, top_seen,
             share * (top_seen ? 1.0 : 0.8), out);
     }
 }
@@ -575,8 +575,7 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
             inside_opening |= out.doors[d].wall == k && out.doors[d].state != DoorState::closed &&
                               d0 < out.doors[d].along1_m && out.doors[d].along0_m < d1;
         if (inside_opening) continue;
-        add(room, g, k, DoorState::closed, d0, d1, door_top, o.head_seen, o.score, out);
-        if (out.count == 0 || out.doors[out.count - 1].state != DoorState::closed) continue;
+        if (!add(g, k, DoorState::closed, d0, d1, door_top, o.head_seen, o.score, out)) continue;
         // The depth's word: the median depth behind the wall's plane inside the outline (a leaf is recessed).
         Door& door = out.doors[out.count - 1];
         int histogram[kRecessBins] = {};
@@ -614,7 +613,7 @@ void DoorFinder::find(const RoomModel& room, const RectifiedGeometry& g, const c
     out.overflow = 0;
     out.candidates = 0;
     for (int k = 0; k < kMaxRoomWalls; ++k) state_[k] = kNotSeen;
-    if (!room.found || !room.has_floor || room.wall_count == 0 || depth_mm.empty()) return;
+    if (!room.found || !room.has_floor || room.wall_count == 0 || depth_mm.size() != size_) return;
     fill_grids(room, g, depth_mm, dense_mm, confidence);
     for (int k = 0; k < room.wall_count; ++k)
         if (frames_[k].ok) find_openings(room, g, k, out);

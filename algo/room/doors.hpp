@@ -3,14 +3,15 @@
 //   ray meets the wall first votes in its cell: on the wall, beyond it, in front of it (clutter, which
 //   hides the wall: unknown, not empty, seed 001) or no depth.
 // - Open doorways and open boundaries (seeds 000 and 001): the pixels beyond the wall ("not conforming
-//   to the concave room hypothesis") make empty cells. An opening is a large empty rectangle of the
-//   grid standing on the floor line. A doorway is 0.6-1.3 m wide and at least 1.8 m high; an open
-//   boundary is at least 1.4 m wide.
-// - Closed doors (seed 003): the wall's ortho-image is rendered from the left grey image at a fixed
-//   cm per pixel, and its edges with their orientation vote in a generalized Hough transform for a
-//   door outline: two jambs and a head standing on the floor line, 70-120 cm by 200-240 cm. A
-//   candidate must lie on the wall's plane (a wardrobe stands in front of it); the depth's recess
-//   inside the outline is reported as a confirmation.
+//   to the concave room hypothesis") make empty cells. An opening is a large, scored empty rectangle
+//   of the grid standing on the floor line and framed by the wall. A doorway is 0.6-1.3 m wide and at
+//   least 1.8 m high; an open boundary is at least 1.4 m wide.
+// - Closed doors (seed 003): the wall's ortho-image (a fixed cm per pixel) takes the left grey image's
+//   edges with their orientation, and they vote in a generalized Hough transform for a door outline:
+//   two jambs and a head standing on the floor line, 70-120 cm by 200-240 cm. A candidate must lie in
+//   the wall's plane (a wardrobe stands in front of it); the depth's recess inside the outline is
+//   reported as a confirmation.
+// docs/method.md says how, step by step.
 // Then the pixel labels: seen through an opening (4) and closed door (5). No allocation, no I/O.
 #pragma once
 
@@ -81,7 +82,7 @@ void describe(DoorsConfig& c, V& v) {
     v("closed_height_min_m", c.closed_height_min_m, Range{.min = 0.1, .max = 5}, "m",
       "A closed door's outline is at least this high (seed 003: 200-240 cm).");
     v("closed_height_max_m", c.closed_height_max_m, Range{.min = 0.1, .max = 5}, "m", "A closed door's outline is at most this high.");
-    v("edge_min", c.edge_min, Range{.min = 0, .max = 255}, "grey levels",
+    v("edge_min", c.edge_min, Range{.min = 0, .max = 180}, "grey levels",
       "Least grey-level step across an ortho-image edge for it to vote (per pixel, Sobel scaled to one level).");
     v("outline_support_min", c.outline_support_min, Range{.min = 0, .max = 1}, "",
       "Least share of each side of a door outline (jambs and head) covered by voting edges.");
@@ -147,8 +148,8 @@ private:
     void find_openings(const RoomModel& room, const RectifiedGeometry& g, int k, DoorList& out);
     void find_closed(const RoomModel& room, const RectifiedGeometry& g, int k, const cv::Mat& gray,
                      const cv::Mat& depth_mm, DoorList& out);
-    void add(const RoomModel& room, const RectifiedGeometry& g, int k, DoorState state, double a0, double a1,
-             double top_m, bool top_seen, double confidence, DoorList& out) const;
+    bool add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double top_m, bool top_seen,
+             double confidence, DoorList& out) const;
     double along_m(int column) const { return (column - cols_ / 2) * cfg_.cell_m; }
 
     DoorsConfig cfg_;

@@ -50,12 +50,15 @@ void DoorsStage::run(FrameContext& frame) {
     if (!frame.room_built) return;
     finder_.find(frame.room, geometry_, frame.depth_mm, frame.diffused ? frame.depth_dense_mm : cv::Mat(),
                  frame.diffused ? frame.depth_confidence : cv::Mat(), frame.rectified_left_gray, frame.doors);
+    // Copies into the stage's own buffers only from images of their size (copyTo would reallocate).
+    if (frame.labels.size() != labels_.size() || frame.labels.type() != labels_.type()) return;
     frame.labels.copyTo(labels_);
+    const bool mask = frame.segmented && frame.wall_mask.size() == wall_mask_.size() && frame.wall_mask.type() == wall_mask_.type();
     cv::Mat no_mask;
-    if (frame.segmented) frame.wall_mask.copyTo(wall_mask_);
-    finder_.label(frame.room, geometry_, frame.doors, labels_, frame.segmented ? wall_mask_ : no_mask);
+    if (mask) frame.wall_mask.copyTo(wall_mask_);
+    finder_.label(frame.room, geometry_, frame.doors, labels_, mask ? wall_mask_ : no_mask);
     frame.labels = labels_;
-    if (frame.segmented) frame.wall_mask_doors = wall_mask_;
+    if (mask) frame.wall_mask_doors = wall_mask_;
 }
 
 void DoorsStage::fields(const FrameContext& frame, FieldSink& sink) const {
