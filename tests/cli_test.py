@@ -351,13 +351,13 @@ class Bench(unittest.TestCase):
         self.assertGreater(fgs["residual"], 0)
 
     def test_bench_room_stage_rows(self):
-        r = roomsense("bench", "edges", "planes", "room", "--size", "160x120", "--json", "--repetitions", "3",
-                      timeout=300)
+        r = roomsense("bench", "edges", "planes", "room", "doors", "--size", "160x120", "--json", "--repetitions",
+                      "3", timeout=300)
         self.assertEqual(r.returncode, 0, r.stderr)
         rows = [json.loads(l) for l in r.stdout.splitlines() if l.startswith("{")]
         self.assertEqual([(row["stage"], row["impl"]) for row in rows],
                          [("edges", "ours"), ("planes", "ours"), ("planes", "ransac"), ("room", "ours"),
-                          ("room-total", "ours")])
+                          ("room-total", "ours"), ("doors", "ours")])
         for row in rows:
             self.assertEqual(row["size"], [160, 120])
             self.assertGreater(row["median_ms"], 0)
