@@ -524,6 +524,9 @@ doors:
   # Least share of a closed door's cells with depth that lie on the wall's plane (not clutter in front).
   # a number in 0..1; default: 0.5
   on_wall_share_min: 0.5
+  # Pixels the room stage saw beyond a wall (label 4) outside every opening found are labelled wall: a wall placed a little in front of its plane, or stereo noise, more often than an opening missed.
+  # true or false; default: true
+  stray_beyond_is_wall: true
 
 link:
   # Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link (--link PATH overrides).

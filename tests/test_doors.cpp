@@ -152,6 +152,19 @@ TEST(Doors, AnOpenDoorwayIsFoundWithItsWidthAndItsPixelsSeenThrough) {
     EXPECT_GT(seen, 0.9);
     EXPECT_EQ(cv::countNonZero(f.wall_mask == 0), cv::countNonZero(f.labels == kLabelBeyond));  // not wall-like
     expect_finite(f.doors);
+    // The room's "beyond" outside every opening (a stray patch on the wall) is wall; on by default.
+    cv::Mat with_stray = room_labels(truth);
+    const cv::Rect stray(20, 100, 12, 12);  // on the wall, left of the doorway
+    ASSERT_EQ(cv::countNonZero(truth(stray) != kLabelWall), 0);
+    with_stray(stray).setTo(kLabelBeyond);
+    f.run(scene, g, depth, gray, with_stray);
+    EXPECT_EQ(cv::countNonZero(f.labels(stray) != kLabelWall), 0);
+    EXPECT_GT(static_cast<double>(cv::countNonZero(beyond & (f.labels == kLabelBeyond))) / cv::countNonZero(beyond), 0.9);
+    DoorsConfig keep;
+    keep.stray_beyond_is_wall = false;
+    Found k(keep, g);
+    k.run(scene, g, depth, gray, with_stray);
+    EXPECT_EQ(cv::countNonZero(k.labels(stray) != kLabelBeyond), 0);
 }
 
 TEST(Doors, AWideOpeningIsAnOpenBoundary) {

@@ -625,6 +625,12 @@ void DoorFinder::find(const RoomModel& room, const RectifiedGeometry& g, const c
 void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const DoorList& doors, cv::Mat& labels,
                        cv::Mat& wall_mask) const {
     const bool mask = !wall_mask.empty();
+    if (cfg_.stray_beyond_is_wall)
+        for (int y = 0; y < labels.rows; ++y) {
+            auto* out = labels.ptr<std::uint8_t>(y);
+            for (int x = 0; x < labels.cols; ++x)
+                if (out[x] == kLabelBeyond) out[x] = kLabelWall;
+        }
     for (int i = 0; i < doors.count; ++i) {
         const Door& d = doors.doors[i];
         const WallFrame& f = frames_[d.wall];

@@ -47,6 +47,7 @@ struct DoorsConfig {
     double edge_min = 12;
     double outline_support_min = 0.55;
     double on_wall_share_min = 0.5;
+    bool stray_beyond_is_wall = true;
 };
 
 template <class V>
@@ -88,6 +89,9 @@ void describe(DoorsConfig& c, V& v) {
       "Least share of each side of a door outline (jambs and head) covered by voting edges.");
     v("on_wall_share_min", c.on_wall_share_min, Range{.min = 0, .max = 1}, "",
       "Least share of a closed door's cells with depth that lie on the wall's plane (not clutter in front).");
+    v("stray_beyond_is_wall", c.stray_beyond_is_wall,
+      "Pixels the room stage saw beyond a wall (label 4) outside every opening found are labelled wall: a wall "
+      "placed a little in front of its plane, or stereo noise, more often than an opening missed.");
 }
 
 enum class DoorState : std::uint8_t { open, closed, boundary };
@@ -124,7 +128,8 @@ public:
               const cv::Mat& confidence, const cv::Mat& gray, DoorList& out);
 
     // Relabels `labels` (the room's, CV_8UC1) in place: pixels whose ray crosses an opening's rectangle
-    // and that are not in front of the wall are seen through it (4); those on a closed door are 5.
+    // and that are not in front of the wall are seen through it (4); those on a closed door are 5; with
+    // stray_beyond_is_wall, the room's other 4s are wall.
     // `wall_mask` (CV_8UC1, or empty): the same pixels are cleared in it (they are not wall-like).
     void label(const RoomModel& room, const RectifiedGeometry& g, const DoorList& doors, cv::Mat& labels,
                cv::Mat& wall_mask) const;
