@@ -7,7 +7,6 @@
 namespace roomsense::algo {
 namespace {
 
-constexpr int kSurfaces = kMaxRoomWalls + 2;
 constexpr double kTrimShare = 0.15;   // an opening's edge column or top row sees beyond the wall at least this much
 constexpr double kFloorLineShare = 0.25;  // of an opening column's lowest cells with depth, those beyond
 constexpr double kThresholdM = 0.15;      // ... above this: the floor just past a threshold is within the wall's tolerance
@@ -22,42 +21,6 @@ constexpr double kArchitraveMaxM = 0.15;  // a door's architrave and lining are 
 constexpr double kNestedScoreShare = 0.85;
 constexpr double kDepthShareMin = 0.1;  // of a closed door's cells, those with depth
 constexpr int kRecessBins = 201;      // 1 mm bins from -100 to +100 mm behind the wall's plane
-
-// The room's surfaces along one pixel's ray: 1/Z of each is linear in x along a row.
-struct RaySurfaces {
-    int count = 0;
-    int wall[kSurfaces] = {};  // wall index, or -1 for floor and ceiling
-    float base[kSurfaces] = {}, step[kSurfaces] = {};
-
-    RaySurfaces(const RoomModel& room, const RectifiedGeometry& g, double ry) {
-        auto add = [&](const CameraPlane& p, int wall_index) {
-            base[count] = static_cast<float>(-(p.n[0] * (-g.cx / g.fx) + p.n[1] * ry + p.n[2]) / p.d);
-            step[count] = static_cast<float>(-p.n[0] / g.fx / p.d);
-            wall[count++] = wall_index;
-        };
-        if (room.has_floor) add(room.floor.plane, -1);
-        if (room.has_ceiling) add(room.ceiling.plane, -1);
-        for (int k = 0; k < room.wall_count; ++k) add(room.walls[k].plane, k);
-    }
-    // The first surface the ray through column x leaves the box by: its wall index (-1: floor, ceiling,
-    // none) and 1/Z there (0: none).
-    int nearest(int x, float& inverse) const {
-        inverse = 0;
-        int out = -1;
-        for (int s = 0; s < count; ++s) {
-            const float w = base[s] + step[s] * static_cast<float>(x);
-            if (w > inverse) inverse = w, out = wall[s];
-        }
-        return out;
-    }
-};
-
-std::uint16_t depth_at(const std::uint16_t* measured, const std::uint16_t* dense, const std::uint8_t* trust, int x,
-                       int confidence_min) {
-    if (measured[x] != 0) return measured[x];
-    if (dense != nullptr && trust[x] >= confidence_min) return dense[x];
-    return 0;
-}
 
 }  // namespace
 
@@ -131,7 +94,7 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
     const float tolerance_m = static_cast<float>(tolerance_m_), tolerance_rel = static_cast<float>(tolerance_rel_);
     for (int y = 0; y < size_.height; y += step) {
         const double ry = (y - g.cy) / g.fy;
-        const RaySurfaces surfaces(room, g, ry);
+        const BoxRow box(room, g, y);
         // Along the row, a wall point's grid coordinates are Z times a linear function of x: their value
         // at x = 0 and their step, per wall (in cells per metre of Z).
         float along0[kMaxRoomWalls], along_step[kMaxRoomWalls], up0 = 0, up_step = 0;
@@ -147,13 +110,14 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
         const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
         for (int x = 0; x < size_.width; x += step) {
             float inverse = 0;
-            const int k = surfaces.nearest(x, inverse);
+            const int surface = box.nearest(x, inverse);
+            const int k = surface < 0 ? -1 : box.wall[surface];
             if (k < 0 || !frames_[k].ok || inverse < kInverseDepthMin) continue;  // nothing, or a wall km away
             const float z_wall = 1.0f / inverse, xf = static_cast<float>(x);
             const int column = static_cast<int>(std::floor(z_wall * (along0[k] + along_step[k] * xf))) + cols_ / 2;
             const int row = static_cast<int>(std::floor(z_wall * (up0 + up_step * xf) + floor_d_cells));
             if (column < 0 || column >= cols_ || row < 0 || row >= rows_) continue;
-            const std::uint16_t depth = depth_at(measured, diffused, trust, x, dense_confidence_min_);
+            const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, dense_confidence_min_);
             int slot = 3;  // no depth
             if (depth != 0) {
                 const float z = static_cast<float>(depth) * 1e-3f;
@@ -639,12 +603,13 @@ void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const 
         const cv::Vec3d& up = room.floor.plane.n;
         for (int y = static_cast<int>(d.bbox[1]); y <= static_cast<int>(std::ceil(d.bbox[3])) && y < labels.rows; ++y) {
             const double ry = (y - g.cy) / g.fy;
-            const RaySurfaces surfaces(room, g, ry);
+            const BoxRow box(room, g, y);
             auto* out = labels.ptr<std::uint8_t>(y);
             auto* wall_like = mask ? wall_mask.ptr<std::uint8_t>(y) : nullptr;
             for (int x = static_cast<int>(d.bbox[0]); x <= static_cast<int>(std::ceil(d.bbox[2])) && x < labels.cols; ++x) {
                 float inverse = 0;
-                if (surfaces.nearest(x, inverse) != d.wall || out[x] == kLabelClutter) continue;
+                const int surface = box.nearest(x, inverse);
+                if (surface < 0 || box.wall[surface] != d.wall || out[x] == kLabelClutter) continue;
                 const double z = 1.0 / inverse;
                 const cv::Vec3d p((x - g.cx) / g.fx * z, ry * z, z);
                 const double along = f.along.dot(p), above = up.dot(p) + room.floor.plane.d;

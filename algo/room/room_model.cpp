@@ -497,49 +497,36 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     return room;
 }
 
+BoxRow::BoxRow(const RoomModel& room, const RectifiedGeometry& g, int y) {
+    const double ry = (y - g.cy) / g.fy;
+    auto add = [&](const CameraPlane& p, std::uint8_t surface_label, int wall_index) {
+        base[count] = static_cast<float>(-(p.n[0] * (-g.cx / g.fx) + p.n[1] * ry + p.n[2]) / p.d);
+        step[count] = static_cast<float>(-p.n[0] / g.fx / p.d);
+        label[count] = surface_label;
+        wall[count++] = wall_index;
+    };
+    if (room.has_floor) add(room.floor.plane, kLabelFloor, -1);
+    if (room.has_ceiling) add(room.ceiling.plane, kLabelCeiling, -1);
+    for (int k = 0; k < room.wall_count; ++k) add(room.walls[k].plane, kLabelWall, k);
+}
+
 void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm,
                         const cv::Mat& dense_mm, const cv::Mat& confidence, cv::Mat& labels) const {
     const bool dense = !dense_mm.empty() && !confidence.empty();
-    const int confidence_min = cfg_.label_dense_confidence_min;
-    struct Surface {
-        cv::Vec3d n;
-        double d;
-        std::uint8_t label;
-    };
-    Surface surfaces[kMaxRoomWalls + 2];
-    int count = 0;
-    if (room.has_floor) surfaces[count++] = {room.floor.plane.n, room.floor.plane.d, kLabelFloor};
-    if (room.has_ceiling) surfaces[count++] = {room.ceiling.plane.n, room.ceiling.plane.d, kLabelCeiling};
-    for (int i = 0; i < room.wall_count; ++i) surfaces[count++] = {room.walls[i].plane.n, room.walls[i].plane.d, kLabelWall};
-    const double inv_fx = 1.0 / g.fx, inv_fy = 1.0 / g.fy;
     for (int y = 0; y < labels.rows; ++y) {
         auto* out = labels.ptr<std::uint8_t>(y);
         const auto* measured = depth_mm.ptr<std::uint16_t>(y);
         const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
         const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
-        const double ry = (y - g.cy) * inv_fy;
-        // n.r along the row is linear in x: its value at x = 0 and its step
-        // 1/Z of each surface along the ray, -(n.r) / d, is linear in x along the row: its value at
-        // x = 0 and its step. The nearest surface is the one with the largest 1/Z (one division a pixel).
-        float base[kMaxRoomWalls + 2], step[kMaxRoomWalls + 2];
-        for (int s = 0; s < count; ++s) {
-            base[s] = static_cast<float>(
-                -(surfaces[s].n[0] * (-g.cx * inv_fx) + surfaces[s].n[1] * ry + surfaces[s].n[2]) / surfaces[s].d);
-            step[s] = static_cast<float>(-surfaces[s].n[0] * inv_fx / surfaces[s].d);
-        }
+        const BoxRow box(room, g, y);
         for (int x = 0; x < labels.cols; ++x) {
             // The box seen from inside: the ray leaves it through the nearest surface it faces.
             float inverse = 0;
-            std::uint8_t room_label = kLabelUnknown;
-            for (int s = 0; s < count; ++s) {
-                const float w = base[s] + step[s] * static_cast<float>(x);
-                if (w > inverse) inverse = w, room_label = surfaces[s].label;
-            }
+            const int s = box.nearest(x, inverse);
+            const std::uint8_t room_label = s < 0 ? std::uint8_t{kLabelUnknown} : box.label[s];
             std::uint8_t label = room_label;
             // The measured depth, else the dense one where the diffusion earned trust; else the box says.
-            const std::uint16_t depth = measured[x] != 0 ? measured[x]
-                                        : dense && trust[x] >= confidence_min ? diffused[x]
-                                                                              : std::uint16_t{0};
+            const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, cfg_.label_dense_confidence_min);
             if (room_label != kLabelUnknown && depth != 0) {  // the division only where a depth is compared
                 const double z_room = 1.0 / inverse;
                 const double z = depth * 1e-3;

@@ -116,6 +116,39 @@ struct RoomModel {
     double yaw_deg = 0;                                // the optical axis against the Manhattan frame
 };
 
+// The room's box along the rays of one image row: 1/Z of each surface is linear in x (its value at
+// x = 0 and its step), so the surface a ray leaves the box by is the one with the largest 1/Z (one
+// division a pixel, where a depth is compared). Floor, ceiling, then the walls in their order.
+struct BoxRow {
+    static constexpr int kSurfaces = kMaxRoomWalls + 2;
+    int count = 0;
+    std::uint8_t label[kSurfaces] = {};  // kLabelFloor, kLabelCeiling or kLabelWall
+    int wall[kSurfaces] = {};            // the wall's index, -1 for floor and ceiling
+    float base[kSurfaces] = {}, step[kSurfaces] = {};
+
+    BoxRow(const RoomModel& room, const RectifiedGeometry& g, int y);
+    // The surface (index into the arrays above, -1: none) the ray through column x leaves the box by,
+    // and its 1/Z there (0: none).
+    int nearest(int x, float& inverse) const {
+        inverse = 0;
+        int out = -1;
+        for (int s = 0; s < count; ++s) {
+            const float w = base[s] + step[s] * static_cast<float>(x);
+            if (w > inverse) inverse = w, out = s;
+        }
+        return out;
+    }
+};
+
+// A pixel's depth for the labels (mm, 0 = none): the measured one, else the diffused one where its
+// confidence is at least `confidence_min` (`dense`, `trust` may be null: none).
+inline std::uint16_t label_depth_mm(const std::uint16_t* measured, const std::uint16_t* dense, const std::uint8_t* trust,
+                                    int x, int confidence_min) {
+    if (measured[x] != 0) return measured[x];
+    if (dense != nullptr && trust[x] >= confidence_min) return dense[x];
+    return 0;
+}
+
 class RoomBuilder {
 public:
     RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena);

@@ -6,7 +6,7 @@ usage: door_eval.py ROOMSENSE DEV_DIR SCORER [--set KEY=VALUE ...] [--out DIR]
 Replays every frame directory DEV_DIR/d* (`ROOMSENSE replay DIR --json --labels`), scores it with the
 reference scorer SCORER (score.py) and prints, per room: the true doors and boundaries (state, width,
 visible fraction; those under half visible are optional, as the scorer has it), what was found and how
-it matched (the scorer's rule: same state, centre within max(0.3 m, 0.4 w), width within 35 %), the
+it matched (the scorer's own door_ok and opening_ok, imported from SCORER), the
 width error of each match, false ones, closed doors' recess as the depth measured it, and the pixel
 mislabel. Last: F1 for open doors with boundaries, for closed doors, the median width error, false
 doors per room on rooms with hard negatives, and the mislabel median.
@@ -16,32 +16,23 @@ import argparse, json, os, statistics, sys, tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from room_eval import run, score, fmt  # noqa: E402
 
-import numpy as np  # noqa: E402
-
-REQ_VIS = 0.5
-
-
-def door_ok(p, g):
-    if p.get("state", "boundary") != g["state"]:
-        return False
-    w = float(g["width_m"])
-    dist = np.linalg.norm(np.asarray(p["center"], float) - np.asarray(g["center"], float))
-    if g["state"] == "boundary":
-        return dist <= max(0.6, 0.4 * w)
-    return dist <= max(0.3, 0.4 * w) and abs(float(p["width_m"]) - w) <= 0.35 * w
+def load_scorer(path):
+    """The reference scorer as a module: its matching rules are the ones used here."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("roomsense_reference_scorer", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-def match(preds, gts):
-    cands = []
-    for pi, p in enumerate(preds):
-        for gi, g in enumerate(gts):
-            if door_ok(p, g):
-                cands.append((float(np.linalg.norm(np.asarray(p["center"]) - np.asarray(g["center"]))), pi, gi))
-    cands.sort()
-    used_p, used_g, pairs = set(), set(), []
-    for _, pi, gi in cands:
-        if pi not in used_p and gi not in used_g:
-            used_p.add(pi), used_g.add(gi), pairs.append((pi, gi))
+def match(scorer, preds, gts):
+    """(pred, truth) index pairs by the scorer's rules: doors by door_ok, boundaries by opening_ok."""
+    pairs = []
+    for boundary, ok in ((False, scorer.door_ok), (True, scorer.opening_ok)):
+        p_idx = [i for i, p in enumerate(preds) if (p["state"] == "boundary") == boundary]
+        g_idx = [i for i, g in enumerate(gts) if (g["state"] == "boundary") == boundary]
+        sub = scorer.greedy_match([preds[i] for i in p_idx], [gts[i] for i in g_idx], ok, scorer.door_cost)
+        pairs += [(p_idx[a], g_idx[b]) for a, b in sub]
     return pairs
 
 
@@ -57,6 +48,8 @@ def main():
                    if os.path.isfile(os.path.join(a.dev_dir, d, "scene.json")))
     if not rooms:
         sys.exit("door_eval: no frame directories with scene.json in " + a.dev_dir)
+    scorer = load_scorer(a.scorer)
+    REQ_VIS = scorer.DOOR_REQ_VIS
     out = a.out or tempfile.mkdtemp(prefix="door_eval_")
     os.makedirs(out, exist_ok=True)
     pairs = run(a.roomsense, rooms, a.set, out)
@@ -72,7 +65,7 @@ def main():
         r = p.get("room") or {}
         found = list(r.get("doors") or []) + [dict(o, state="boundary") for o in (r.get("openings") or [])]
         truth = list(scene.get("doors", [])) + list(scene.get("open_boundaries", []))
-        pr = match(found, truth)
+        pr = match(scorer, found, truth)
         got = {gi: pi for pi, gi in pr}
         matched_p = {pi for pi, _ in pr}
         for gi, g in enumerate(truth):
