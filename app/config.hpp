@@ -15,6 +15,7 @@
 #include "algo/image/segmenter.hpp"
 #include "algo/image/texture.hpp"
 #include "algo/room/doors.hpp"
+#include "algo/room/room_function.hpp"
 #include "algo/geometry/plane_segmentation.hpp"
 #include "algo/room/room_model.hpp"
 
@@ -175,6 +176,7 @@ struct Config {
     algo::PlanesConfig planes;
     algo::RoomConfig room;
     algo::DoorsConfig doors;
+    algo::FunctionConfig function;
     LinkConfig link;
     MemoryConfig memory;
     TelemetryConfig telemetry;
@@ -204,6 +206,7 @@ void describe(Config& c, V& v) {
     v.section("planes", c.planes);
     v.section("room", c.room);
     v.section("doors", c.doors);
+    v.section("function", c.function);
     v.section("link", c.link);
     v.section("memory", c.memory);
     v.section("telemetry", c.telemetry);

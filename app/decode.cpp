@@ -78,7 +78,9 @@ json descriptor_json(const roomsense_v1_RoomDescriptor& d) {
                          {"width_mm", o.width_mm},
                          {"height_mm", o.height_mm},
                          {"confidence_pct", o.confidence_pct},
-                         {"wall", o.wall}});
+                         {"wall", o.wall},
+                         {"beyond", enum_json(roomsense_v1_RoomFunction_name(o.beyond), "FUNCTION_", o.beyond)},
+                         {"beyond_confidence_pct", o.beyond_confidence_pct}});
     }
     j["doors"] = doors;
     j["function"] = enum_json(roomsense_v1_RoomFunction_name(d.function), "FUNCTION_", d.function);

@@ -317,7 +317,7 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
         telemetry.record(kAcquire, acquire_ns);
 
         const FrameContext& result = pipeline.process(frame, telemetry);
-        if (result.valid && result.room_built) telemetry.room.record(result.room, result.doors);
+        if (result.valid && result.room_built) telemetry.room.record(result.room, result.doors, result.function_ran ? &result.function : nullptr);
 
         const std::int64_t total_ns = hal::monotonic_ns() - start_ns;
         telemetry.record(kTotal, total_ns);

@@ -7,8 +7,12 @@
 
 namespace roomsense::app {
 
-void RoomTally::record(const algo::RoomModel& room, const algo::DoorList& doors) {
+void RoomTally::record(const algo::RoomModel& room, const algo::DoorList& doors, const algo::RoomFunction* function) {
     ++frames_;
+    if (function != nullptr) {
+        ++types_[static_cast<std::size_t>(function->type) % types_.size()];
+        last_function_ = *function;
+    }
     for (int i = 0; i < doors.count; ++i) {
         const algo::DoorState s = doors.doors[i].state;
         open_ += s == algo::DoorState::open, closed_ += s == algo::DoorState::closed, boundaries_ += s == algo::DoorState::boundary;
@@ -50,6 +54,27 @@ std::string RoomTally::summary() const {
                   static_cast<unsigned long long>(boundaries_), static_cast<unsigned long long>(door_frames_),
                   static_cast<unsigned long long>(frames_));
     out += line;
+    // The function: each type said, most frames first, and the last frame's.
+    std::uint64_t typed = 0;
+    for (std::uint64_t n : types_) typed += n;
+    if (typed > 0) {
+        std::string list;
+        std::array<bool, 7> said{};
+        for (std::size_t round = 0; round < types_.size(); ++round) {
+            std::size_t best = types_.size();
+            for (std::size_t t = 0; t < types_.size(); ++t)
+                if (!said[t] && types_[t] > 0 && (best == types_.size() || types_[t] > types_[best])) best = t;
+            if (best == types_.size()) break;
+            said[best] = true;
+            if (!list.empty()) list += ", ";
+            list += algo::room_type_name(static_cast<algo::RoomType>(best));
+            list += " in " + std::to_string(types_[best]);
+        }
+        std::snprintf(line, sizeof line, "roomsense: function: %s of %llu frames; the last frame's: %s (%.2f, rule %s)\n",
+                      list.c_str(), static_cast<unsigned long long>(typed), algo::room_type_name(last_function_.type),
+                      last_function_.confidence, algo::function_rule_name(last_function_.rule));
+        out += line;
+    }
     if (samples_ == 0) return out;
     // The floor's stability: each frame's normal against their mean, the largest and the median angle.
     cv::Vec3d mean(0, 0, 0);

@@ -11,6 +11,7 @@
 #include "algo/image/segment_stage.hpp"
 #include "algo/image/texture_stage.hpp"
 #include "algo/room/doors_stage.hpp"
+#include "algo/room/function_stage.hpp"
 #include "algo/room/room_stage.hpp"
 
 namespace roomsense::app {
@@ -47,6 +48,7 @@ const StageEntry kStages[] = {
     {"planes",      roomsense_v1_Stage_STAGE_PLANES,       3000,      nullptr,       make<algo::PlanesStage, &Config::planes>},
     {"room",        roomsense_v1_Stage_STAGE_ROOM,         3000,      nullptr,       make<algo::RoomStage, &Config::room>},
     {"doors",       roomsense_v1_Stage_STAGE_DOORS,        3000,      nullptr,       make<algo::DoorsStage, &Config::room, &Config::doors>},
+    {"function",    roomsense_v1_Stage_STAGE_FUNCTION,     1000,      nullptr,       make<algo::FunctionStage, &Config::function>},
     {"emit",        roomsense_v1_Stage_STAGE_EMIT,         1000,      nullptr,       nullptr},
     {"total",       roomsense_v1_Stage_STAGE_TOTAL,        0,         nullptr,       nullptr},
 };

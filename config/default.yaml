@@ -528,6 +528,53 @@ doors:
   # true or false; default: true
   stray_beyond_is_wall: true
 
+function:
+  # Corridor rule (seed 000: parallel walls a short distance apart): both walls of an axis seen at most this far apart.
+  # unit: m; a number in 0..10; default: 2
+  corridor_width_max_m: 2
+  # Corridor rule: the other axis reaches at least this many times the corridor's width (seen, or a lower bound: from inside a corridor of three widths or more one sees at least half of it ahead).
+  # a number in 1..20; default: 1.5
+  corridor_length_ratio_min: 1.5
+  # Hall rule (seed 000: large areas): a floor area (or its lower bound) of at least this is a hall or living area.
+  # unit: m2; a number in 0..1000; default: 20
+  hall_area_min_m2: 20
+  # Hall rule (seed 000: large areas with more than one door): with two or more doorways, this area is enough.
+  # unit: m2; a number in 0..1000; default: 12
+  hall_doors_area_min_m2: 12
+  # Boundary rule (seed 000: kitchen or dining by the size of the open boundary to the hall): an open boundary at least this wide is a dining area's, a narrower one a kitchen's.
+  # unit: m; a number in 0..20; default: 1.8
+  dining_boundary_min_m: 1.8
+  # Single-door rule (seed 000: bedroom or bath by area and depth): a room of at most this area is a bathroom.
+  # unit: m2; a number in 0..1000; default: 7
+  bathroom_area_max_m2: 7
+  # Single-door rule: a room whose shorter axis is at most this is a bathroom; also the space seen through a doorway that ends within this is a bathroom, a deeper one a bedroom.
+  # unit: m; a number in 0..100; default: 2.6
+  bathroom_depth_max_m: 2.6
+  # The space seen through a doorway is guessed only where the view reaches at least this far behind the wall (less: the view is cut by the leaf or the reveal, too thin to say).
+  # unit: m; a number in 0..100; default: 1
+  beyond_depth_min_m: 1
+  # Where no wall is seen in a direction, the room reaches at least this quantile of its measured points' distances that way (a lower bound; the top is left to stray depth).
+  # a number in 0.5..1; default: 0.98
+  reach_quantile: 0.98
+  # Evidence too thin: a type whose rule's confidence is under this is reported as unknown.
+  # a number in 0..1; default: 0.3
+  type_conf_min: 0.3
+  # The corridor rule is asked (off: to measure what it contributes).
+  # true or false; default: true
+  rule_corridor: true
+  # The hall rules are asked.
+  # true or false; default: true
+  rule_hall: true
+  # The open-boundary rule (kitchen or dining) is asked.
+  # true or false; default: true
+  rule_boundary: true
+  # The single-doorway rule (bedroom or bathroom) is asked.
+  # true or false; default: true
+  rule_single_door: true
+  # A room closed on both axes and no larger than a bathroom is one, without a door seen.
+  # true or false; default: true
+  rule_small_room: true
+
 link:
   # Where the descriptor link goes: a tty (serial port), a pty, a FIFO or a regular file; empty = no link (--link PATH overrides).
   # a string; default: ""

@@ -16,6 +16,7 @@ ARGS = None
 
 # Keys every per-frame JSON line carries (docs/interface.md), whatever stages exist.
 FRAME_KEYS = {"frame", "t_ns", "valid", "timing_ms", "budget_ms", "deadline_miss"}
+ROOM_TYPES = {"hall", "corridor", "kitchen", "dining", "bedroom", "bathroom", "unknown"}  # CONTRACT.md
 
 
 def roomsense(*argv, timeout=120):
@@ -288,6 +289,34 @@ class Replay(unittest.TestCase):
                 wire = json.loads(decoded.stdout.splitlines()[0])["message"]["doors"]
                 self.assertEqual([x["state"] for x in wire], [state])
                 self.assertLess(abs(wire[0]["width_mm"] - 1000 * doors[0]["width_m"]), 1.5)
+
+    def test_the_rooms_function_is_in_the_json_and_on_the_link(self):
+        need_data(self)
+        # d005: a dining room with an open boundary onto a hall (seed 000's kitchen-or-dining rule);
+        # d002: a corridor, both its long walls in view.
+        with tempfile.TemporaryDirectory() as d:
+            for name, kind, rule in (("d005", "dining", "boundary"), ("d002", "corridor", "corridor")):
+                room = os.path.join(ARGS.data, "dev", name)
+                link = os.path.join(d, name + ".link")
+                r = roomsense("replay", room, "--json", "-", "--link", link)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                frame = json.loads(r.stdout.splitlines()[0])
+                self.assertIn("function", frame["timing_ms"])
+                self.assertEqual(frame["room"]["type"], kind, frame["function"])
+                self.assertEqual(frame["function"]["rule"], rule)
+                self.assertGreater(frame["room"]["type_conf"], 0)
+                self.assertIn("roomsense: function: %s in 1" % kind, r.stderr)
+                wire = json.loads(roomsense("decode", link).stdout.splitlines()[0])["message"]
+                self.assertEqual(wire["function"], kind)
+                self.assertEqual(wire["function_confidence_pct"], round(100 * frame["room"]["type_conf"]))
+                self.assertEqual(sorted(x["beyond"] for x in wire["doors"]),
+                                 sorted(x.get("beyond", {"type": "unknown"})["type"]
+                                        for x in frame["room"]["doors"] + frame["room"]["openings"]))
+                if name == "d005":  # beyond the boundary: the hall it adjoins
+                    self.assertEqual([o["beyond"]["type"] for o in frame["room"]["openings"]], ["hall"])
+                # The rule switched off: the room is not said to be what it said.
+                off = roomsense("replay", room, "--json", "-", "--set", "function.rule_%s=false" % rule)
+                self.assertNotEqual(json.loads(off.stdout.splitlines()[0])["room"]["type"], kind)
 
     def test_frames_limits_the_run(self):
         need_data(self)
@@ -645,7 +674,10 @@ class NewUser(unittest.TestCase):
         with tempfile.TemporaryDirectory() as d:
             cap = make_capture(os.path.join(d, "cap"), "--frames", "2", "--size", "160x120")
             stream = os.path.join(d, "link.bin")
-            self.assertEqual(roomsense("replay", cap, "--link", stream).returncode, 0)
+            out = os.path.join(d, "frames.json")
+            self.assertEqual(roomsense("replay", cap, "--link", stream, "--json", out).returncode, 0)
+            with open(out) as f:
+                frames = [json.loads(l) for l in f]
             dec = roomsense("decode", stream)
             self.assertEqual(dec.returncode, 0, dec.stderr)
             lines = [json.loads(l) for l in dec.stdout.splitlines()]
@@ -653,7 +685,10 @@ class NewUser(unittest.TestCase):
             # STATUS_NO_ROOM exactly when the descriptor carries no floor and no wall
             for m in desc:
                 self.assertEqual("no_room" in m["status_flags"], not m.get("floor") and not m.get("walls"), m)
-            self.assertEqual(desc[0]["function"], "unknown")
+            # the room's function by its name, as the JSON says it (CONTRACT's vocabulary)
+            for m, j in zip(desc, frames):
+                self.assertEqual(m.get("function", "unknown"), j["room"]["type"] if "room" in j else "unknown", m)
+                self.assertIn(m.get("function", "unknown"), ROOM_TYPES)
             status = [l["message"] for l in lines if l["type"] == "roomsense.v1.Status"][-1]
             self.assertIn("stereo", [s["stage"] for s in status["stages"]])
             bad = roomsense("decode", os.path.join(cap, "000000", "left.png"))

@@ -12,6 +12,7 @@
 #include "algo/image/reflectance.hpp"
 #include "algo/image/segmenter.hpp"
 #include "algo/room/doors.hpp"
+#include "algo/room/room_function.hpp"
 #include "algo/room/room_model.hpp"
 
 #include <opencv2/core.hpp>
@@ -84,6 +85,15 @@ struct FrameContext {
     // pixels (CV_8UC1, where the colour stages ran; else empty).
     DoorList doors;
     cv::Mat wall_mask_doors;
+
+    // function: what the room is for, the evidence it was decided on, and per door (doors' order) a guess
+    // for the space seen through it (unknown for closed doors). The doors stage writes the guesses with
+    // its doors.
+    bool function_ran = false;
+    RoomFunction function;
+    RoomEvidence function_evidence;
+    RoomFunction beyond[sizeof(DoorList::doors) / sizeof(Door)];
+    double beyond_depth_m[sizeof(DoorList::doors) / sizeof(Door)] = {};
 };
 
 }  // namespace roomsense::algo

@@ -61,6 +61,8 @@ struct DescriptorFacts {
     double wall_fraction = -1;   // share of the image that is wall-like; < 0: no such stage ran
     const RoomModel* room = nullptr;  // the room stage's model, or none
     const DoorList* doors = nullptr;  // the doors stage's, or none
+    const RoomFunction* function = nullptr;  // the function stage's, or none
+    const RoomFunction* beyond = nullptr;    // per door of `doors`, with it
 };
 
 class Stage {

@@ -14,7 +14,7 @@ const char* state_name(DoorState s) {
     return "open";
 }
 
-void door_fields(FieldSink& sink, const Door& d, bool with_state) {
+void door_fields(FieldSink& sink, const Door& d, bool with_state, const RoomFunction* beyond, double beyond_depth_m) {
     sink.begin_element();
     sink.count("wall", d.wall);
     if (with_state) sink.text("state", state_name(d.state));
@@ -30,6 +30,16 @@ void door_fields(FieldSink& sink, const Door& d, bool with_state) {
         if (d.recess_samples > 0) sink.number("recess_m", d.recess_m, 3);
         else
             sink.null("recess_m");
+    }
+    // The function stage's guess for the space seen through it (issue: seed 000's labels beyond doorways).
+    if (beyond != nullptr && d.state != DoorState::closed) {
+        sink.begin_object("beyond");
+        sink.text("type", room_type_name(beyond->type));
+        sink.number("conf", beyond->confidence, 2);
+        if (beyond_depth_m >= 0) sink.number("depth_m", beyond_depth_m, 2);
+        else
+            sink.null("depth_m");
+        sink.end();
     }
     sink.end();
 }
@@ -63,14 +73,18 @@ void DoorsStage::run(FrameContext& frame) {
 
 void DoorsStage::fields(const FrameContext& frame, FieldSink& sink) const {
     // CONTRACT's doors (open and closed) and openings (open boundaries), in the room object.
+    auto door = [&](int i, bool with_state) {
+        door_fields(sink, frame.doors.doors[i], with_state, frame.function_ran ? &frame.beyond[i] : nullptr,
+                    frame.beyond_depth_m[i]);
+    };
     sink.object("room");
     sink.begin_array("doors");
     for (int i = 0; i < frame.doors.count; ++i)
-        if (frame.doors.doors[i].state != DoorState::boundary) door_fields(sink, frame.doors.doors[i], true);
+        if (frame.doors.doors[i].state != DoorState::boundary) door(i, true);
     sink.end();
     sink.begin_array("openings");
     for (int i = 0; i < frame.doors.count; ++i)
-        if (frame.doors.doors[i].state == DoorState::boundary) door_fields(sink, frame.doors.doors[i], false);
+        if (frame.doors.doors[i].state == DoorState::boundary) door(i, false);
     sink.end();
     sink.object("doors");
     sink.count("found", frame.doors.count);

@@ -45,11 +45,9 @@ void RoomStage::run(FrameContext& frame) {
 }
 
 void RoomStage::fields(const FrameContext& frame, FieldSink& sink) const {
-    // CONTRACT's room object: type and doors come with their stages (unknown and empty until then).
+    // CONTRACT's room object; its type comes with the function stage, its doors with theirs.
     const RoomModel& r = frame.room;
     sink.object("room");
-    sink.text("type", "unknown");
-    sink.number("type_conf", 0, 2);
     surface_or_null(sink, "floor", r.has_floor, r.floor);
     surface_or_null(sink, "ceiling", r.has_ceiling, r.ceiling);
     sink.begin_array("walls");

@@ -14,13 +14,15 @@ std::uint32_t permille(double fraction) {
     return static_cast<std::uint32_t>(std::lround(std::clamp(fraction, 0.0, 1.0) * 1000));
 }
 
+std::uint32_t percent(double fraction) { return static_cast<std::uint32_t>(std::lround(std::clamp(fraction, 0.0, 1.0) * 100)); }
+
 roomsense_v1_Plane to_wire(const algo::RoomSurface& s) {
     roomsense_v1_Plane p = roomsense_v1_Plane_init_zero;
     p.normal_x_e4 = static_cast<std::int32_t>(std::lround(s.plane.n[0] * 1e4));
     p.normal_y_e4 = static_cast<std::int32_t>(std::lround(s.plane.n[1] * 1e4));
     p.normal_z_e4 = static_cast<std::int32_t>(std::lround(s.plane.n[2] * 1e4));
     p.distance_mm = static_cast<std::int32_t>(std::lround(std::clamp(s.plane.d, -2e6, 2e6) * 1e3));
-    p.confidence_pct = static_cast<std::uint32_t>(std::lround(std::clamp(s.confidence, 0.0, 1.0) * 100));
+    p.confidence_pct = percent(s.confidence);
     return p;
 }
 
@@ -39,8 +41,21 @@ void fill_room(const algo::RoomModel& room, roomsense_v1_RoomDescriptor& out) {
     out.cuboid.yaw_cdeg = static_cast<std::int32_t>(std::lround(room.yaw_deg * 100));
 }
 
-// Doors and openings: centre in mm in the camera frame, size, the wall they are in.
-void fill_doors(const algo::DoorList& doors, roomsense_v1_RoomDescriptor& out) {
+roomsense_v1_RoomFunction to_wire(algo::RoomType type) {
+    switch (type) {
+        case algo::RoomType::hall: return roomsense_v1_RoomFunction_FUNCTION_HALL;
+        case algo::RoomType::corridor: return roomsense_v1_RoomFunction_FUNCTION_CORRIDOR;
+        case algo::RoomType::kitchen: return roomsense_v1_RoomFunction_FUNCTION_KITCHEN;
+        case algo::RoomType::dining: return roomsense_v1_RoomFunction_FUNCTION_DINING;
+        case algo::RoomType::bedroom: return roomsense_v1_RoomFunction_FUNCTION_BEDROOM;
+        case algo::RoomType::bathroom: return roomsense_v1_RoomFunction_FUNCTION_BATHROOM;
+        case algo::RoomType::unknown: break;
+    }
+    return roomsense_v1_RoomFunction_FUNCTION_UNKNOWN;
+}
+
+// Doors and openings: centre in mm in the camera frame, size, the wall they are in, what lies beyond.
+void fill_doors(const algo::DoorList& doors, const algo::RoomFunction* beyond, roomsense_v1_RoomDescriptor& out) {
     constexpr auto kWireDoors = sizeof(out.doors) / sizeof(out.doors[0]);
     for (int i = 0; i < doors.count && out.doors_count < kWireDoors; ++i) {
         const algo::Door& d = doors.doors[i];
@@ -55,8 +70,12 @@ void fill_doors(const algo::DoorList& doors, roomsense_v1_RoomDescriptor& out) {
         w.centre_z_mm = mm(d.centre[2]);
         w.width_mm = to_mm(d.width_m);
         w.height_mm = to_mm(d.height_m);
-        w.confidence_pct = static_cast<std::uint32_t>(std::lround(std::clamp(d.confidence, 0.0, 1.0) * 100));
+        w.confidence_pct = percent(d.confidence);
         w.wall = static_cast<std::uint32_t>(d.wall);
+        if (beyond != nullptr) {
+            w.beyond = to_wire(beyond[i].type);
+            w.beyond_confidence_pct = percent(beyond[i].confidence);
+        }
     }
 }
 
@@ -83,7 +102,11 @@ void fill_descriptor(const hal::StereoFrame& frame, bool valid, const algo::Desc
         if (stages.wall_fraction >= 0) out.wall_permille = permille(stages.wall_fraction);
     }
     if (room) fill_room(*stages.room, out);
-    if (room && stages.doors != nullptr) fill_doors(*stages.doors, out);
+    if (room && stages.doors != nullptr) fill_doors(*stages.doors, stages.beyond, out);
+    if (room && stages.function != nullptr) {
+        out.function = to_wire(stages.function->type);
+        out.function_confidence_pct = percent(stages.function->confidence);
+    }
 }
 
 void fill_status(const Telemetry& telemetry, const hal::ByteLinkStats& link, std::uint64_t source_drops,
