@@ -16,6 +16,7 @@
 #include "algo/image/texture.hpp"
 #include "algo/room/doors.hpp"
 #include "algo/room/room_function.hpp"
+#include "algo/room/room_map.hpp"
 #include "algo/geometry/plane_segmentation.hpp"
 #include "algo/room/room_model.hpp"
 
@@ -49,6 +50,7 @@ struct SimConfig {
     std::string lighting = "auto";
     int doors = -1;
     double rectification_error_deg = 0;
+    bool odometry = true;
 };
 template <class V>
 void describe(SimConfig& c, V& v) {
@@ -71,6 +73,9 @@ void describe(SimConfig& c, V& v) {
     v("doors", c.doors, Range{.min = -1, .max = 3}, "", "Doors in the simulated room; -1 = as its kind usually has.");
     v("rectification_error_deg", c.rectification_error_deg, Range{.min = 0, .max = 2}, "deg",
       "Turns the right simulated camera by this much, unknown to its calibration (a small rectification error).");
+    v("odometry", c.odometry,
+      "The simulated drive reports wheel odometry with a robot's drift (2 % scale, 1.5 deg/m heading bias, random "
+      "error per step); 'simulate' writes it as odometry/data.csv.");
 }
 
 // Replay of a recorded capture (hal/source/replay).
@@ -176,6 +181,7 @@ struct Config {
     algo::PlanesConfig planes;
     algo::RoomConfig room;
     algo::DoorsConfig doors;
+    algo::FuseConfig fuse;
     algo::FunctionConfig function;
     LinkConfig link;
     MemoryConfig memory;
@@ -206,6 +212,7 @@ void describe(Config& c, V& v) {
     v.section("planes", c.planes);
     v.section("room", c.room);
     v.section("doors", c.doors);
+    v.section("fuse", c.fuse);
     v.section("function", c.function);
     v.section("link", c.link);
     v.section("memory", c.memory);

@@ -54,6 +54,7 @@ const FrameContext& Pipeline::process(const hal::StereoFrame& frame, Telemetry& 
     if (!frame.valid) return frame_;
     frame_.left = frame.left;
     frame_.right = frame.right;
+    frame_.odometry = algo::OdometryPose{frame.odometry.valid, frame.odometry.x_m, frame.odometry.y_m, frame.odometry.yaw_rad};
     for (std::size_t i = 0; i < stages_.size(); ++i) {
         if (!stages_[i]) continue;
         const std::int64_t start_ns = hal::monotonic_ns();

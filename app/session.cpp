@@ -22,6 +22,7 @@ hal::sim::SimOptions sim_options(const Config& cfg) {
     o.baseline_m = cfg.sim.baseline_m;
     o.trajectory = cfg.sim.motion == "trajectory";
     o.rectification_error_deg = cfg.sim.rectification_error_deg;
+    o.odometry = cfg.sim.odometry;
     o.frame_period_ns = static_cast<std::int64_t>(cfg.sim.frame_period_ms * 1e6);
     return o;
 }

@@ -12,6 +12,7 @@
 #include "algo/image/texture_stage.hpp"
 #include "algo/room/doors_stage.hpp"
 #include "algo/room/function_stage.hpp"
+#include "algo/room/fuse_stage.hpp"
 #include "algo/room/room_stage.hpp"
 
 namespace roomsense::app {
@@ -29,6 +30,7 @@ std::unique_ptr<algo::Stage> make([[maybe_unused]] const Config& c, StageSetup& 
 bool filter_stage(const Config& c) { return c.filter.enabled; }
 bool colour_stages(const Config& c) { return c.segment.enabled; }  // reflectance, segment and texture together
 bool diffuse_stage(const Config& c) { return c.diffusion.enabled; }
+bool fuse_stage(const Config& c) { return c.fuse.enabled; }
 
 // clang-format off
 const StageEntry kStages[] = {
@@ -48,6 +50,7 @@ const StageEntry kStages[] = {
     {"planes",      roomsense_v1_Stage_STAGE_PLANES,       3000,      nullptr,       make<algo::PlanesStage, &Config::planes>},
     {"room",        roomsense_v1_Stage_STAGE_ROOM,         3000,      nullptr,       make<algo::RoomStage, &Config::room>},
     {"doors",       roomsense_v1_Stage_STAGE_DOORS,        3000,      nullptr,       make<algo::DoorsStage, &Config::room, &Config::doors>},
+    {"fuse",        roomsense_v1_Stage_STAGE_FUSE,         1000,      fuse_stage,    make<algo::FuseStage, &Config::fuse, &Config::function>},
     {"function",    roomsense_v1_Stage_STAGE_FUNCTION,     1000,      nullptr,       make<algo::FunctionStage, &Config::function>},
     {"emit",        roomsense_v1_Stage_STAGE_EMIT,         1000,      nullptr,       nullptr},
     {"total",       roomsense_v1_Stage_STAGE_TOTAL,        0,         nullptr,       nullptr},

@@ -43,6 +43,9 @@ sim:
   # Turns the right simulated camera by this much, unknown to its calibration (a small rectification error).
   # unit: deg; a number in 0..2; default: 0
   rectification_error_deg: 0
+  # The simulated drive reports wheel odometry with a robot's drift (2 % scale, 1.5 deg/m heading bias, random error per step); 'simulate' writes it as odometry/data.csv.
+  # true or false; default: true
+  odometry: true
 
 replay:
   # Capture directory replayed by 'run' with source replay ('roomsense replay CAPTURE' overrides it).
@@ -528,13 +531,75 @@ doors:
   # true or false; default: true
   stray_beyond_is_wall: true
 
+fuse:
+  # Fuse the frames into one room (each frame's JSON and descriptor carry the fused room); false = each frame's own.
+  # true or false; default: true
+  enabled: true
+  # A frame's wall is the map's wall of its direction when their offsets differ by less than this (after the predicted motion).
+  # unit: m; a number in 0.01..5; default: 0.35
+  match_m: 0.35
+  # Two walls of one direction in the map closer than this are one (no wall is kept twice).
+  # unit: m; a number in 0..2; default: 0.12
+  merge_m: 0.12
+  # A frame registers only if its Manhattan frame is within this of the predicted heading (mod 90 degrees), and within three sigmas of the prediction and the frame together.
+  # unit: deg; a number in 1..44; default: 25
+  turn_max_deg: 25
+  # A frame's Manhattan heading is this uncertain (1 sigma): the heading kept is the prediction and the frame's, each weighted by its certainty (a scalar Kalman filter).
+  # unit: deg; a number in 0.01..45; default: 3
+  heading_sigma_deg: 3
+  # The odometry's turn between two frames is this uncertain (1 sigma).
+  # unit: deg; a number in 0.001..45; default: 0.5
+  odometry_turn_sigma_deg: 0.5
+  # Without odometry, the robot may have turned this much between two frames (1 sigma).
+  # unit: deg; a number in 0.001..90; default: 8
+  turn_sigma_deg: 8
+  # A frame's wall offset is this uncertain (1 sigma), plus wall_sigma_rel of its distance: the camera's position is the prediction corrected by the walls matched, each weighted by its certainty (a Kalman filter per axis).
+  # unit: m; a number in 0.001..5; default: 0.05
+  wall_sigma_m: 0.05
+  # See wall_sigma_m (stereo depth error grows with distance).
+  # a number in 0..1; default: 0.02
+  wall_sigma_rel: 0.02
+  # The odometry's motion between two frames is this uncertain (1 sigma), plus odometry_step_sigma_rel of its length.
+  # unit: m; a number in 0.0001..5; default: 0.01
+  odometry_step_sigma_m: 0.01
+  # See odometry_step_sigma_m.
+  # a number in 0..1; default: 0.05
+  odometry_step_sigma_rel: 0.05
+  # Without odometry, the camera may have moved this much between two frames (1 sigma).
+  # unit: m; a number in 0.0001..5; default: 0.05
+  motion_sigma_m: 0.05
+  # A wall hypothesis is the room's after this many frames saw it (before that, only where nothing else is).
+  # an integer in 1..1000; default: 3
+  wall_frames_min: 3
+  # The farthest wall of a direction is the room's if it was seen in at least this share of the frames of the most-seen one (seed 000's convexity over the sequence; a patch seen once through an opening is not).
+  # a number in 0..1; default: 0.5
+  wall_support_ratio: 0.5
+  # This many frames in a row whose walls agree with each other but not with the map's heading (and at least half as many as the map holds) restart the room's map from them: its first frame's heading was wrong.
+  # an integer in 1..100000; default: 5
+  restart_after_frames: 5
+  # A frame's door is the map's door on the same wall when their centres along it differ by less than this.
+  # unit: m; a number in 0.01..5; default: 0.5
+  door_match_m: 0.5
+  # The camera this far beyond an open doorway's or open boundary's plane, within its width, is in a new room.
+  # unit: m; a number in 0..5; default: 0.3
+  new_room_past_door_m: 0.3
+  # A wall hypothesis the camera stands this far behind (not through a doorway) was not the room's: dropped.
+  # unit: m; a number in 0..5; default: 0.3
+  outside_wall_m: 0.3
+  # Predict the motion between frames from the source's odometry where it has one.
+  # true or false; default: true
+  use_odometry: true
+
 function:
   # Corridor rule (seed 000: parallel walls a short distance apart): both walls of an axis seen at most this far apart.
   # unit: m; a number in 0..10; default: 2
   corridor_width_max_m: 2
-  # Corridor rule: the other axis reaches at least this many times the corridor's width (seen, or a lower bound: from inside a corridor of three widths or more one sees at least half of it ahead).
-  # a number in 1..20; default: 1.5
-  corridor_length_ratio_min: 1.5
+  # Corridor rule: and at least this far apart (a passage a robot drives through; narrower walls are clutter taken for walls).
+  # unit: m; a number in 0..10; default: 0.8
+  corridor_width_min_m: 0.8
+  # Corridor rule: the other axis reaches at least this many times the corridor's width (seen, or a lower bound).
+  # a number in 1..20; default: 2
+  corridor_length_ratio_min: 2
   # Hall rule (seed 000: large areas): a floor area (or its lower bound) of at least this is a hall or living area.
   # unit: m2; a number in 0..1000; default: 20
   hall_area_min_m2: 20

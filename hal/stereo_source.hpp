@@ -12,6 +12,14 @@
 
 namespace roomsense::hal {
 
+// Planar wheel odometry of the robot at a frame's capture time: its pose in the odometry's own frame
+// (x, y on the floor, yaw counter-clockwise seen from above; the origin wherever the odometry started).
+// It drifts; only the motion between frames is used.
+struct Odometry {
+    bool valid = false;
+    double x_m = 0, y_m = 0, yaw_rad = 0;
+};
+
 struct StereoFrame {
     cv::Mat left, right;         // raw images as the cameras give them, owned by the source, valid until next()
     std::int64_t t_ns = 0;       // capture time of the left image (source's clock, see the source)
@@ -19,6 +27,7 @@ struct StereoFrame {
     std::uint64_t sequence = 0;  // the source's own frame number (e.g. capture row); gaps mean lost frames
     bool valid = false;          // false: the pair could not be had; `reason` says why
     char reason[256] = {};
+    Odometry odometry;           // where the source has it (the simulator; a capture's odometry/data.csv)
 
     // Marks the pair invalid with a printf-style reason.
     __attribute__((format(printf, 2, 3))) void invalidate(const char* format, ...) {

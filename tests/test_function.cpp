@@ -51,6 +51,7 @@ TEST(Function, ParallelWallsCloseTogetherAreACorridor) {
     // As wide as a room, or short: not a corridor.
     EXPECT_NE(classify_room(closed_room(3, 6), FunctionConfig{}).type, RoomType::corridor);
     EXPECT_NE(classify_room(closed_room(1.2, 1.5), FunctionConfig{}).type, RoomType::corridor);
+    EXPECT_NE(classify_room(closed_room(0.5, 3), FunctionConfig{}).type, RoomType::corridor);  // too narrow to drive
     // Only one of the two walls seen: the width is not known, no corridor.
     RoomEvidence one = e;
     one.extent_closed[0] = false;

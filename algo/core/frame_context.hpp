@@ -13,6 +13,7 @@
 #include "algo/image/segmenter.hpp"
 #include "algo/room/doors.hpp"
 #include "algo/room/room_function.hpp"
+#include "algo/room/room_map.hpp"
 #include "algo/room/room_model.hpp"
 
 #include <opencv2/core.hpp>
@@ -27,10 +28,11 @@ struct PairCheck {
 };
 
 struct FrameContext {
-    // The pair as the camera delivered it (grey or BGR), and whether it could be read.
+    // The pair as the camera delivered it (grey or BGR), and whether it could be read; the odometry.
     bool valid = false;
     char reason[256] = {};
     cv::Mat left, right;
+    OdometryPose odometry;
 
     // rectify: the left view in the camera's format and in grey (an alias for grey cameras), the right in grey.
     cv::Mat rectified_left, rectified_left_gray, rectified_right_gray;
@@ -85,6 +87,13 @@ struct FrameContext {
     // pixels (CV_8UC1, where the colour stages ran; else empty).
     DoorList doors;
     cv::Mat wall_mask_doors;
+
+    // fuse: the room over the sequence (room and doors above are then the fused ones, in this frame's
+    // camera frame), the map with the camera's pose and path; how far the room reaches along each of the
+    // room's directions where no wall is known (a lower bound from the points, m).
+    bool fused = false;
+    const RoomMap* room_map = nullptr;
+    double room_reach_m[4] = {};
 
     // function: what the room is for, the evidence it was decided on, and per door (doors' order) a guess
     // for the space seen through it (unknown for closed doors). The doors stage writes the guesses with

@@ -167,7 +167,12 @@ bool DoorFinder::add(const RectifiedGeometry& g, int k, DoorState state, double 
     d.corners[2] = point_at(f, a1, top_m);
     d.corners[3] = point_at(f, a0, top_m);
     d.centre = 0.25 * (d.corners[0] + d.corners[1] + d.corners[2] + d.corners[3]);
-    // The image box of the rectangle: sampled along its outline, the part in front of the camera.
+    d.in_view = set_image_box(d, g);
+    return true;
+}
+
+bool set_image_box(Door& d, const RectifiedGeometry& g) {
+    // Sampled along the rectangle's outline, the part in front of the camera.
     float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;
     for (int side = 0; side < 4; ++side) {
         const cv::Vec3d& p = d.corners[side];
@@ -179,10 +184,12 @@ bool DoorFinder::add(const RectifiedGeometry& g, int k, DoorState state, double 
             x0 = std::min(x0, u), x1 = std::max(x1, u), y0 = std::min(y0, v), y1 = std::max(y1, v);
         }
     }
-    const float w = static_cast<float>(size_.width - 1), h = static_cast<float>(size_.height - 1);
+    const float w = static_cast<float>(g.image_size.width - 1), h = static_cast<float>(g.image_size.height - 1);
+    const bool in_view = x1 >= 0 && x0 <= w && y1 >= 0 && y0 <= h;
+    if (!in_view) x0 = y0 = x1 = y1 = 0;
     d.bbox[0] = std::clamp(x0, 0.0f, w), d.bbox[1] = std::clamp(y0, 0.0f, h);
     d.bbox[2] = std::clamp(x1, 0.0f, w), d.bbox[3] = std::clamp(y1, 0.0f, h);
-    return true;
+    return in_view;
 }
 
 // Seed 001: empty rectangles of the wall's grid standing on the floor line. Stereo leaves strays and

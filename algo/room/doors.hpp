@@ -108,7 +108,12 @@ struct Door {
     float bbox[4] = {};     // x0, y0, x1, y1 in the image, clipped to it
     double recess_m = 0;    // closed doors: median depth behind the wall's plane inside the outline (> 0: recessed)
     int recess_samples = 0;
+    bool in_view = true;    // some of it projects into the image (a fused room's door may be out of view)
 };
+
+// The image box (bbox) of the door's rectangle from its corners, clipped to the image; false (and a zero
+// box) when none of it is in view.
+bool set_image_box(Door& d, const RectifiedGeometry& g);
 
 struct DoorList {
     int count = 0;

@@ -23,6 +23,7 @@ void door_fields(FieldSink& sink, const Door& d, bool with_state, const RoomFunc
     sink.number("width_m", d.width_m, 3);
     sink.number("height_m", d.height_m, 3);
     sink.flag("top_seen", d.top_seen);
+    sink.flag("in_view", d.in_view);
     sink.number("conf", d.confidence, 2);
     const double bbox[4] = {d.bbox[0], d.bbox[1], d.bbox[2], d.bbox[3]};
     sink.numbers("bbox", bbox, 4, 1);
@@ -56,10 +57,12 @@ DoorsStage::DoorsStage(const RoomConfig& room_cfg, const DoorsConfig& cfg, Stage
 
 void DoorsStage::run(FrameContext& frame) {
     frame.doors.count = 0;
+    found_.count = 0;
     frame.wall_mask_doors = cv::Mat();
     if (!frame.room_built) return;
     finder_.find(frame.room, geometry_, frame.depth_mm, frame.diffused ? frame.depth_dense_mm : cv::Mat(),
                  frame.diffused ? frame.depth_confidence : cv::Mat(), frame.rectified_left_gray, frame.doors);
+    found_ = frame.doors;
     // Copies into the stage's own buffers only from images of their size (copyTo would reallocate).
     if (frame.labels.size() != labels_.size() || frame.labels.type() != labels_.type()) return;
     frame.labels.copyTo(labels_);
@@ -109,8 +112,8 @@ void DoorsStage::images(const FrameContext& frame, ImageSink& sink) const {
         view.row(k * rows).setTo(cv::Scalar(255, 128, 0));  // the walls' separator
     }
     const double cell = finder_.cell_m();
-    for (int i = 0; i < frame.doors.count; ++i) {
-        const Door& d = frame.doors.doors[i];
+    for (int i = 0; i < found_.count; ++i) {
+        const Door& d = found_.doors[i];
         const int c0 = finder_.column_of(d.along0_m), c1 = finder_.column_of(d.along1_m);
         const int top = static_cast<int>(d.height_m / cell);
         const int base = d.wall * rows + rows - 1;

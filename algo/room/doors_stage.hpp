@@ -20,6 +20,7 @@ private:
     RectifiedGeometry geometry_;
     cv::Mat labels_, wall_mask_;
     cv::Mat grids_;  // the walls' grids side by side, for --dump
+    DoorList found_;  // this frame's own doors, on its grids (frame.doors may become the fused room's)
 };
 
 }  // namespace roomsense::algo

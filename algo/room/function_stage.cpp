@@ -13,8 +13,13 @@ void FunctionStage::run(FrameContext& frame) {
     if (!frame.room_built) return;
     frame.function_ran = true;
     if (!frame.room.found) return;
+    // The room's reach where no wall is known: the fuse stage's (over the sequence), else this frame's points.
     double reach_lower_m[4];
-    gatherer_.reach(frame.room, geometry_, frame.depth_mm, frame.labels, cfg_.reach_quantile, reach_lower_m);
+    if (frame.fused) {
+        for (int k = 0; k < 4; ++k) reach_lower_m[k] = frame.room_reach_m[k];
+    } else {
+        gatherer_.reach(frame.room, geometry_, frame.depth_mm, frame.labels, cfg_.reach_quantile, reach_lower_m);
+    }
     frame.function_evidence = room_evidence(frame.room, frame.doors, reach_lower_m);
     frame.function = classify_room(frame.function_evidence, cfg_);
     for (int i = 0; i < frame.doors.count; ++i) {

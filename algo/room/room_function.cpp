@@ -76,7 +76,7 @@ RoomFunction classify_room(const RoomEvidence& e, const FunctionConfig& cfg) {
     if (cfg.rule_corridor) {
         for (int a = 0; a < 2; ++a) {
             const double width = e.extent_m[a], length = e.extent_m[1 - a];
-            if (!e.extent_closed[a] || width <= 0 || width > cfg.corridor_width_max_m) continue;
+            if (!e.extent_closed[a] || width < cfg.corridor_width_min_m || width > cfg.corridor_width_max_m) continue;
             if (length < cfg.corridor_length_ratio_min * width) continue;
             // "... and open boundaries in orthogonal directions": openings along it add to it.
             return take(RoomType::corridor, 0.6 + (doors + e.boundaries > 0 ? 0.2 : 0.0), FunctionRule::corridor);

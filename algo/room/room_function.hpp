@@ -15,8 +15,9 @@
 namespace roomsense::algo {
 
 struct FunctionConfig {
+    double corridor_width_min_m = 0.8;
     double corridor_width_max_m = 2.0;
-    double corridor_length_ratio_min = 1.5;
+    double corridor_length_ratio_min = 2.0;
     double hall_area_min_m2 = 20;
     double hall_doors_area_min_m2 = 12;
     double dining_boundary_min_m = 1.8;
@@ -33,9 +34,11 @@ void describe(FunctionConfig& c, V& v) {
     v("corridor_width_max_m", c.corridor_width_max_m, Range{.min = 0, .max = 10}, "m",
       "Corridor rule (seed 000: parallel walls a short distance apart): both walls of an axis seen at most this far "
       "apart.");
+    v("corridor_width_min_m", c.corridor_width_min_m, Range{.min = 0, .max = 10}, "m",
+      "Corridor rule: and at least this far apart (a passage a robot drives through; narrower walls are clutter "
+      "taken for walls).");
     v("corridor_length_ratio_min", c.corridor_length_ratio_min, Range{.min = 1, .max = 20}, "",
-      "Corridor rule: the other axis reaches at least this many times the corridor's width (seen, or a lower bound: "
-      "from inside a corridor of three widths or more one sees at least half of it ahead).");
+      "Corridor rule: the other axis reaches at least this many times the corridor's width (seen, or a lower bound).");
     v("hall_area_min_m2", c.hall_area_min_m2, Range{.min = 0, .max = 1000}, "m2",
       "Hall rule (seed 000: large areas): a floor area (or its lower bound) of at least this is a hall or living area.");
     v("hall_doors_area_min_m2", c.hall_doors_area_min_m2, Range{.min = 0, .max = 1000}, "m2",

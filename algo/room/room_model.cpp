@@ -486,6 +486,12 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     room.width_m = extent(across);
     room.depth_m = extent(1 - across);
     if (room.has_floor && room.has_ceiling) room.height_m = room.floor.plane.d + room.ceiling.plane.d;
+    set_camera_angles(room);
+    return room;
+}
+
+void set_camera_angles(RoomModel& room) {
+    const cv::Vec3d& up = room.up;
     if (room.has_floor) {
         room.camera_height_m = room.floor.plane.d;
         room.pitch_deg = degrees(std::asin(std::clamp(up[2], -1.0, 1.0)));
@@ -494,7 +500,6 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     // Yaw: the optical axis's heading against direction 0.
     const cv::Vec3d forward(0, 0, 1);
     room.yaw_deg = degrees(std::atan2(forward.dot(up.cross(room.directions[0])), forward.dot(room.directions[0])));
-    return room;
 }
 
 BoxRow::BoxRow(const RoomModel& room, const RectifiedGeometry& g, int y) {

@@ -149,6 +149,9 @@ inline std::uint16_t label_depth_mm(const std::uint16_t* measured, const std::ui
     return 0;
 }
 
+// The camera's height, pitch and roll from the room's floor and up, and its yaw against direction 0.
+void set_camera_angles(RoomModel& room);
+
 class RoomBuilder {
 public:
     RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena);

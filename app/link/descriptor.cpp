@@ -120,7 +120,8 @@ void fill_status(const Telemetry& telemetry, const hal::ByteLinkStats& link, std
     out.link_reopens = link.reopens;
     out.uptime_ms = static_cast<std::uint64_t>(std::max<std::int64_t>(0, uptime_ns / 1000000));
     const auto table = stage_table();
-    for (std::size_t i = 0; i < table.size() && out.stages_count < 16; ++i) {
+    constexpr auto kWireStages = sizeof(out.stages) / sizeof(out.stages[0]);
+    for (std::size_t i = 0; i < table.size() && out.stages_count < kWireStages; ++i) {
         const LatencyHistogram& h = telemetry.stage(i);
         if (h.count() == 0 || table[i].wire == roomsense_v1_Stage_STAGE_UNSPECIFIED) continue;
         roomsense_v1_StageTiming& s = out.stages[out.stages_count++];

@@ -2,7 +2,6 @@
 """roomsense_function_eval: the room's function (seed 000's rules) against rooms with ground truth.
 
 usage: function_eval.py ROOMSENSE DEV_DIR SCORER [--set KEY=VALUE ...] [--out DIR] [--no-ablation]
-       function_eval.py ROOMSENSE --trajectories CAPTURE [CAPTURE ...] SCORER [--set ...] [--out DIR]
 
 Single frames (DEV_DIR/d*): replays each frame directory, scores it with the reference scorer SCORER
 (its type_ok), and prints per room the true type, what was said (type, confidence, the rule and the
@@ -12,11 +11,9 @@ and the guesses beyond each opening against the truth's adjoining spaces. Then t
 the accuracy (all rooms, and rooms whose cues were in view), and each rule's contribution: the accuracy
 with that rule switched off (--set function.rule_X=false).
 
-Trajectories (--trajectories): each CAPTURE a frame-directory sequence with ground truth (`roomsense
-simulate --frames N`); replays it, scores every frame, and prints per capture the type at the last
-frame, whether it changed in the last 10 frames, and the per-kind confusion of the last frames.
+Sequences: trajectory_eval.py.
 """
-import argparse, collections, json, os, subprocess, sys, tempfile
+import argparse, collections, json, os, sys, tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from room_eval import run, score  # noqa: E402
@@ -112,53 +109,16 @@ def single_frames(a, scorer):
         print("  %-12s off: %2d right (on: %d); it fired on %d rooms" % (rule, right, sum(t == s for t, s in rows), fired))
 
 
-def trajectories(a, scorer):
-    out = a.out or tempfile.mkdtemp(prefix="function_eval_")
-    os.makedirs(out, exist_ok=True)
-    last_rows = []
-    print("%-28s %-9s %-9s %-5s %-12s %-7s %s" % ("capture", "truth", "last", "conf", "rule", "stable", "frames fused"))
-    for cap in a.trajectories:
-        name = os.path.basename(os.path.normpath(cap))
-        pred = os.path.join(out, name + ".jsonl")
-        cmd = [a.roomsense, "replay", cap, "--json", pred] + sum((["--set", s] for s in a.set), [])
-        r = subprocess.run(cmd, capture_output=True, text=True)
-        if r.returncode != 0:
-            sys.exit("function_eval: %s failed: %s" % (" ".join(cmd), r.stderr.strip()[-300:]))
-        with open(pred) as fh:
-            lines = [json.loads(l) for l in fh if l.strip()]
-        frames = sorted(d for d in os.listdir(cap) if d.isdigit())
-        with open(os.path.join(cap, frames[-1], "scene.json")) as fh:
-            truth = json.load(fh)["room"]["type"]
-        types = [(l.get("room") or {}).get("type", "unknown") for l in lines]
-        last = lines[-1].get("room") or {}
-        stable = len(set(types[-10:])) == 1
-        print("%-28s %-9s %-9s %-5.2f %-12s %-7s %s" % (name, truth, types[-1], last.get("type_conf", 0),
-                                                      (lines[-1].get("function") or {}).get("rule", "-"),
-                                                      "yes" if stable else "no", last.get("frames_fused", "-")))
-        last_rows.append((truth, types[-1], stable))
-    print()
-    confusion([(t, s) for t, s, _ in last_rows])
-    right = sum(t == s for t, s, _ in last_rows)
-    print("\ntype right at the last frame: %d of %d (%.2f); unchanged over the last 10 frames: %d of %d" % (
-        right, len(last_rows), right / len(last_rows), sum(s for _, _, s in last_rows), len(last_rows)))
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("roomsense")
-    ap.add_argument("dev_dir", nargs="?")
+    ap.add_argument("dev_dir")
     ap.add_argument("scorer")
-    ap.add_argument("--trajectories", nargs="+")
     ap.add_argument("--set", action="append", default=[])
     ap.add_argument("--out")
     ap.add_argument("--no-ablation", action="store_true")
     a = ap.parse_args()
-    if a.trajectories:
-        trajectories(a, a.scorer)
-    elif a.dev_dir:
-        single_frames(a, a.scorer)
-    else:
-        sys.exit("function_eval: give DEV_DIR or --trajectories")
+    single_frames(a, a.scorer)
 
 
 if __name__ == "__main__":

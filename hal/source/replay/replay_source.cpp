@@ -89,7 +89,71 @@ bool is_frame_index(const std::string& name) {
     return name.size() == 6 && std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; });
 }
 
+// The odometry file of a capture: beside the ASL camera folders, or at a frame sequence's top.
+fs::path odometry_file(const fs::path& root) {
+    for (const fs::path& base : {root, root / "mav0"})
+        if (is_file(base / "odometry" / "data.csv")) return base / "odometry" / "data.csv";
+    return {};
+}
+
+double parse_number(const std::string& text, const std::string& at, const char* what) {
+    char* end = nullptr;
+    const std::string t = trim(text);
+    const double v = std::strtod(t.c_str(), &end);
+    if (t.empty() || *end != '\0' || !std::isfinite(v))
+        throw CaptureError(at + "expected " + what + " as a number, got '" + t.substr(0, 40) + "'");
+    return v;
+}
+
 }  // namespace
+
+void ReplaySource::index_odometry(const std::string& csv) {
+    // "#timestamp [ns],x [m],y [m],yaw [rad]", one row per odometry sample, in time order.
+    struct Sample {
+        std::int64_t t_ns;
+        double x, y, yaw;
+    };
+    std::vector<Sample> samples;
+    for (const CsvRow& row : read_csv_rows(csv, "x [m],y [m],yaw [rad]")) {
+        const std::string at = csv + ":" + std::to_string(row.line) + ": ";
+        std::string fields[3];
+        std::size_t start = 0;
+        for (int i = 0; i < 3; ++i) {
+            const std::size_t comma = row.file.find(',', start);
+            if ((i < 2) == (comma == std::string::npos))
+                throw CaptureError(at + "expected '<timestamp ns>,<x m>,<y m>,<yaw rad>', got '" +
+                                   std::to_string(row.t_ns) + "," + row.file.substr(0, 60) + "'");
+            fields[i] = row.file.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+            start = comma + 1;
+        }
+        const Sample s{row.t_ns, parse_number(fields[0], at, "x [m]"), parse_number(fields[1], at, "y [m]"),
+                       parse_number(fields[2], at, "yaw [rad]")};
+        if (!samples.empty() && s.t_ns <= samples.back().t_ns)
+            throw CaptureError(at + "timestamp " + std::to_string(s.t_ns) + " is not after the row before's (" +
+                               std::to_string(samples.back().t_ns) + "): rows must be in time order");
+        samples.push_back(s);
+    }
+    if (samples.empty()) throw CaptureError(csv + ": no rows: expected '<timestamp ns>,<x m>,<y m>,<yaw rad>'");
+    // Each frame: the samples either side of its time, interpolated (yaw the short way round); a frame
+    // outside the samples' span has none.
+    constexpr double kPi = 3.14159265358979323846;
+    for (Entry& e : entries_) {
+        const auto after = std::lower_bound(samples.begin(), samples.end(), e.t_ns,
+                                            [](const Sample& s, std::int64_t t) { return s.t_ns < t; });
+        if (after == samples.end()) continue;
+        if (after->t_ns == e.t_ns) {
+            e.odometry = Odometry{true, after->x, after->y, after->yaw};
+            continue;
+        }
+        if (after == samples.begin()) continue;
+        const Sample& a = *(after - 1);
+        const Sample& b = *after;
+        const double w = static_cast<double>(e.t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+        const double turn = std::remainder(b.yaw - a.yaw, 2 * kPi);
+        e.odometry = Odometry{true, a.x + w * (b.x - a.x), a.y + w * (b.y - a.y), a.yaw + w * turn};
+    }
+    odometry_file_ = csv;
+}
 
 std::vector<std::string> ReplaySource::capture_calibration_files(const std::string& capture_path) {
     const fs::path root(capture_path);
@@ -289,6 +353,9 @@ ReplaySource::ReplaySource(const ReplayOptions& options) : reader_(kMaxReplaySid
         stamped = index_frame_directories(path, options.frame_period_ns);
     }
 
+    const fs::path odometry = odometry_file(path);
+    if (!odometry.empty()) index_odometry(odometry.string());
+
     const std::vector<std::string> calib_files =
         options.calibration_files.empty() ? capture_calibration_files(path) : options.calibration_files;
     calibration_ = read_calibration(calib_files, options.calibration);
@@ -331,6 +398,7 @@ ReplaySource::ReplaySource(const ReplayOptions& options) : reader_(kMaxReplaySid
                       static_cast<double>(options.frame_period_ns) / 1e6);
         description_ += period;
     }
+    if (!odometry_file_.empty()) description_ += ", odometry from " + odometry_file_;
 }
 
 NextResult ReplaySource::next(StereoFrame& frame) {
@@ -359,6 +427,7 @@ NextResult ReplaySource::next(StereoFrame& frame) {
     frame.t_ns = e.t_ns;
     frame.skew_ns = e.beyond_skew ? 0 : e.skew_ns;
     frame.sequence = e.sequence;
+    frame.odometry = e.odometry;
     frame.valid = true;
     frame.reason[0] = '\0';
     if (!e.problem.empty()) {

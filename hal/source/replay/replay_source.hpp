@@ -61,7 +61,10 @@ private:
         std::string left_path, right_path;
         std::string problem;       // non-empty: the pair is known to be missing (reason)
         bool beyond_skew = false;  // ASL: there is a cam1 image, but further than max_skew_ns (skew_ns says how far)
+        Odometry odometry;         // from the capture's odometry/data.csv, at t_ns
     };
+    // Reads `csv` (odometry/data.csv) and gives each entry its odometry, interpolated at its time.
+    void index_odometry(const std::string& csv);
 
     void index_asl(const std::string& cam0_dir, const std::string& cam1_dir, std::int64_t max_skew_ns);
     // Returns true when the timestamps came from the capture's timestamps.csv.
@@ -79,6 +82,7 @@ private:
     PngReader reader_;
     cv::Mat left_, right_;
     std::string description_;
+    std::string odometry_file_;  // empty: the capture has none
 };
 
 }  // namespace roomsense::hal

@@ -161,6 +161,7 @@ void write_png(const fs::path& p, const cv::Mat& m) {
 constexpr const char* kFrameFiles[] = {"left.png",        "right.png",  "calib.yaml",    "depth.png",
                                        "depth_right.png", "labels.png", "instances.png", "scene.json"};
 constexpr const char* kTimestampsFile = "timestamps.csv";
+constexpr const char* kOdometryDir = "odometry";  // holds data.csv only
 
 bool is_frame_file(const std::string& name) {
     for (const char* f : kFrameFiles)
@@ -199,10 +200,12 @@ void prepare_output(const fs::path& out, ExistingOutput existing) {
         if (first_entry.empty()) first_entry = name;
         if (existing == ExistingOutput::Refuse) break;
         std::error_code type_ec;
-        if (entry.is_directory(type_ec) && !entry.is_symlink(type_ec) && is_frame_index(name)) {
+        const bool odometry = name == kOdometryDir;
+        if (entry.is_directory(type_ec) && !entry.is_symlink(type_ec) && (is_frame_index(name) || odometry)) {
             for (const auto& inner : fs::directory_iterator(entry.path(), ec)) {
                 std::error_code inner_ec;
-                if (!inner.is_regular_file(inner_ec) || !is_frame_file(inner.path().filename().string()))
+                const std::string inner_name = inner.path().filename().string();
+                if (!inner.is_regular_file(inner_ec) || (odometry ? inner_name != "data.csv" : !is_frame_file(inner_name)))
                     foreign(inner.path());
             }
             if (ec) break;
@@ -477,6 +480,28 @@ CaptureWriteReport write_sim_capture(const SimCamera& cam, int frames, const std
         }
         ts.close();
         if (!ts) throw std::runtime_error(stamps.string() + ": cannot write");
+        // The drive's wheel odometry at the same times, ASL-style (odometry/data.csv).
+        if (cam.options().odometry) {
+            const fs::path dir = fs::path(out) / kOdometryDir;
+            std::error_code ec;
+            fs::create_directories(dir, ec);
+            if (ec) throw std::runtime_error(dir.string() + ": cannot create directory: " + ec.message());
+            std::ofstream od(dir / "data.csv");
+            od << "#timestamp [ns],x [m],y [m],yaw [rad]\n";
+            Odometry o;
+            o.valid = true;
+            Pose p = cam.pose(0);
+            for (int k = 0; k < frames; ++k) {
+                char row[96];
+                std::snprintf(row, sizeof row, "%lld,%.6f,%.6f,%.7f\n", k * period_ns, o.x_m, o.y_m, o.yaw_rad);
+                od << row;
+                const Pose next = cam.advance(p, k);
+                o = cam.odometry_step(p, next, k, o);
+                p = next;
+            }
+            od.close();
+            if (!od) throw std::runtime_error((dir / "data.csv").string() + ": cannot write");
+        }
     }
     const Intrinsics& K = cam.intrinsics();
     cv::Mat left(K.height, K.width, CV_8UC3), right(K.height, K.width, CV_8UC3);

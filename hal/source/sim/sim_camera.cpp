@@ -1,5 +1,7 @@
 #include "hal/source/sim/sim_camera.hpp"
 
+#include "hal/source/sim/noise.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -129,6 +131,40 @@ Pose SimCamera::advance(const Pose& current, int i) const {
     }
     p.pitch_deg = start_.pitch_deg + 0.6 * std::sin(0.3 * (i + 1));
     return p;
+}
+
+Odometry SimCamera::odometry_step(const Pose& from, const Pose& to, int i, const Odometry& previous) const {
+    const std::uint32_t seed = options_.scene.seed;
+    // A standard normal from the step's index (Box-Muller on two hashed uniforms): the same run, the same drift.
+    auto normal = [&](std::uint32_t salt) {
+        const double u1 = (static_cast<double>(hash3(i, static_cast<std::int32_t>(salt), seed) & 0xffffffu) + 1.0) / 16777217.0;
+        const double u2 = static_cast<double>(hash3(i, static_cast<std::int32_t>(salt + 1), seed) & 0xffffffu) / 16777216.0;
+        return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
+    };
+    const double scale = 1 + ((seed & 1u) != 0 ? 0.02 : -0.02);
+    const double bias_rad_per_m = deg((seed & 2u) != 0 ? 1.5 : -1.5);
+    const double dist = std::hypot(to.position.x - from.position.x, to.position.y - from.position.y);
+    const double turn = std::remainder(deg(to.yaw_deg - from.yaw_deg), 2 * kPi);
+    const double dist_odo = dist * scale * (1 + 0.01 * normal(7));
+    const double turn_odo = turn + bias_rad_per_m * dist + deg(0.1) * normal(11);
+    Odometry o = previous;
+    o.valid = true;
+    o.x_m += dist_odo * std::cos(previous.yaw_rad);  // the drive moves along its heading, then turns
+    o.y_m += dist_odo * std::sin(previous.yaw_rad);
+    o.yaw_rad += turn_odo;
+    return o;
+}
+
+Odometry SimCamera::odometry(int k) const {
+    Odometry o;
+    o.valid = true;
+    Pose p = start_;
+    for (int i = 0; i < k && options_.trajectory; ++i) {
+        const Pose next = advance(p, i);
+        o = odometry_step(p, next, i, o);
+        p = next;
+    }
+    return o;
 }
 
 Pose SimCamera::pose(int k) const {

@@ -7,6 +7,7 @@
 #include "hal/source/sim/renderer.hpp"
 #include "hal/source/sim/room_generator.hpp"
 #include "hal/source/sim/scene.hpp"
+#include "hal/stereo_source.hpp"
 
 #include <cstdint>
 #include <memory>
@@ -22,6 +23,7 @@ struct SimOptions {
     bool trajectory = true;              // false: a static camera
     double rectification_error_deg = 0;  // the right camera turned by this, unknown to the calibration
     std::int64_t frame_period_ns = 100'000'000;
+    bool odometry = true;  // the drive's wheel odometry, with drift (SimCamera::odometry_step)
 };
 
 // One frame's ground truth (left view), filled by render_frame when asked.
@@ -50,6 +52,12 @@ public:
     Pose pose(int k) const;
     // One step of the drive: the pose of frame i + 1 from that of frame i.
     Pose advance(const Pose& p, int i) const;
+    // Wheel odometry as a robot's base reports it, from frame i's pose `from` to frame i + 1's `to`:
+    // `previous` moved by the step with a wheel-radius scale error (2 %) and a heading bias (1.5 degrees
+    // a metre), their signs drawn from the seed, and random error on each step (1 % of its length, 0.1
+    // degree). Frame 0's odometry is the origin.
+    Odometry odometry_step(const Pose& from, const Pose& to, int i, const Odometry& previous) const;
+    Odometry odometry(int k) const;  // frame k's, from the start (k steps)
     // Renders frame k seen from `p` (as render_frame, without recomputing the pose).
     void render_frame_at(const Pose& p, int k, cv::Mat& left, cv::Mat& right, GroundTruth* truth) const;
     // The rig's calibration as a calib.yaml would state it (rectified pinhole pair).

@@ -11,6 +11,7 @@ SimSource::SimSource(const SimOptions& options)
       left_(options.height, options.width, CV_8UC3),
       right_(options.height, options.width, CV_8UC3),
       pose_(camera_.pose(0)) {
+    odometry_.valid = true;
     const Scene& s = camera_.scene();
     description_ =
         format_text("simulated camera, seed %u: %s %.1fx%.1fx%.2f m, %zu openings, %s, %s, %dx%d, baseline %.3f m",
@@ -23,7 +24,10 @@ NextResult SimSource::next(StereoFrame& frame) {
     // The pose of frame k follows from the start pose by k steps of the drive (deterministic), kept
     // incrementally so a long run costs one step per frame.
     camera_.render_frame_at(pose_, frame_, left_, right_, nullptr);
-    pose_ = camera_.advance(pose_, frame_);
+    frame.odometry = camera_.options().odometry ? odometry_ : Odometry{};
+    const Pose next_pose = camera_.advance(pose_, frame_);
+    odometry_ = camera_.odometry_step(pose_, next_pose, frame_, odometry_);
+    pose_ = next_pose;
     frame.left = left_;
     frame.right = right_;
     frame.t_ns = frame_ * camera_.options().frame_period_ns;

@@ -27,7 +27,8 @@ private:
     StereoCalibration calibration_;
     cv::Mat left_, right_;
     int frame_ = 0;
-    Pose pose_;  // of frame_
+    Pose pose_;          // of frame_
+    Odometry odometry_;  // of frame_
     std::string description_;
 };
 
