@@ -18,6 +18,8 @@
 #include "algo/image/segmenter.hpp"
 #include "algo/image/texture.hpp"
 #include "algo/room/doors_stage.hpp"
+#include "algo/room/function_stage.hpp"
+#include "algo/room/fuse_stage.hpp"
 #include "algo/room/room_stage.hpp"
 #include "hal/clock.hpp"
 #include "hal/source/sim/sim_camera.hpp"
@@ -151,7 +153,9 @@ struct SizeBench {
     std::unique_ptr<algo::PlanesStage> planes, planes_ransac;
     std::unique_ptr<algo::RoomStage> room;
     std::unique_ptr<algo::DoorsStage> doors;
-    FrameContext room_frame, ransac_frame;
+    std::unique_ptr<algo::FuseStage> fuse;
+    std::unique_ptr<algo::FunctionStage> function;
+    FrameContext room_frame, ransac_frame, fuse_frame;
 };
 
 // The simulated camera as the product's source, its first pair kept, and the pipeline built once for
@@ -234,7 +238,8 @@ double max_residual(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd&
 const std::vector<std::string>& bench_stages() {
     static const std::vector<std::string> stages{"rectify", "stereo",   "filter", "stereo+filter", "diffusion",
                                                  "reflectance", "segment", "texture", "colour", "edges",
-                                                 "planes",  "room",     "room-total", "doors", "pipeline"};
+                                                 "planes",  "room",     "room-total", "doors", "fuse", "function",
+                                                 "fuse+function", "pipeline"};
     return stages;
 }
 
@@ -448,7 +453,8 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                     sb->filter->run(sb->disparity, sb->confidence, sb->filtered);
                 }
             });
-        if (want("edges") || want("planes") || want("room") || want("room-total") || want("doors")) {
+        const bool sequence_rows = want("fuse") || want("function") || want("fuse+function");
+        if (want("edges") || want("planes") || want("room") || want("room-total") || want("doors") || sequence_rows) {
             // The room's stages on what the pipeline produced for the simulated camera's pair: the
             // pipeline run on it (past its warm-up), its frame context copied with the inputs of the
             // room's stages cloned, and stages of our own (the stage table's classes, the same config,
@@ -480,6 +486,13 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             sb->doors->run(f);
             sb->ransac_frame = f;  // the planes stage's inputs are the same; its outputs its own
             sb->planes_ransac->run(sb->ransac_frame);
+            // The fuse and function stages on a copy (the fuse stage replaces its room by the fused one): the
+            // same frame again and again, a camera standing still, each registered and merged.
+            sb->fuse = std::make_unique<algo::FuseStage>(cfg.fuse, cfg.function, sb->room_setup, sb->arena);
+            sb->function = std::make_unique<algo::FunctionStage>(cfg.function, sb->room_setup, sb->arena);
+            sb->fuse_frame = f;
+            sb->fuse->run(sb->fuse_frame);
+            sb->function->run(sb->fuse_frame);
             // A stage's run() asks the heap for nothing; counted on one more run of each.
             auto heap_of = [](auto&& run) {
                 const std::uint64_t before = heap_allocation_count();
@@ -491,6 +504,8 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
             const std::string heap_ransac = heap_of([sb] { sb->planes_ransac->run(sb->ransac_frame); });
             const std::string heap_room = heap_of([sb] { sb->room->run(sb->room_frame); });
             const std::string heap_doors = heap_of([sb] { sb->doors->run(sb->room_frame); });
+            const std::string heap_fuse = heap_of([sb] { sb->fuse->run(sb->fuse_frame); });
+            const std::string heap_function = heap_of([sb] { sb->function->run(sb->fuse_frame); });
             const std::string heap_total = heap_of([sb] {
                 sb->edges->run(sb->room_frame);
                 sb->planes->run(sb->room_frame);
@@ -547,6 +562,29 @@ int run_bench(const Config& cfg, const std::vector<std::string>& stages_arg, con
                                            ", \"candidates\": " + std::to_string(f.doors.candidates) +
                                            ", \"walls\": " + std::to_string(model.wall_count) +
                                            ", \"heap_allocs\": " + heap_doors;
+            }
+            const std::string type = algo::room_type_name(sb->fuse_frame.function.type);
+            if (want("fuse")) {
+                add("fuse", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) sb->fuse->run(sb->fuse_frame);
+                });
+                rows[order.back()].extra = "\"walls\": " + std::to_string(sb->fuse_frame.room.wall_count) +
+                                           ", \"heap_allocs\": " + heap_fuse;
+            }
+            if (want("function")) {
+                add("function", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) sb->function->run(sb->fuse_frame);
+                });
+                rows[order.back()].extra = "\"type\": \"" + type + "\", \"heap_allocs\": " + heap_function;
+            }
+            if (want("fuse+function")) {
+                add("fuse+function", "ours", size, [sb](benchmark::State& st) {
+                    for (auto _ : st) {
+                        sb->fuse->run(sb->fuse_frame);
+                        sb->function->run(sb->fuse_frame);
+                    }
+                });
+                rows[order.back()].extra = "\"type\": \"" + type + "\"";
             }
         }
         if (want("pipeline")) {

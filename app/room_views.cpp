@@ -289,7 +289,18 @@ cv::Mat room_topview(const algo::FrameContext& frame, const algo::RectifiedGeome
         walls.push_back({n / len, room.walls[i].plane.d / len, i});
     }
 
-    // The extent: the camera, the walls' feet and the bulk of the points (2nd..98th percentile), 0.5 m more.
+    // The camera's path over the sequence (the fuse stage's), in this frame's plan; `room_begin`: the first
+    // position in the current room.
+    std::vector<cv::Point2d> path;
+    int room_begin = 0;
+    if (frame.room_map != nullptr) {
+        const algo::RoomMap& map = *frame.room_map;
+        const cv::Matx33d Rt = map.pose().R.t();
+        for (int i = 0; i < map.path_count(); ++i) path.push_back(plan(Rt * (map.path(i) - map.pose().position)));
+        room_begin = std::max(0, map.room_path_start());
+    }
+
+    // The extent: the camera, the walls' feet, the path and the bulk of the points (2nd..98th percentile), 0.5 m more.
     double x_lo = -1, x_hi = 1, y_lo = -0.5, y_hi = 1.5;
     if (!dots.empty()) {
         std::vector<double> xs, ys;
@@ -306,6 +317,10 @@ cv::Mat room_topview(const algo::FrameContext& frame, const algo::RectifiedGeome
         const cv::Point2d foot = -w.d * w.n;
         x_lo = std::min(x_lo, foot.x), x_hi = std::max(x_hi, foot.x);
         y_lo = std::min(y_lo, foot.y), y_hi = std::max(y_hi, foot.y);
+    }
+    for (const cv::Point2d& q : path) {
+        x_lo = std::min(x_lo, q.x), x_hi = std::max(x_hi, q.x);
+        y_lo = std::min(y_lo, q.y), y_hi = std::max(y_hi, q.y);
     }
     x_lo = std::max(x_lo, -12.0) - 0.5, x_hi = std::min(x_hi, 12.0) + 0.5;
     y_lo = std::max(y_lo, -12.0) - 0.5, y_hi = std::min(y_hi, 12.0) + 0.5;
@@ -408,6 +423,14 @@ cv::Mat room_topview(const algo::FrameContext& frame, const algo::RectifiedGeome
         cv::line(view, ipx(plan(d.corners[0])), ipx(plan(d.corners[1])), door_colour(d.state), 5, cv::LINE_AA);
     }
 
+    // The path: through earlier rooms dim, through this one bright, a dot a frame.
+    for (std::size_t i = 0; i < path.size(); ++i) {
+        const bool here = static_cast<int>(i) >= room_begin;
+        const cv::Scalar colour = here ? cv::Scalar(60, 230, 255) : cv::Scalar(40, 110, 130);
+        if (i > 0) cv::line(view, ipx(path[i - 1]), ipx(path[i]), colour, 1, cv::LINE_AA);
+        cv::circle(view, ipx(path[i]), 2, colour, cv::FILLED, cv::LINE_AA);
+    }
+
     // The camera at the origin: its optical axis and its horizontal field of view.
     const cv::Point cam = ipx({0, 0});
     const double reach = 2.0 * std::max(vx_hi - vx_lo, vy_hi - vy_lo);
@@ -429,6 +452,8 @@ cv::Mat room_topview(const algo::FrameContext& frame, const algo::RectifiedGeome
     else
         title = "width " + metres(room.width_m) + "  depth " + metres(room.depth_m) + "  height " +
                 metres(room.height_m) + "  walls " + std::to_string(room.wall_count);
+    if (frame.room_map != nullptr && frame.room_map->stats().frames_fused > 1)
+        title += "  (" + std::to_string(frame.room_map->stats().frames_fused) + " frames)";
     cv::putText(view, title, {6, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kWhite, 1, cv::LINE_AA);
     return view;
 }

@@ -20,8 +20,9 @@ cv::Mat room_overlay(const algo::FrameContext& frame, const algo::RectifiedGeome
 // nearest the camera's right, y along the one nearest its optical axis (or the camera's right and
 // forward, levelled, without walls); the camera at the origin looking up the image with its horizontal
 // field of view, the walls as lines (thick where their measured points are, thin across the box the
-// other walls form), the measured points as faint dots in their class's colour, a metre grid and a
-// title with the dimensions ("no room" when none was found).
+// other walls form), the doors, the measured points as faint dots in their class's colour, the camera's
+// path over the sequence (the fuse stage's; earlier rooms dim), a metre grid and a title with the
+// dimensions and the frames fused ("no room" when none was found).
 cv::Mat room_topview(const algo::FrameContext& frame, const algo::RectifiedGeometry& g);
 
 }  // namespace roomsense::app

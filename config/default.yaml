@@ -550,7 +550,7 @@ fuse:
   # The odometry's turn between two frames is this uncertain (1 sigma).
   # unit: deg; a number in 0.001..45; default: 0.5
   odometry_turn_sigma_deg: 0.5
-  # Without odometry, the robot may have turned this much between two frames (1 sigma).
+  # Without odometry (predicted to turn on as in the last steps), the robot may have turned this much otherwise between two frames (1 sigma).
   # unit: deg; a number in 0.001..90; default: 8
   turn_sigma_deg: 8
   # A frame's wall offset is this uncertain (1 sigma), plus wall_sigma_rel of its distance: the camera's position is the prediction corrected by the walls matched, each weighted by its certainty (a Kalman filter per axis).

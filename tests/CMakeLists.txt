@@ -79,7 +79,7 @@ roomsense_test(roomsense_unit_tests
   test_edge_regions.cpp
   test_edges.cpp
   test_link.cpp
-  test_planes.cpp test_room.cpp test_doors.cpp test_function.cpp
+  test_planes.cpp test_room.cpp test_doors.cpp test_function.cpp test_room_map.cpp
   test_walls.cpp
   test_diffusion_target.cpp
   test_png_reader.cpp

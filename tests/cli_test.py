@@ -344,6 +344,56 @@ class Simulate(unittest.TestCase):
             self.assertEqual(r.returncode, 0, r.stderr)
             self.assertTrue(json.loads(r.stdout.splitlines()[0])["valid"])
 
+    def test_a_drive_is_fused_into_one_room_with_its_odometry(self):
+        with tempfile.TemporaryDirectory() as d:
+            out = os.path.join(d, "drive")
+            r = roomsense("simulate", "--seed", "34", "--kind", "hall", "--frames", "12", "--out", out,
+                          "--set", "sim.width=320", "--set", "sim.height=240")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            with open(os.path.join(out, "odometry", "data.csv")) as f:
+                rows = [l for l in f if not l.startswith("#")]
+            self.assertEqual(len(rows), 12)
+            dump = os.path.join(d, "dump")
+            r = roomsense("replay", out, "--json", "-", "--dump", dump)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("odometry from", r.stderr)
+            frames = [json.loads(l) for l in r.stdout.splitlines()]
+            fused = [f["room"]["frames_fused"] for f in frames]
+            self.assertEqual(fused[0], 1)
+            self.assertGreaterEqual(fused[-1], 8, fused)  # most frames register
+            self.assertEqual(fused, sorted(fused))         # one room: it only grows
+            for f in frames:
+                self.assertIn("fuse", f["timing_ms"])
+                self.assertTrue(f["fuse"]["odometry"])
+                if not f["fuse"]["registered"]:
+                    self.assertTrue(f["fuse"]["reason"])
+            # Each frame's room is the fused one: a wall seen early is still there at the end.
+            self.assertGreaterEqual(len(frames[-1]["room"]["walls"]), len(frames[0]["room"]["walls"]))
+            self.assertTrue(os.path.isfile(os.path.join(dump, "000011", "topview.png")))
+            # The same input, the same descriptors, run after run (but for the clock's fields).
+            streams = []
+            for k in range(2):
+                link = os.path.join(d, "run%d.link" % k)
+                self.assertEqual(roomsense("replay", out, "--link", link, "--set", "budget_ms=10000").returncode, 0)
+                dec = roomsense("decode", link)
+                msgs = [json.loads(l)["message"] for l in dec.stdout.splitlines()
+                        if json.loads(l).get("type") == "roomsense.v1.RoomDescriptor"]
+                for m in msgs:
+                    m.pop("emit_t_ns"), m.pop("total_us")
+                streams.append(msgs)
+            self.assertEqual(len(streams[0]), 12)
+            self.assertEqual(streams[0], streams[1])
+            # Each frame on its own, as before the fuse stage: no frames_fused.
+            r = roomsense("replay", out, "--json", "-", "--set", "fuse.enabled=false", "--frames", "2")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertNotIn("frames_fused", json.loads(r.stdout.splitlines()[-1])["room"])
+            # A broken odometry file is a start-up error naming its line.
+            with open(os.path.join(out, "odometry", "data.csv"), "a") as f:
+                f.write("1200000000,0.5,north,0.1\n")
+            line = one_line_error(self, roomsense("replay", out))
+            self.assertIn("data.csv:14", line)
+            self.assertIn("y [m]", line)
+
     def test_bad_kind_is_one_line(self):
         line = one_line_error(self, roomsense("simulate", "--kind", "garage", "--out", "/tmp/x"))
         self.assertIn("sim.kind", line)

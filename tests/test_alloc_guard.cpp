@@ -166,6 +166,28 @@ TEST(AllocationGuard, SimulatedCamera) {
     expect_guarded(r, 10);
 }
 
+TEST(AllocationGuard, SimulatedDriveOf300FramesWithOdometry) {
+    // The room over a sequence: 300 frames of a drive with odometry fill the map's fixed walls and doors
+    // (and evict from them) and its path ring; none of it may take heap memory.
+    const auto r = [] {
+        ConfigStore store;
+        for (const char* s : {"source=sim", "sim.width=160", "sim.height=120", "sim.seed=5", "sim.kind=hall",
+                              "sim.motion=trajectory", "sim.odometry=true"})
+            store.apply_set(s);
+        const auto cfg = store.typed();
+        Session session(cfg, "");
+        std::FILE* json = std::tmpfile();
+        LoopOutputs outputs;
+        outputs.json = json;
+        session.run(roomsense::app::loop_options(cfg, 300), outputs);
+        std::fclose(json);
+        const auto& t = session.telemetry();
+        return GuardResult{t.frames, t.invalid_frames, t.warmup_heap_allocations, t.steady_heap_allocations,
+                           roomsense::app::process_thread_count()};
+    }();
+    expect_guarded(r, 300);
+}
+
 TEST(AllocationGuard, RecomputedRectificationOnRectifiedInput) {
     // Forces the remap path on an already rectified capture, and the pass-through path by default.
     ScratchDir dir;

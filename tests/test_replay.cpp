@@ -321,6 +321,33 @@ TEST(Replay, FrameSequenceTakesItsTimestampsFromTimestampsCsv) {
     EXPECT_EQ(frames[3].t_ns, 150'000'000);
 }
 
+TEST(Replay, OdometryIsInterpolatedAtEachFramesTime) {
+    ScratchDir dir;
+    std::string error;
+    ASSERT_TRUE(roomsense::testing::write_capture(dir.str(), small_rig(), 4, error)) << error;
+    write_timestamps(dir.path(), {"1000,000000", "2000,000001", "3000,000002", "9000,000003"});
+    fs::create_directories(dir.path() / "odometry");
+    {
+        std::ofstream odo(dir.path() / "odometry" / "data.csv");
+        // Samples between the frames; the yaw crosses +-pi from 3.1 to 3.2 (-3.0832), the short way round.
+        odo << "#timestamp [ns],x [m],y [m],yaw [rad]\n500,0,0,3.0\n1500,1,0,3.0\n2000,1,2,3.1\n4000,3,2,-3.0832\n";
+    }
+    ReplaySource source(options(dir.str()));
+    EXPECT_NE(std::string(source.description()).find("odometry from"), std::string::npos) << source.description();
+    const auto frames = replay_all(source);
+    ASSERT_EQ(frames.size(), 4u);
+    EXPECT_TRUE(frames[0].odometry.valid);
+    EXPECT_NEAR(frames[0].odometry.x_m, 0.5, 1e-9);
+    EXPECT_NEAR(frames[1].odometry.y_m, 2, 1e-9);  // a sample at the frame's own time
+    EXPECT_NEAR(frames[2].odometry.x_m, 2, 1e-9);
+    EXPECT_NEAR(frames[2].odometry.yaw_rad, 3.15, 1e-3);  // halfway, not the long way round
+    EXPECT_FALSE(frames[3].odometry.valid);  // after the last sample: none
+    // Without the file, no frame has odometry.
+    fs::remove_all(dir.path() / "odometry");
+    ReplaySource plain(options(dir.str()));
+    for (const auto& f : replay_all(plain)) EXPECT_FALSE(f.odometry.valid);
+}
+
 TEST(Replay, TimestampsCsvMustCoverTheSequence) {
     ScratchDir dir;
     std::string error;

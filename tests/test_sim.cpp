@@ -392,3 +392,46 @@ TEST(Sim, OverwriteRemovesNothingButACapture) {
     message = write_error(camera, 1, (dir.path() / "plain").string(), ExistingOutput::Overwrite);
     EXPECT_NE(message.find("not a directory"), std::string::npos) << message;
 }
+
+TEST(Sim, OdometryFollowsTheDriveWithARobotsDrift) {
+    SimOptions o;
+    o.scene.seed = 12;
+    o.scene.kind = "hall";
+    o.width = 64, o.height = 48;
+    const SimCamera camera(o);
+    // Over 100 steps: the odometry's path length and turn against the drive's own.
+    double true_length = 0, true_turn = 0;
+    roomsense::hal::sim::Pose p = camera.pose(0);
+    for (int i = 0; i < 100; ++i) {
+        const roomsense::hal::sim::Pose next = camera.advance(p, i);
+        true_length += std::hypot(next.position.x - p.position.x, next.position.y - p.position.y);
+        true_turn += (next.yaw_deg - p.yaw_deg) * 3.14159265358979323846 / 180;
+        p = next;
+    }
+    const auto odo = camera.odometry(100);
+    ASSERT_TRUE(odo.valid);
+    ASSERT_GT(true_length, 1.0);
+    // Drift: the 2 % scale error and the heading bias show, but the odometry stays a robot's (within 5 % and
+    // 3 degrees a metre), and it is the same run after run.
+    EXPECT_NEAR(odo.yaw_rad, true_turn, 3 * 3.14159265358979323846 / 180 * true_length);
+    EXPECT_GT(std::abs(odo.yaw_rad - true_turn), 1e-4);
+    const auto again = camera.odometry(100);
+    EXPECT_EQ(again.x_m, odo.x_m);
+    EXPECT_EQ(again.yaw_rad, odo.yaw_rad);
+    const auto start = camera.odometry(0);
+    EXPECT_TRUE(start.valid);
+    EXPECT_EQ(start.x_m, 0);
+    EXPECT_EQ(start.yaw_rad, 0);
+    // The odometry's step lengths add up to the drive's, less or more the scale error.
+    double odo_length = 0;
+    roomsense::hal::Odometry prev = start;
+    p = camera.pose(0);
+    for (int i = 0; i < 100; ++i) {
+        const roomsense::hal::sim::Pose next = camera.advance(p, i);
+        const auto o2 = camera.odometry_step(p, next, i, prev);
+        odo_length += std::hypot(o2.x_m - prev.x_m, o2.y_m - prev.y_m);
+        prev = o2, p = next;
+    }
+    EXPECT_NEAR(odo_length / true_length, 1.0, 0.05);
+    EXPECT_GT(std::abs(odo_length / true_length - 1.0), 0.005);
+}

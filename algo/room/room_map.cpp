@@ -69,6 +69,8 @@ bool RoomMap::register_frame(const RoomModel& room, const OdometryPose& odometry
         out.position += cv::Vec3d(std::cos(h) * forward - std::sin(h) * left, std::sin(h) * forward + std::cos(h) * left, 0);
         out.heading_rad = wrap(h + wrap(odometry.yaw_rad - last_odometry_.yaw_rad));
         out.predicted = true;
+    } else if (have_pose_) {  // no odometry: turning on as in the last steps (a position is not carried on: too noisy)
+        out.heading_rad = wrap(out.heading_rad + turn_rad_);
     }
     const double step_sigma = odo ? cfg_.odometry_step_sigma_m + cfg_.odometry_step_sigma_rel * cv::norm(out.position - pose_.position)
                                   : cfg_.motion_sigma_m;
@@ -433,18 +435,24 @@ void RoomMap::update(const RoomModel& room, const DoorList& doors, const double 
         heading_failures_ = 0;
     }
     if (registered) {
+        // The recent turn per frame (for frames without odometry), smoothed; none across a frame that did not register.
+        const bool follows = have_pose_ && pose_.registered;
+        turn_rad_ = follows ? 0.5 * turn_rad_ + 0.5 * wrap(next.heading_rad - pose_.heading_rad) : 0.0;
         pose_ = next;
         have_pose_ = true;
         if (passed_through_opening()) begin_room();
         drop_walls_behind_camera();
         merge(room, doors, lower_reach_m, frame_index);
+        pose_.reason = "";
     } else {
         ++stats_.unregistered;
         if (next.predicted) {  // placed by odometry alone: the map is kept, not grown
             pose_ = next;
             placed = true;
+            if (passed_through_opening()) begin_room();
         } else {
             pose_.registered = pose_.predicted = false;
+            turn_rad_ = 0;
         }
         pose_.reason = next.reason;
         pose_.registered = false;

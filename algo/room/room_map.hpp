@@ -59,7 +59,8 @@ void describe(FuseConfig& c, V& v) {
     v("odometry_turn_sigma_deg", c.odometry_turn_sigma_deg, Range{.min = 0.001, .max = 45}, "deg",
       "The odometry's turn between two frames is this uncertain (1 sigma).");
     v("turn_sigma_deg", c.turn_sigma_deg, Range{.min = 0.001, .max = 90}, "deg",
-      "Without odometry, the robot may have turned this much between two frames (1 sigma).");
+      "Without odometry (predicted to turn on as in the last steps), the robot may have turned this much otherwise "
+      "between two frames (1 sigma).");
     v("wall_sigma_m", c.wall_sigma_m, Range{.min = 0.001, .max = 5}, "m",
       "A frame's wall offset is this uncertain (1 sigma), plus wall_sigma_rel of its distance: the camera's position is "
       "the prediction corrected by the walls matched, each weighted by its certainty (a Kalman filter per axis).");
@@ -178,6 +179,7 @@ private:
     MapPose pose_;
     MapStats stats_;
     bool have_pose_ = false;  // a frame has registered since the run began
+    double turn_rad_ = 0;              // without odometry: the recent turn per frame, carried on
     int heading_failures_ = 0;         // frames in a row refused for their heading
     double failed_heading_rad_ = 0;    // the last refused frame's heading, moved by the odometry since
     OdometryPose last_odometry_;
