@@ -207,6 +207,7 @@ cv::Mat room_overlay(const algo::FrameContext& frame, const algo::RectifiedGeome
     const double scale = std::clamp(size.width / 1100.0, 0.3, 0.8);
     for (int i = 0; i < frame.doors.count; ++i) {
         const algo::Door& d = frame.doors.doors[i];
+        if (!d.in_view) continue;  // a fused room's door seen earlier, out of this view
         const cv::Scalar colour = door_colour(d.state);
         for (int side = 0; side < 4; ++side) {
             const cv::Vec3d& a = d.corners[side];
@@ -225,7 +226,16 @@ cv::Mat room_overlay(const algo::FrameContext& frame, const algo::RectifiedGeome
         const cv::Point at(static_cast<int>(d.bbox[0]) + 3, std::max(static_cast<int>(d.bbox[1]) + 14, static_cast<int>(std::lround(22 * scale / 0.55)) + 20));
         cv::putText(view, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv::LINE_AA);
     }
-    text_line(view, legend(frame.room), static_cast<int>(std::lround(22 * scale / 0.55)), scale);
+    const int legend_px = static_cast<int>(std::lround(22 * scale / 0.55));
+    text_line(view, legend(frame.room), legend_px, scale);
+    if (frame.function_ran) {  // what the room is for, and over how many frames it was fused
+        char text[160];
+        std::snprintf(text, sizeof text, "type %s (%.2f, rule %s)", algo::room_type_name(frame.function.type),
+                      frame.function.confidence, algo::function_rule_name(frame.function.rule));
+        std::string line = text;
+        if (frame.room_map != nullptr) line += ", " + std::to_string(frame.room_map->stats().frames_fused) + " frames fused";
+        text_line(view, line, 2 * legend_px + 2, scale * 0.85);
+    }
     if (frame.doors.count > 0)
         text_line(view, "doors: open cyan, closed magenta, open boundary orange", size.height - 6 - static_cast<int>(std::lround(22 * scale / 0.55)),
                   scale * 0.85);

@@ -13,7 +13,8 @@ namespace roomsense::app {
 // The rectified left image (BGR) with the pixel classes blended at about 35 %, the room's edges (where
 // the cuboid's surfaces meet, as far as a ray-cast of the box alone shows them) in green, the depth
 // edges in seed 002's colours (occluding red, convex blue, concave yellow), the outlines of the planes'
-// cells in white and a legend line of what the room stage found. Of the left image's size.
+// cells in white, a legend line of what the room stage found and one of the room's type (rule, frames
+// fused), and the doors in view. Of the left image's size.
 cv::Mat room_overlay(const algo::FrameContext& frame, const algo::RectifiedGeometry& g);
 
 // The room seen from above (480 x 480 px) in its horizontal plane: x along the Manhattan direction

@@ -71,9 +71,13 @@ struct Sequence {
     DoorList fused_doors;
     double reach[4] = {};
     std::uint64_t frame = 0;
-    void step(const RoomModel& room, const DoorList& doors = DoorList{}, const OdometryPose& odo = OdometryPose{}) {
-        const double lower[4] = {};
-        map.update(room, doors, lower, odo, frame++, geometry(), fused, fused_doors, reach);
+    // `lower`: how far the frame's points reach along each of the map's directions (0: not measured).
+    void step(const RoomModel& room, const DoorList& doors = DoorList{}, const OdometryPose& odo = OdometryPose{},
+              const double* lower = nullptr) {
+        const double none[4] = {};
+        map.update(room, doors, odo, frame++);
+        map.add_reach(lower != nullptr ? lower : none);
+        map.write(room, doors, none, geometry(), fused, fused_doors, reach);
     }
 };
 
@@ -168,6 +172,26 @@ TEST(RoomMap, ClutterInFrontOfAWallGivesWayToTheWall) {
     // A patch seen once farther still (through an opening) is not the room's wall.
     run.step(frame_room(cam, 60, 2.0));
     EXPECT_NEAR(run.fused.walls[0].plane.d, 2.0, 0.02);
+}
+
+TEST(RoomMap, AFrameWithoutAWallIsPlacedByItsOdometry) {
+    Sequence run;
+    Camera cam;
+    cam.heading_rad = 0.1;
+    OdometryPose odo{true, 0, 0, 0};
+    for (int i = 0; i < 3; ++i) run.step(frame_room(cam, 100), DoorList{}, odo);
+    // 20 cm forward and 12 degrees left, facing furniture: no wall in the frame.
+    cam.position += 0.2 * cv::Vec3d(std::cos(cam.heading_rad), std::sin(cam.heading_rad), 0);
+    cam.heading_rad += 12 * kPi / 180;
+    odo = OdometryPose{true, 0.2, 0, 12 * kPi / 180};
+    RoomModel blind = frame_room(cam, 100);
+    blind.wall_count = 0;
+    run.step(blind, DoorList{}, odo);
+    EXPECT_FALSE(run.map.pose().registered);
+    EXPECT_TRUE(run.map.pose().predicted);
+    ASSERT_EQ(run.fused.wall_count, 1);
+    expect_walls_true(run.fused, cam, 0.02, 0.5);  // the map's wall, where it now is from the camera
+    EXPECT_EQ(run.map.stats().frames_fused, 3);    // placed, not merged
 }
 
 TEST(RoomMap, AFrameWhoseHeadingDisagreesIsRefusedAndChangesNothing) {

@@ -67,7 +67,14 @@ bool RoomMap::register_frame(const RoomModel& room, const OdometryPose& odometry
         const double forward = c * dx + s * dy, left = -s * dx + c * dy;
         const double h = pose_.heading_rad;
         out.position += cv::Vec3d(std::cos(h) * forward - std::sin(h) * left, std::sin(h) * forward + std::cos(h) * left, 0);
-        out.heading_rad = wrap(h + wrap(odometry.yaw_rad - last_odometry_.yaw_rad));
+        const double turn = wrap(odometry.yaw_rad - last_odometry_.yaw_rad);
+        out.heading_rad = wrap(h + turn);
+        // The rotation turned with it, levelled by the frame's own up where it measured one.
+        out.R = cv::Matx33d(std::cos(turn), -std::sin(turn), 0, std::sin(turn), std::cos(turn), 0, 0, 0, 1) * pose_.R;
+        cv::Matx33d levelled;
+        const cv::Vec3d x_cam = out.R.t() * cv::Vec3d(1, 0, 0);
+        if (room.up_measured && rotation_from(room.up / cv::norm(room.up), x_cam, levelled)) out.R = levelled;
+        if (room.has_floor) out.position[2] = room.floor.plane.d;
         out.predicted = true;
     } else if (have_pose_) {  // no odometry: turning on as in the last steps (a position is not carried on: too noisy)
         out.heading_rad = wrap(out.heading_rad + turn_rad_);
@@ -191,7 +198,9 @@ void RoomMap::merge_wall(int direction, double offset_m, double confidence, std:
 
 int RoomMap::chosen_wall(int direction) const {
     // Seed 000's convexity over the sequence: the farthest wall seen in enough frames (and in a good share
-    // of the most-seen one's); until one is, the one seen in most frames.
+    // of the most-seen one's); until one is, the one seen in most frames. (Leaving out hypotheses with the
+    // room's points measured behind them, the points' reach, kept fewer true walls on simulated drives than
+    // the false ones it removed: docs/results.md.)
     int most = -1;
     for (int h = 0; h < wall_count_; ++h) {
         const Wall& w = walls_[h];
@@ -245,15 +254,13 @@ void RoomMap::begin_room() {
     room_begin_ = path_total_;
 }
 
-void RoomMap::merge(const RoomModel& room, const DoorList& doors, const double lower_reach_m[4], std::uint64_t frame_index) {
+void RoomMap::merge(const RoomModel& room, const DoorList& doors, std::uint64_t frame_index) {
     const cv::Matx33d& R = pose_.R;
     const cv::Vec3d& p = pose_.position;
     int wall_direction[kMaxRoomWalls] = {};
-    bool frame_wall[4] = {};
     for (int i = 0; i < room.wall_count; ++i) {
         const int j = direction_of(R * room.walls[i].plane.n);
         wall_direction[i] = j;
-        frame_wall[j] = true;
         merge_wall(j, room.walls[i].plane.d - axis(j).dot(p), room.walls[i].confidence, frame_index);
     }
     has_floor_ = has_floor_ || room.has_floor;
@@ -262,13 +269,6 @@ void RoomMap::merge(const RoomModel& room, const DoorList& doors, const double l
         ceiling_height_m_ = (ceiling_height_m_ * std::min<double>(ceiling_frames_, kWeightCap) + h) /
                             (std::min<double>(ceiling_frames_, kWeightCap) + 1);
         ++ceiling_frames_;
-    }
-    // The points' reach where the frame saw no wall: the room's wall that way is at least that far.
-    for (int k = 0; k < 4; ++k) {
-        if (lower_reach_m[k] <= 0) continue;
-        const int j = direction_of(R * room.directions[k]);
-        if (frame_wall[j]) continue;
-        reach_bound_m_[j] = std::max(reach_bound_m_[j], lower_reach_m[k] - axis(j).dot(p));
     }
     for (int i = 0; i < doors.count; ++i) {
         const Door& fd = doors.doors[i];
@@ -395,13 +395,9 @@ void RoomMap::write_fused(const RoomModel& room, const RectifiedGeometry& g, Roo
     }
 }
 
-void RoomMap::update(const RoomModel& room, const DoorList& doors, const double lower_reach_m[4],
-                     const OdometryPose& odometry, std::uint64_t frame_index, const RectifiedGeometry& g, RoomModel& fused,
-                     DoorList& fused_doors, double fused_reach_m[4]) {
+void RoomMap::update(const RoomModel& room, const DoorList& doors, const OdometryPose& odometry, std::uint64_t frame_index) {
+    placed_ = false;
     if (!room.found && !odometry.valid) {  // nothing to register or place (also start-up's blank frame)
-        fused = room;
-        fused_doors = doors;
-        for (int k = 0; k < 4; ++k) fused_reach_m[k] = lower_reach_m[k];
         pose_.registered = pose_.predicted = false;
         pose_.reason = "no room in the frame";
         return;
@@ -442,7 +438,7 @@ void RoomMap::update(const RoomModel& room, const DoorList& doors, const double 
         have_pose_ = true;
         if (passed_through_opening()) begin_room();
         drop_walls_behind_camera();
-        merge(room, doors, lower_reach_m, frame_index);
+        merge(room, doors, frame_index);
         pose_.reason = "";
     } else {
         ++stats_.unregistered;
@@ -467,10 +463,23 @@ void RoomMap::update(const RoomModel& room, const DoorList& doors, const double 
     }
     stats_.walls_kept = wall_count_;
     stats_.doors_kept = door_count_;
-    if (!placed || stats_.frames_fused == 0) {  // nothing to hand back but the frame's own room
+    placed_ = placed;
+}
+
+cv::Vec3d RoomMap::direction_in_camera(int j) const { return pose_.R.t() * axis(j); }
+
+void RoomMap::add_reach(const double reach_m[4]) {
+    if (!placed_) return;
+    for (int j = 0; j < 4; ++j)
+        if (reach_m[j] > 0) reach_bound_m_[j] = std::max(reach_bound_m_[j], reach_m[j] - axis(j).dot(pose_.position));
+}
+
+void RoomMap::write(const RoomModel& room, const DoorList& doors, const double own_reach_m[4], const RectifiedGeometry& g,
+                    RoomModel& fused, DoorList& fused_doors, double fused_reach_m[4]) const {
+    if (!placed_ || stats_.frames_fused == 0) {  // nothing to hand back but the frame's own room
         fused = room;
         fused_doors = doors;
-        for (int k = 0; k < 4; ++k) fused_reach_m[k] = lower_reach_m[k];
+        for (int k = 0; k < 4; ++k) fused_reach_m[k] = own_reach_m[k];
         return;
     }
     write_fused(room, g, fused, fused_doors, fused_reach_m);

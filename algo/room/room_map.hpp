@@ -128,14 +128,17 @@ public:
 
     explicit RoomMap(const FuseConfig& cfg) : cfg_(cfg) {}
 
-    // Registers the frame's room and merges it; writes the fused room in the current camera frame.
-    // `lower_reach_m[k]`: how far the frame's points reach along -room.directions[k] (a lower bound of
-    // the room there, FunctionGatherer::reach), merged too; `fused_reach_m[k]` the map's along the fused
-    // room's directions. Where the frame does not register and has no odometry, the fused room is the
-    // frame's own.
-    void update(const RoomModel& room, const DoorList& doors, const double lower_reach_m[4], const OdometryPose& odometry,
-                std::uint64_t frame_index, const RectifiedGeometry& g, RoomModel& fused, DoorList& fused_doors,
-                double fused_reach_m[4]);
+    // A frame in three steps. update(): registers the frame's room and merges it (or places the frame by
+    // odometry alone). add_reach(): where the frame was placed, how far its points reach along each of the
+    // map's directions (seen in this frame: direction_in_camera(j)); a lower bound of the room there.
+    // write(): the fused room in this frame's camera frame, and its reach along the fused directions where
+    // no wall is known; where the frame was not placed, the frame's own room (and `own_reach_m`).
+    void update(const RoomModel& room, const DoorList& doors, const OdometryPose& odometry, std::uint64_t frame_index);
+    bool placed() const { return placed_; }
+    cv::Vec3d direction_in_camera(int j) const;
+    void add_reach(const double reach_m[4]);
+    void write(const RoomModel& room, const DoorList& doors, const double own_reach_m[4], const RectifiedGeometry& g,
+               RoomModel& fused, DoorList& fused_doors, double fused_reach_m[4]) const;
 
     const MapPose& pose() const { return pose_; }
     const MapStats& stats() const { return stats_; }
@@ -166,7 +169,7 @@ private:
     };
 
     bool register_frame(const RoomModel& room, const OdometryPose& odometry, MapPose& out) const;
-    void merge(const RoomModel& room, const DoorList& doors, const double lower_reach_m[4], std::uint64_t frame_index);
+    void merge(const RoomModel& room, const DoorList& doors, std::uint64_t frame_index);
     void merge_wall(int direction, double offset_m, double confidence, std::uint64_t frame_index);
     int chosen_wall(int direction) const;  // index into walls_, -1: none
     bool passed_through_opening() const;
@@ -179,6 +182,7 @@ private:
     MapPose pose_;
     MapStats stats_;
     bool have_pose_ = false;  // a frame has registered since the run began
+    bool placed_ = false;     // this frame was registered or placed by odometry
     double turn_rad_ = 0;              // without odometry: the recent turn per frame, carried on
     int heading_failures_ = 0;         // frames in a row refused for their heading
     double failed_heading_rad_ = 0;    // the last refused frame's heading, moved by the odometry since
