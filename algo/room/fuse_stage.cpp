@@ -13,17 +13,17 @@ void FuseStage::run(FrameContext& frame) {
     if (!frame.room_built) return;
     map_.update(frame.room, frame.doors, frame.odometry, frames_++);
     // The points' reach: along the map's four directions where the frame was placed (the room holds every
-    // point of it seen), and along the frame's own where it hands back its own room.
+    // point of it seen); along the frame's own only where it hands back its own room (write()).
+    double reach_m[4];
     if (map_.placed()) {
         RoomModel axes;  // no walls: the reach along all four
         for (int j = 0; j < 4; ++j) axes.directions[j] = map_.direction_in_camera(j);
-        double reach_m[4];
         gatherer_.reach(axes, geometry_, frame.depth_mm, frame.labels, reach_quantile_, reach_m);
         map_.add_reach(reach_m);
     }
-    double own_reach_m[4];
-    gatherer_.reach(frame.room, geometry_, frame.depth_mm, frame.labels, reach_quantile_, own_reach_m);
-    map_.write(frame.room, frame.doors, own_reach_m, geometry_, fused_room_, fused_doors_, frame.room_reach_m);
+    if (!map_.hands_back_fused())
+        gatherer_.reach(frame.room, geometry_, frame.depth_mm, frame.labels, reach_quantile_, reach_m);
+    map_.write(frame.room, frame.doors, reach_m, geometry_, fused_room_, fused_doors_, frame.room_reach_m);
     frame.room = fused_room_;
     frame.doors = fused_doors_;
     frame.fused = true;

@@ -41,6 +41,23 @@ bool rotation_from(const cv::Vec3d& up_cam, const cv::Vec3d& x_cam, cv::Matx33d&
     return true;
 }
 
+// A rotation by `rad` about the map's vertical (counter-clockwise seen from above).
+cv::Matx33d turn_about_up(double rad) {
+    const double c = std::cos(rad), s = std::sin(rad);
+    return cv::Matx33d(c, -s, 0, s, c, 0, 0, 0, 1);
+}
+
+// Of a full array (walls or doors), the one to make room: seen in fewest frames, longest ago.
+template <class T>
+int least_seen(const T* items, int count) {
+    int out = 0;
+    for (int h = 1; h < count; ++h)
+        if (items[h].frames < items[out].frames ||
+            (items[h].frames == items[out].frames && items[h].last_frame < items[out].last_frame))
+            out = h;
+    return out;
+}
+
 double heading_of(const cv::Matx33d& R) {
     const cv::Vec3d f = R * cv::Vec3d(0, 0, 1);
     return std::atan2(f[1], f[0]);
@@ -70,7 +87,7 @@ bool RoomMap::register_frame(const RoomModel& room, const OdometryPose& odometry
         const double turn = wrap(odometry.yaw_rad - last_odometry_.yaw_rad);
         out.heading_rad = wrap(h + turn);
         // The rotation turned with it, levelled by the frame's own up where it measured one.
-        out.R = cv::Matx33d(std::cos(turn), -std::sin(turn), 0, std::sin(turn), std::cos(turn), 0, 0, 0, 1) * pose_.R;
+        out.R = turn_about_up(turn) * pose_.R;
         cv::Matx33d levelled;
         const cv::Vec3d x_cam = out.R.t() * cv::Vec3d(1, 0, 0);
         if (room.up_measured && rotation_from(room.up / cv::norm(room.up), x_cam, levelled)) out.R = levelled;
@@ -119,8 +136,7 @@ bool RoomMap::register_frame(const RoomModel& room, const OdometryPose& odometry
         var = (1 - gain) * out.heading_var_rad2;
         out.innovation_rad = innovation;
         // The rotation turned about the vertical to that heading.
-        const double delta = wrap(heading - measured), c = std::cos(delta), s = std::sin(delta);
-        R = cv::Matx33d(c, -s, 0, s, c, 0, 0, 0, 1) * R;
+        R = turn_about_up(wrap(heading - measured)) * R;
     }
     // The translation: each frame wall matched to the map's wall of its direction measures the camera's
     // position along that direction (axis j is +-x for even j, +-y for odd); each corrects the prediction
@@ -163,13 +179,9 @@ void RoomMap::merge_wall(int direction, double offset_m, double confidence, std:
             (match < 0 || std::abs(walls_[h].offset_m - offset_m) < std::abs(walls_[match].offset_m - offset_m)))
             match = h;
     if (match < 0) {
-        if (wall_count_ == kMaxWalls) {  // full: the one seen in fewest frames, longest ago, makes room
-            int out = 0;
-            for (int h = 1; h < wall_count_; ++h)
-                if (walls_[h].frames < walls_[out].frames ||
-                    (walls_[h].frames == walls_[out].frames && walls_[h].last_frame < walls_[out].last_frame))
-                    out = h;
-            walls_[out] = walls_[--wall_count_];
+        if (wall_count_ == kMaxWalls) {
+            walls_[least_seen(walls_, wall_count_)] = walls_[wall_count_ - 1];
+            --wall_count_;
             ++stats_.walls_dropped;
         }
         walls_[wall_count_++] = Wall{direction, offset_m, 1, 1, confidence, frame_index};
@@ -288,12 +300,8 @@ void RoomMap::merge(const RoomModel& room, const DoorList& doors, std::uint64_t 
         }
         if (match < 0) {
             if (door_count_ == kMaxDoors) {
-                int out = 0;
-                for (int h = 1; h < door_count_; ++h)
-                    if (doors_[h].frames < doors_[out].frames ||
-                        (doors_[h].frames == doors_[out].frames && doors_[h].last_frame < doors_[out].last_frame))
-                        out = h;
-                doors_[out] = doors_[--door_count_];
+                doors_[least_seen(doors_, door_count_)] = doors_[door_count_ - 1];
+                --door_count_;
                 ++stats_.doors_dropped;
             }
             MapDoor& d = doors_[door_count_++];
@@ -476,7 +484,7 @@ void RoomMap::add_reach(const double reach_m[4]) {
 
 void RoomMap::write(const RoomModel& room, const DoorList& doors, const double own_reach_m[4], const RectifiedGeometry& g,
                     RoomModel& fused, DoorList& fused_doors, double fused_reach_m[4]) const {
-    if (!placed_ || stats_.frames_fused == 0) {  // nothing to hand back but the frame's own room
+    if (!hands_back_fused()) {  // nothing to hand back but the frame's own room
         fused = room;
         fused_doors = doors;
         for (int k = 0; k < 4; ++k) fused_reach_m[k] = own_reach_m[k];

@@ -135,6 +135,7 @@ public:
     // no wall is known; where the frame was not placed, the frame's own room (and `own_reach_m`).
     void update(const RoomModel& room, const DoorList& doors, const OdometryPose& odometry, std::uint64_t frame_index);
     bool placed() const { return placed_; }
+    bool hands_back_fused() const { return placed_ && stats_.frames_fused > 0; }  // else write() gives the frame's own
     cv::Vec3d direction_in_camera(int j) const;
     void add_reach(const double reach_m[4]);
     void write(const RoomModel& room, const DoorList& doors, const double own_reach_m[4], const RectifiedGeometry& g,

@@ -15,16 +15,11 @@ capture:
     not register.
 Last: totals, the share of dims within 5 %, and the per-kind confusion of the last frames' types.
 """
-import argparse, collections, importlib.util, json, math, os, subprocess, sys, tempfile
+import argparse, collections, json, math, os, subprocess, sys, tempfile
 
-TYPES = ["hall", "corridor", "kitchen", "dining", "bedroom", "bathroom", "unknown"]
-
-
-def load_scorer(path):
-    spec = importlib.util.spec_from_file_location("roomsense_reference_scorer", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from door_eval import load_scorer  # noqa: E402
+from function_eval import confusion  # noqa: E402
 
 
 def angle_deg(a, b):
@@ -57,7 +52,7 @@ def main():
         "capture", "kind", "last type", "conf", "stable", "fused", "walls kept/seen false", "dup", "unreg", "odo",
         "dims error (axis: rel err)"))
     totals = collections.Counter()
-    dims_errors, confusion = [], collections.Counter()
+    dims_errors, last_types = [], []
     for cap in a.captures:
         name = os.path.basename(os.path.normpath(cap))
         pred = os.path.join(out, name + ".jsonl")
@@ -117,7 +112,7 @@ def main():
         totals["dup"] += dup_frames
         totals["right"] += types[-1] == kind
         totals["stable"] += stable
-        confusion[(kind, types[-1])] += 1
+        last_types.append((kind, types[-1]))
     n = totals["captures"]
     within = [e for e in dims_errors if e is not None and e <= 0.05]
     print("\nwalls seen kept at the last frame: %d of %d; false walls at the last frame: %d; frames with a duplicate: %d" % (
@@ -126,10 +121,7 @@ def main():
         len(dims_errors), len(within), sum(e is None for e in dims_errors)))
     print("type right at the last frame: %d of %d (%.2f); unchanged over the last 10 frames: %d of %d\n" % (
         totals["right"], n, totals["right"] / n, totals["stable"], n))
-    print("%-10s" % "kind\\said" + "".join("%9s" % t[:8] for t in TYPES))
-    for t in TYPES[:-1]:
-        if any(k == t for k, _ in confusion):
-            print("%-10s" % t + "".join("%9s" % (confusion[(t, s)] or ".") for s in TYPES))
+    confusion(last_types)
 
 
 if __name__ == "__main__":

@@ -18,6 +18,13 @@ inline double lattice(std::int32_t x, std::int32_t y, std::uint32_t seed) {
     return static_cast<double>(hash3(x, y, seed) & 0xffffu) / 65535.0;
 }
 
+// Standard normal per lattice point (Box-Muller on two hashed uniforms): deterministic noise.
+inline double gaussian(std::int32_t x, std::int32_t y, std::uint32_t seed) {
+    const double u1 = (static_cast<double>(hash3(x, y, seed) & 0xffffffu) + 1.0) / 16777217.0;
+    const double u2 = static_cast<double>(hash3(x, y, seed ^ 0x9e3779b9u) & 0xffffffu) / 16777216.0;
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+}
+
 // Value noise in [0, 1], C1-smooth.
 inline double value_noise(double x, double y, std::uint32_t seed) {
     const double fx = std::floor(x), fy = std::floor(y);

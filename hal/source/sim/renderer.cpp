@@ -18,13 +18,6 @@ double luminance(const V3& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.
 // Tone curve: a soft shoulder instead of hard clipping, then sRGB-like gamma.
 double tone(double x) { return std::pow(1.0 - std::exp(-std::max(0.0, x)), 1.0 / 2.2); }
 
-// Standard normal from a pixel hash (Box-Muller on two hashed uniforms): deterministic noise.
-double gaussian(std::int32_t x, std::int32_t y, std::uint32_t seed) {
-    const double u1 = (static_cast<double>(hash3(x, y, seed) & 0xffffffu) + 1.0) / 16777217.0;
-    const double u2 = static_cast<double>(hash3(x, y, seed ^ 0x9e3779b9u) & 0xffffffu) / 16777216.0;
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
-}
-
 }  // namespace
 
 M3 Pose::rotation() const { return rot_z(deg(yaw_deg)) * kR0 * rot_x(deg(pitch_deg)) * rot_z(deg(roll_deg)); }

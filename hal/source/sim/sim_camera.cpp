@@ -135,12 +135,8 @@ Pose SimCamera::advance(const Pose& current, int i) const {
 
 Odometry SimCamera::odometry_step(const Pose& from, const Pose& to, int i, const Odometry& previous) const {
     const std::uint32_t seed = options_.scene.seed;
-    // A standard normal from the step's index (Box-Muller on two hashed uniforms): the same run, the same drift.
-    auto normal = [&](std::uint32_t salt) {
-        const double u1 = (static_cast<double>(hash3(i, static_cast<std::int32_t>(salt), seed) & 0xffffffu) + 1.0) / 16777217.0;
-        const double u2 = static_cast<double>(hash3(i, static_cast<std::int32_t>(salt + 1), seed) & 0xffffffu) / 16777216.0;
-        return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
-    };
+    // Standard normals from the step's index: the same run, the same drift.
+    auto normal = [&](std::int32_t salt) { return gaussian(i, salt, seed); };
     const double scale = 1 + ((seed & 1u) != 0 ? 0.02 : -0.02);
     const double bias_rad_per_m = deg((seed & 2u) != 0 ? 1.5 : -1.5);
     const double dist = std::hypot(to.position.x - from.position.x, to.position.y - from.position.y);
