@@ -31,6 +31,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(JPEG REQUIRED)
 # nanopb: Debian ships the generator, the headers and the runtime library, but no CMake helper; the
 # rule in app/CMakeLists.txt runs the generator at build time.
 find_program(NANOPB_GENERATOR NAMES nanopb_generator nanopb_generator.py REQUIRED)

@@ -25,6 +25,8 @@ target_link_libraries(roomsense_link PUBLIC ${NANOPB_LIBRARY} ZLIB::ZLIB PRIVATE
 add_library(roomsense_app STATIC
   bench.cpp
   decode.cpp
+  devices.cpp
+  record.cpp
   dump_views.cpp
   link/descriptor.cpp
   reflectance_image.cpp
@@ -58,6 +60,7 @@ target_include_directories(roomsense_heap_counter PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(roomsense_heap_counter PRIVATE roomsense_warnings)
 
 add_executable(roomsense main.cpp)
+add_dependencies(roomsense roomsense_libcamera)
 target_link_libraries(roomsense PRIVATE roomsense_app roomsense_heap_counter CLI11::CLI11 opencv_core roomsense_warnings)
 # The executable lands in the top of the build tree: build/roomsense.
 set_target_properties(roomsense PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

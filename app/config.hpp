@@ -98,6 +98,97 @@ void describe(ReplayConfig& c, V& v) {
       "Deliver frames at the pace of their timestamps, as the camera did; false = as fast as the loop runs.");
 }
 
+// V4L2 cameras (hal/source/v4l2): two nodes, or one node with both views side by side.
+struct V4l2Config {
+    std::string layout = "two_nodes";
+    std::string left_device = "/dev/video0";
+    std::string right_device = "/dev/video1";
+    int width = 640;
+    int height = 480;
+    std::string pixel_format = "auto";
+    bool colour = false;
+    double frame_rate_hz = 20;
+    int buffers = 4;
+    double max_skew_ms = 5;
+    int stall_periods = 5;
+    int reopen_backoff_ms = 250;
+    int reopen_backoff_max_ms = 4000;
+    std::string exposure = "auto";
+    double exposure_ms = 10;
+    std::string gain = "auto";
+    int gain_value = 32;
+};
+template <class V>
+void describe(V4l2Config& c, V& v) {
+    v("layout", c.layout, Choices{"two_nodes|side_by_side"},
+      "two_nodes = a left and a right capture node; side_by_side = one node whose frame is 2*width x height, the "
+      "left view in its left half (common USB stereo cameras).");
+    v("left_device", c.left_device, "The left camera's node (side_by_side: the one node).");
+    v("right_device", c.right_device, "The right camera's node (two_nodes only).");
+    v("width", c.width, Range{.min = 16, .max = 8192, .multiple_of = 2}, "px",
+      "Width of one view; the camera must offer it (roomsense devices lists what it does).");
+    v("height", c.height, Range{.min = 16, .max = 8192}, "px", "Height of one view.");
+    v("pixel_format", c.pixel_format, Choices{"auto|grey|yuyv|mjpeg"},
+      "The cameras' format; auto takes the first of GREY, YUYV, MJPEG offered at the size (MJPEG costs a decode "
+      "per frame).");
+    v("colour", c.colour,
+      "YUYV and MJPEG: deliver the left view in colour, for the colour segmentation; false = grey.");
+    v("frame_rate_hz", c.frame_rate_hz, Range{.min = 0.1, .max = 1000}, "Hz",
+      "Frame rate asked of the cameras (VIDIOC_S_PARM); the start-up report says what they chose.");
+    v("buffers", c.buffers, Range{.min = 2, .max = 32}, "buffers",
+      "Memory-mapped buffers per node, requested once at start-up.");
+    v("max_skew_ms", c.max_skew_ms, Range{.min = 0, .max = 1000}, "ms",
+      "Left and right buffers whose timestamps differ by more than this make no pair (two_nodes).");
+    v("stall_periods", c.stall_periods, Range{.min = 1, .max = 1000}, "frame periods",
+      "No frame for this many frame periods: an invalid frame flagged as a stalled camera.");
+    v("reopen_backoff_ms", c.reopen_backoff_ms, Range{.min = 1, .max = 60000}, "ms",
+      "An unplugged camera (ENODEV) is reopened after this, doubling up to reopen_backoff_max_ms.");
+    v("reopen_backoff_max_ms", c.reopen_backoff_max_ms, Range{.min = 1, .max = 600000}, "ms",
+      "The longest wait between reopen attempts.");
+    v("exposure", c.exposure, Choices{"auto|fixed|leave"},
+      "auto = the camera's automatic exposure; fixed = exposure_ms (an error where the camera has no such "
+      "control); leave = as the camera is set.");
+    v("exposure_ms", c.exposure_ms, Range{.min = 0.1, .max = 1000}, "ms", "The fixed exposure time.");
+    v("gain", c.gain, Choices{"auto|fixed|leave"}, "auto, fixed (gain_value) or leave, as for exposure.");
+    v("gain_value", c.gain_value, Range{.min = 0, .max = 100000}, "",
+      "The fixed gain, in the camera's own units (V4L2_CID_GAIN; roomsense devices shows its range).");
+}
+
+// libcamera cameras (hal/source/libcamera): two of them, through the roomsense_libcamera.so module.
+struct LibcameraConfig {
+    std::string module;
+    std::string left_camera = "0";
+    std::string right_camera = "1";
+    int width = 640;
+    int height = 480;
+    double frame_rate_hz = 20;
+    int buffers = 4;
+    double max_skew_ms = 5;
+    int stall_periods = 5;
+    std::string exposure = "auto";
+    double exposure_ms = 10;
+    double analogue_gain = 1;
+};
+template <class V>
+void describe(LibcameraConfig& c, V& v) {
+    v("module", c.module, "The libcamera module to load; empty = roomsense_libcamera.so beside the executable.");
+    v("left_camera", c.left_camera, "The left camera: its index in libcamera's list (roomsense devices) or its id.");
+    v("right_camera", c.right_camera, "The right camera, as left_camera.");
+    v("width", c.width, Range{.min = 16, .max = 8192, .multiple_of = 2}, "px", "Width of each camera's stream.");
+    v("height", c.height, Range{.min = 16, .max = 8192, .multiple_of = 2}, "px", "Height of each camera's stream.");
+    v("frame_rate_hz", c.frame_rate_hz, Range{.min = 0.1, .max = 1000}, "Hz",
+      "Frame rate asked of the cameras (FrameDurationLimits).");
+    v("buffers", c.buffers, Range{.min = 2, .max = 32}, "buffers", "Buffers (and requests) per camera, made once.");
+    v("max_skew_ms", c.max_skew_ms, Range{.min = 0, .max = 1000}, "ms",
+      "Left and right frames whose sensor timestamps differ by more than this make no pair.");
+    v("stall_periods", c.stall_periods, Range{.min = 1, .max = 1000}, "frame periods",
+      "No pair for this many frame periods: an invalid frame flagged as a stalled camera.");
+    v("exposure", c.exposure, Choices{"auto|fixed"},
+      "auto = the cameras' automatic exposure and gain; fixed = exposure_ms and analogue_gain.");
+    v("exposure_ms", c.exposure_ms, Range{.min = 0.01, .max = 1000}, "ms", "The fixed exposure time.");
+    v("analogue_gain", c.analogue_gain, Range{.min = 1, .max = 64}, "", "The fixed analogue gain.");
+}
+
 // Which calibration files, and how their translation is read (hal/calibration).
 struct CalibrationConfig {
     std::string path;
@@ -168,6 +259,8 @@ struct Config {
     std::string source = "sim";
     SimConfig sim;
     ReplayConfig replay;
+    V4l2Config v4l2;
+    LibcameraConfig libcamera;
     CalibrationConfig calibration;
     algo::RectifierConfig rectify;
     algo::StereoMatcherConfig stereo;
@@ -194,11 +287,13 @@ void describe(Config& c, V& v) {
     v("budget_ms", c.budget_ms, Range{.min = 1, .max = 10000}, "ms",
       "Frame budget: a frame whose work (total less the wait for the frame, acquire) exceeds it is a deadline "
       "miss.");
-    v("source", c.source, Choices{"sim|replay"},
+    v("source", c.source, Choices{"sim|replay|v4l2|libcamera"},
       "Where 'roomsense run' takes stereo pairs from: sim = the simulated camera (sim.*), replay = a recorded "
-      "capture (replay.path).");
+      "capture (replay.path), v4l2 or libcamera = cameras (v4l2.* or libcamera.*, with calibration.path).");
     v.section("sim", c.sim);
     v.section("replay", c.replay);
+    v.section("v4l2", c.v4l2);
+    v.section("libcamera", c.libcamera);
     v.section("calibration", c.calibration);
     v.section("rectify", c.rectify);
     v.section("stereo", c.stereo);

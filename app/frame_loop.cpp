@@ -122,6 +122,7 @@ void format_frame(JsonLine& line, JsonFields& stage_fields, std::uint64_t index,
     line.field("skew_ns", static_cast<std::int64_t>(frame.skew_ns));
     line.field("valid", result.valid);
     if (!result.valid) line.field("reason", result.reason);
+    if (frame.stalled) line.field("source_stalled", true);
     line.begin_object("timing_ms");
     const FrameTiming& timing = telemetry.frame();
     const auto table = stage_table();
@@ -372,6 +373,7 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
             facts.frame = index;
             facts.deadline_miss = deadline_miss;
             facts.source_gap = gap;
+            facts.source_stalled = frame.stalled;
             facts.total_ns = total_ns;
             facts.emit_ns = hal::monotonic_ns();
             outputs.link->frame(frame, result.valid, pipeline.facts(), facts, telemetry, source_drops,

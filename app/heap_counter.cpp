@@ -19,7 +19,10 @@ void __libc_free(void* ptr);
 
 namespace {
 std::atomic<std::uint64_t> g_allocations{0};
-inline void count() { g_allocations.fetch_add(1, std::memory_order_relaxed); }
+std::atomic<int> g_paused{0};
+inline void count() {
+    if (g_paused.load(std::memory_order_relaxed) == 0) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
 }  // namespace
 
 extern "C" {
@@ -67,4 +70,6 @@ void* pvalloc(std::size_t size) {
 namespace roomsense::app {
 bool heap_counting_enabled() { return true; }
 std::uint64_t heap_allocation_count() { return g_allocations.load(std::memory_order_relaxed); }
+HeapCountPause::HeapCountPause() { g_paused.fetch_add(1, std::memory_order_relaxed); }
+HeapCountPause::~HeapCountPause() { g_paused.fetch_sub(1, std::memory_order_relaxed); }
 }  // namespace roomsense::app

@@ -4,4 +4,6 @@
 namespace roomsense::app {
 bool heap_counting_enabled() { return false; }
 std::uint64_t heap_allocation_count() { return 0; }
+HeapCountPause::HeapCountPause() = default;
+HeapCountPause::~HeapCountPause() = default;
 }  // namespace roomsense::app

@@ -3,6 +3,8 @@
 #include "app/bench.hpp"
 #include "app/config.hpp"
 #include "app/decode.hpp"
+#include "app/devices.hpp"
+#include "app/record.hpp"
 #include "app/heap_counter.hpp"
 #include "app/link/descriptor.hpp"
 #include "app/session.hpp"
@@ -127,6 +129,7 @@ int run_loop(const app::Config& cfg, const std::string& capture, const LoopArgs&
     app::install_stop_handlers();
     session.run(app::loop_options(cfg, static_cast<std::uint64_t>(args.frames)), outputs);
     std::fputs(session.telemetry().summary(app::heap_counting_enabled()).c_str(), stderr);
+    std::fputs(session.source().summary().c_str(), stderr);
     if (link) {
         const auto& st = link->stats();
         // Sent means written whole; a frame still queued when the drain gave up is counted apart.
@@ -239,6 +242,21 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(3, 1000));
     add_config_options(*bench, bench_config);
 
+    CLI::App* devices = cli.add_subcommand(
+        "devices", "list the cameras: V4L2 nodes (driver, formats, sizes, rates, controls) and libcamera cameras");
+    std::string devices_dir = "/dev";
+    devices->add_option("--dev", devices_dir, "where the video nodes are (default /dev)");
+
+    ConfigArgs record_config;
+    std::string record_out;
+    long long record_frames = 0;
+    CLI::App* record =
+        cli.add_subcommand("record", "record the config's source (camera, sim, replay) as an ASL capture");
+    record->add_option("--out", record_out, "output directory (new or empty)")->required();
+    record->add_option("--frames", record_frames, "stop after N frames (0 = until the source ends or Ctrl-C)")
+        ->check(kFrameCount);
+    add_config_options(*record, record_config);
+
     std::vector<std::string> calib_files;
     std::string calib_size;
     double calib_scale = 1.0;
@@ -261,16 +279,20 @@ int main(int argc, char** argv) {
             std::fputs(app::version_text().c_str(), stdout);
             return 0;
         }
-        if (decode->parsed() || calib->parsed()) {
+        if (decode->parsed() || calib->parsed() || devices->parsed()) {
             // These read no config: an option meant for one would be silently lost.
             if (!top_config.file.empty() || !top_config.sets.empty())
-                throw std::runtime_error(std::string("'") + (decode->parsed() ? "decode" : "calib") +
+                throw std::runtime_error(std::string("'") + (decode->parsed()  ? "decode"
+                                                             : calib->parsed() ? "calib"
+                                                                               : "devices") +
                                          "' reads no config: --config and --set do not apply to it");
         }
+        if (devices->parsed()) return app::run_devices(devices_dir);
         const ConfigArgs cfg_args = merge_config_args(top_config, replay->parsed()     ? replay_config
                                                                   : run->parsed()      ? run_config
                                                                   : simulate->parsed() ? sim_config
                                                                   : bench->parsed()    ? bench_config
+                                                                  : record->parsed()   ? record_config
                                                                                        : ConfigArgs{});
         app::ConfigStore store = app::load_config(cfg_args.file, cfg_args.sets);
         if (sim_seed) store.apply_set("sim.seed=" + std::to_string(*sim_seed));
@@ -283,6 +305,7 @@ int main(int argc, char** argv) {
         if (decode->parsed()) return app::run_decode(decode_input, decode_payloads);
         if (replay->parsed()) return run_loop(cfg, capture, replay_args);
         if (run->parsed()) return run_loop(cfg, "", run_args);
+        if (record->parsed()) return app::run_record(cfg, record_out, static_cast<std::uint64_t>(record_frames));
         if (simulate->parsed()) {
             const hal::sim::SimCamera camera(app::sim_options(cfg));
             const auto report = hal::sim::write_sim_capture(

@@ -1,11 +1,14 @@
 #include "app/session.hpp"
 #include "hal/format.hpp"
 
+#include "hal/source/libcamera/libcamera_source.hpp"
 #include "hal/source/replay/replay_source.hpp"
 #include "hal/source/sim/sim_source.hpp"
+#include "hal/source/v4l2/v4l2_source.hpp"
 
 #include <opencv2/core/utility.hpp>
 
+#include <cmath>
 #include <cstdio>
 
 namespace roomsense::app {
@@ -27,34 +30,109 @@ hal::sim::SimOptions sim_options(const Config& cfg) {
     return o;
 }
 
+hal::v4l2::V4l2Options v4l2_options(const Config& cfg) {
+    const auto& c = cfg.v4l2;
+    const auto mode = [](const std::string& m) {
+        return m == "fixed"   ? hal::v4l2::ControlMode::Fixed
+               : m == "leave" ? hal::v4l2::ControlMode::Leave
+                              : hal::v4l2::ControlMode::Auto;
+    };
+    hal::v4l2::V4l2Options o;
+    o.side_by_side = c.layout == "side_by_side";
+    o.left.path = c.left_device;
+    o.left.width = o.side_by_side ? 2 * c.width : c.width;
+    o.left.height = c.height;
+    o.left.format = c.pixel_format == "grey"    ? hal::v4l2::PixelFormat::Grey
+                    : c.pixel_format == "yuyv"  ? hal::v4l2::PixelFormat::Yuyv
+                    : c.pixel_format == "mjpeg" ? hal::v4l2::PixelFormat::Mjpeg
+                                                : hal::v4l2::PixelFormat::Auto;
+    o.left.frame_rate_hz = c.frame_rate_hz;
+    o.left.buffers = c.buffers;
+    o.left.exposure_mode = mode(c.exposure);
+    o.left.exposure_100us = static_cast<int>(std::lround(c.exposure_ms * 10));
+    o.left.gain_mode = mode(c.gain);
+    o.left.gain_value = c.gain_value;
+    o.right.path = c.right_device;
+    o.colour_left = c.colour;
+    o.max_skew_ns = static_cast<std::int64_t>(c.max_skew_ms * 1e6);
+    o.stall_periods = c.stall_periods;
+    o.reopen_backoff_ns = static_cast<std::int64_t>(c.reopen_backoff_ms) * 1'000'000;
+    o.reopen_backoff_max_ns = static_cast<std::int64_t>(c.reopen_backoff_max_ms) * 1'000'000;
+    return o;
+}
+
 namespace {
 
-std::unique_ptr<hal::StereoSource> make_source(const Config& cfg, const std::string& capture_path) {
+hal::libcam::LibcameraOptions libcamera_options(const Config& cfg) {
+    const auto& c = cfg.libcamera;
+    hal::libcam::LibcameraOptions o;
+    o.left_camera = c.left_camera;
+    o.right_camera = c.right_camera;
+    o.width = c.width;
+    o.height = c.height;
+    o.frame_rate_hz = c.frame_rate_hz;
+    o.buffers = c.buffers;
+    o.max_skew_ns = static_cast<std::int64_t>(c.max_skew_ms * 1e6);
+    o.stall_periods = c.stall_periods;
+    o.fixed_exposure = c.exposure == "fixed";
+    o.exposure_us = static_cast<int>(std::lround(c.exposure_ms * 1000));
+    o.analogue_gain = static_cast<float>(c.analogue_gain);
+    return o;
+}
+
+hal::CalibrationOptions calibration_options(const Config& cfg) {
+    hal::CalibrationOptions o;
+    o.translation_scale_to_m = cfg.calibration.translation_scale_to_m;
+    o.min_baseline_m = cfg.calibration.min_baseline_m;
+    o.max_baseline_m = cfg.calibration.max_baseline_m;
+    return o;
+}
+
+std::vector<std::string> calibration_files(const Config& cfg) {
+    std::vector<std::string> files;
+    if (!cfg.calibration.path.empty()) files.push_back(cfg.calibration.path);
+    if (!cfg.calibration.extrinsics_path.empty()) {
+        if (cfg.calibration.path.empty())
+            throw ConfigError("config key 'calibration.extrinsics_path' is set but 'calibration.path' is empty");
+        files.push_back(cfg.calibration.extrinsics_path);
+    }
+    return files;
+}
+
+}  // namespace
+
+std::unique_ptr<hal::StereoSource> make_source(const Config& cfg, const std::string& capture_path,
+                                               hal::v4l2::DeviceIo* device_io) {
     if (cfg.source == "sim" && capture_path.empty()) return std::make_unique<hal::sim::SimSource>(sim_options(cfg));
+    if ((cfg.source == "v4l2" || cfg.source == "libcamera") && capture_path.empty()) {
+        const auto files = calibration_files(cfg);
+        if (files.empty())
+            throw ConfigError("config key 'calibration.path' is empty: source '" + cfg.source +
+                              "' needs the cameras' stereo calibration (a calib.yaml; 'roomsense calib FILE' checks "
+                              "one)");
+        hal::StereoCalibration calibration = hal::read_calibration(files, calibration_options(cfg));
+        if (cfg.source == "libcamera")
+            return hal::libcam::open_libcamera_source(cfg.libcamera.module, libcamera_options(cfg),
+                                                      std::move(calibration));
+        return std::make_unique<hal::v4l2::V4l2Source>(device_io ? *device_io : hal::v4l2::system_device_io(),
+                                                       v4l2_options(cfg), std::move(calibration));
+    }
     hal::ReplayOptions opt;
     opt.capture_path = capture_path.empty() ? cfg.replay.path : capture_path;
     if (opt.capture_path.empty())
         throw ConfigError(
             "config key 'replay.path' is empty: source 'replay' needs a capture directory "
             "(--set replay.path=DIR, or 'roomsense replay DIR')");
-    if (!cfg.calibration.path.empty()) opt.calibration_files.push_back(cfg.calibration.path);
-    if (!cfg.calibration.extrinsics_path.empty()) {
-        if (cfg.calibration.path.empty())
-            throw ConfigError("config key 'calibration.extrinsics_path' is set but 'calibration.path' is empty");
-        opt.calibration_files.push_back(cfg.calibration.extrinsics_path);
-    }
-    opt.calibration.translation_scale_to_m = cfg.calibration.translation_scale_to_m;
-    opt.calibration.min_baseline_m = cfg.calibration.min_baseline_m;
-    opt.calibration.max_baseline_m = cfg.calibration.max_baseline_m;
+    opt.calibration_files = calibration_files(cfg);
+    opt.calibration = calibration_options(cfg);
     opt.frame_period_ns = static_cast<std::int64_t>(cfg.replay.frame_period_ms * 1e6);
     opt.max_skew_ns = static_cast<std::int64_t>(cfg.replay.max_skew_ms * 1e6);
     opt.realtime = cfg.replay.realtime;
     return std::make_unique<hal::ReplaySource>(opt);
 }
 
-}  // namespace
-
-Session::Session(const Config& cfg, const std::string& capture_path) : source_(make_source(cfg, capture_path)) {
+Session::Session(const Config& cfg, const std::string& capture_path, hal::v4l2::DeviceIo* device_io)
+    : source_(make_source(cfg, capture_path, device_io)) {
     pipeline_ = std::make_unique<Pipeline>(cfg, source_->calibration(), source_->frame_size(), source_->left_type(),
                                            source_->right_type());
 }

@@ -7,6 +7,7 @@
 #include "app/pipeline.hpp"
 #include "app/telemetry.hpp"
 #include "hal/source/sim/sim_camera.hpp"
+#include "hal/source/v4l2/v4l2_source.hpp"
 #include "hal/stereo_source.hpp"
 
 #include <memory>
@@ -18,7 +19,8 @@ class Session {
 public:
     // Builds the source and the pipeline; throws (ConfigError, hal::CaptureError, hal::CalibrationError,
     // algo::ArenaExhausted, std::exception) with a one-line message at start-up.
-    Session(const Config& cfg, const std::string& capture_path);
+    // `device_io`: where source v4l2 reaches its cameras (nullptr = the kernel; the tests give a fake driver).
+    Session(const Config& cfg, const std::string& capture_path, hal::v4l2::DeviceIo* device_io = nullptr);
 
     // Runs the loop until the source ends, max_frames, or a stop signal.
     void run(const LoopOptions& options, LoopOutputs& outputs);
@@ -42,6 +44,13 @@ void use_one_thread();
 
 // The simulated camera the config's sim.* keys describe.
 hal::sim::SimOptions sim_options(const Config& cfg);
+
+// The source the config names (`capture_path` non-empty: that capture, replayed); throws as Session does.
+std::unique_ptr<hal::StereoSource> make_source(const Config& cfg, const std::string& capture_path,
+                                               hal::v4l2::DeviceIo* device_io = nullptr);
+
+// The V4L2 cameras the config's v4l2.* keys describe.
+hal::v4l2::V4l2Options v4l2_options(const Config& cfg);
 
 // The loop options the config implies.
 LoopOptions loop_options(const Config& cfg, std::uint64_t max_frames);

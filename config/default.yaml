@@ -5,8 +5,8 @@
 # unit: ms; a number in 1..10000; default: 100
 budget_ms: 100
 
-# Where 'roomsense run' takes stereo pairs from: sim = the simulated camera (sim.*), replay = a recorded capture (replay.path).
-# one of sim,replay; default: sim
+# Where 'roomsense run' takes stereo pairs from: sim = the simulated camera (sim.*), replay = a recorded capture (replay.path), v4l2 or libcamera = cameras (v4l2.* or libcamera.*, with calibration.path).
+# one of sim,replay,v4l2,libcamera; default: sim
 source: sim
 
 sim:
@@ -60,6 +60,97 @@ replay:
   # Deliver frames at the pace of their timestamps, as the camera did; false = as fast as the loop runs.
   # true or false; default: false
   realtime: false
+
+v4l2:
+  # two_nodes = a left and a right capture node; side_by_side = one node whose frame is 2*width x height, the left view in its left half (common USB stereo cameras).
+  # one of two_nodes,side_by_side; default: two_nodes
+  layout: two_nodes
+  # The left camera's node (side_by_side: the one node).
+  # a string; default: "/dev/video0"
+  left_device: "/dev/video0"
+  # The right camera's node (two_nodes only).
+  # a string; default: "/dev/video1"
+  right_device: "/dev/video1"
+  # Width of one view; the camera must offer it (roomsense devices lists what it does).
+  # unit: px; an integer in 16..8192, a multiple of 2; default: 640
+  width: 640
+  # Height of one view.
+  # unit: px; an integer in 16..8192; default: 480
+  height: 480
+  # The cameras' format; auto takes the first of GREY, YUYV, MJPEG offered at the size (MJPEG costs a decode per frame).
+  # one of auto,grey,yuyv,mjpeg; default: auto
+  pixel_format: auto
+  # YUYV and MJPEG: deliver the left view in colour, for the colour segmentation; false = grey.
+  # true or false; default: false
+  colour: false
+  # Frame rate asked of the cameras (VIDIOC_S_PARM); the start-up report says what they chose.
+  # unit: Hz; a number in 0.1..1000; default: 20
+  frame_rate_hz: 20
+  # Memory-mapped buffers per node, requested once at start-up.
+  # unit: buffers; an integer in 2..32; default: 4
+  buffers: 4
+  # Left and right buffers whose timestamps differ by more than this make no pair (two_nodes).
+  # unit: ms; a number in 0..1000; default: 5
+  max_skew_ms: 5
+  # No frame for this many frame periods: an invalid frame flagged as a stalled camera.
+  # unit: frame periods; an integer in 1..1000; default: 5
+  stall_periods: 5
+  # An unplugged camera (ENODEV) is reopened after this, doubling up to reopen_backoff_max_ms.
+  # unit: ms; an integer in 1..60000; default: 250
+  reopen_backoff_ms: 250
+  # The longest wait between reopen attempts.
+  # unit: ms; an integer in 1..600000; default: 4000
+  reopen_backoff_max_ms: 4000
+  # auto = the camera's automatic exposure; fixed = exposure_ms (an error where the camera has no such control); leave = as the camera is set.
+  # one of auto,fixed,leave; default: auto
+  exposure: auto
+  # The fixed exposure time.
+  # unit: ms; a number in 0.1..1000; default: 10
+  exposure_ms: 10
+  # auto, fixed (gain_value) or leave, as for exposure.
+  # one of auto,fixed,leave; default: auto
+  gain: auto
+  # The fixed gain, in the camera's own units (V4L2_CID_GAIN; roomsense devices shows its range).
+  # an integer in 0..100000; default: 32
+  gain_value: 32
+
+libcamera:
+  # The libcamera module to load; empty = roomsense_libcamera.so beside the executable.
+  # a string; default: ""
+  module: ""
+  # The left camera: its index in libcamera's list (roomsense devices) or its id.
+  # a string; default: "0"
+  left_camera: "0"
+  # The right camera, as left_camera.
+  # a string; default: "1"
+  right_camera: "1"
+  # Width of each camera's stream.
+  # unit: px; an integer in 16..8192, a multiple of 2; default: 640
+  width: 640
+  # Height of each camera's stream.
+  # unit: px; an integer in 16..8192, a multiple of 2; default: 480
+  height: 480
+  # Frame rate asked of the cameras (FrameDurationLimits).
+  # unit: Hz; a number in 0.1..1000; default: 20
+  frame_rate_hz: 20
+  # Buffers (and requests) per camera, made once.
+  # unit: buffers; an integer in 2..32; default: 4
+  buffers: 4
+  # Left and right frames whose sensor timestamps differ by more than this make no pair.
+  # unit: ms; a number in 0..1000; default: 5
+  max_skew_ms: 5
+  # No pair for this many frame periods: an invalid frame flagged as a stalled camera.
+  # unit: frame periods; an integer in 1..1000; default: 5
+  stall_periods: 5
+  # auto = the cameras' automatic exposure and gain; fixed = exposure_ms and analogue_gain.
+  # one of auto,fixed; default: auto
+  exposure: auto
+  # The fixed exposure time.
+  # unit: ms; a number in 0.01..1000; default: 10
+  exposure_ms: 10
+  # The fixed analogue gain.
+  # a number in 1..64; default: 1
+  analogue_gain: 1
 
 calibration:
   # Calibration file used instead of the capture's own (calib.yaml, intrinsics.yml, sensor.yaml, ...); empty = the capture's.

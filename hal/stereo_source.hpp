@@ -9,6 +9,7 @@
 #include <cstdarg>
 #include <cstdint>
 #include <cstdio>
+#include <string>
 
 namespace roomsense::hal {
 
@@ -26,6 +27,7 @@ struct StereoFrame {
     std::int64_t skew_ns = 0;    // right capture time minus left capture time
     std::uint64_t sequence = 0;  // the source's own frame number (e.g. capture row); gaps mean lost frames
     bool valid = false;          // false: the pair could not be had; `reason` says why
+    bool stalled = false;        // a camera delivered nothing for several frame periods (the frame is invalid)
     char reason[256] = {};
     Odometry odometry;           // where the source has it (the simulator; a capture's odometry/data.csv)
 
@@ -53,6 +55,9 @@ public:
     virtual int right_type() const = 0;
     // One line for people: what the source reads.
     virtual const char* description() const = 0;
+
+    // What happened at the source over the run, for the end-of-run summary (empty: nothing to say).
+    virtual std::string summary() const { return {}; }
 
     // Fills `frame` with the next pair. A pair that could not be read still counts as a frame and
     // comes back with valid = false and a reason; EndOfStream only when the source has no more.

@@ -7,9 +7,9 @@ set(Python3_ROOT_DIR /usr)
 set(Python3_FIND_STRATEGY LOCATION)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-add_library(roomsense_test_support STATIC support/synthetic_capture.cpp)
+add_library(roomsense_test_support STATIC support/synthetic_capture.cpp support/fake_v4l2.cpp)
 target_include_directories(roomsense_test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(roomsense_test_support PUBLIC opencv_core opencv_imgcodecs opencv_calib3d PRIVATE roomsense_warnings)
+target_link_libraries(roomsense_test_support PUBLIC opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d PRIVATE roomsense_warnings)
 
 # The synthetic capture writer (test bench).
 add_executable(roomsense_make_capture tools/make_capture.cpp)
@@ -88,7 +88,8 @@ roomsense_test(roomsense_unit_tests
   test_robustness.cpp
   test_sim.cpp
   test_stereo.cpp
-  test_telemetry.cpp)
+  test_telemetry.cpp
+  test_v4l2.cpp test_fake_v4l2.cpp)
 # The guard runs in its own process, so the thread count and the heap figures are its own.
 roomsense_test(roomsense_alloc_guard test_alloc_guard.cpp)
 

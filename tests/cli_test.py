@@ -769,6 +769,76 @@ class NewUser(unittest.TestCase):
         self.assertEqual(missing, [], "toolchains/README.md's sysroot list lacks these")
 
 
+class Cameras(unittest.TestCase):
+    """The board's cameras, as far as a machine without any can show them (the V4L2 paths are tested
+    against an in-process driver in test_v4l2.cpp)."""
+
+    def test_devices_lists_the_video_nodes_or_says_there_are_none(self):
+        with tempfile.TemporaryDirectory() as d:
+            r = roomsense("devices", "--dev", d)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("V4L2: no video nodes (" + d + "/video*)", r.stdout)
+            # A node that is not a V4L2 device is said to be one line, not a crash.
+            open(os.path.join(d, "video3"), "w").close()
+            r = roomsense("devices", "--dev", d)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("V4L2: 1 video node", r.stdout)
+            self.assertIn(os.path.join(d, "video3") + ": VIDIOC_QUERYCAP:", r.stdout)
+        self.assertIn("libcamera", roomsense("devices").stdout)
+
+    def test_v4l2_without_a_calibration_or_a_camera_is_one_line(self):
+        line = one_line_error(self, roomsense("run", "--set", "source=v4l2"))
+        self.assertIn("calibration.path", line)
+        with tempfile.TemporaryDirectory() as d:
+            sim = os.path.join(d, "sim")
+            self.assertEqual(roomsense("simulate", "--seed", "1", "--out", sim).returncode, 0)
+            line = one_line_error(self, roomsense("run", "--set", "source=v4l2", "--set",
+                                                  "calibration.path=" + os.path.join(sim, "calib.yaml"), "--set",
+                                                  "v4l2.left_device=" + os.path.join(d, "video9")))
+            self.assertIn(os.path.join(d, "video9") + ": open: No such file or directory", line)
+
+    def test_libcamera_is_a_module_loaded_only_when_chosen(self):
+        # The firmware binary does not link libcamera (its threads); the module beside it does.
+        needed = subprocess.run(["readelf", "-d", ARGS.roomsense], capture_output=True, text=True).stdout
+        self.assertNotIn("libcamera", needed)
+        module = os.path.join(os.path.dirname(ARGS.roomsense), "roomsense_libcamera.so")
+        self.assertIn("libcamera", subprocess.run(["readelf", "-d", module], capture_output=True, text=True).stdout)
+        with tempfile.TemporaryDirectory() as d:
+            sim = os.path.join(d, "sim")
+            self.assertEqual(roomsense("simulate", "--seed", "1", "--out", sim).returncode, 0)
+            calib = "calibration.path=" + os.path.join(sim, "calib.yaml")
+            # No camera here: one line (libcamera's own log lines held back), exit 2.
+            line = one_line_error(self, roomsense("run", "--set", "source=libcamera", "--set", calib))
+            self.assertIn("libcamera", line)
+            line = one_line_error(self, roomsense("run", "--set", "source=libcamera", "--set", calib, "--set",
+                                                  "libcamera.module=" + os.path.join(d, "none.so")))
+            self.assertIn("none.so cannot be loaded", line)
+
+    def test_a_recording_replays_as_the_loop_saw_it(self):
+        sets = ["--set", "sim.width=160", "--set", "sim.height=120", "--set", "sim.motion=trajectory",
+                "--set", "sim.odometry=true"]
+        with tempfile.TemporaryDirectory() as d:
+            out = os.path.join(d, "rec")
+            r = roomsense("record", "--out", out, "--frames", "4", *sets)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("4 pairs written to " + out, r.stderr)
+            for f in ("calib.yaml", "cam0/data.csv", "cam1/data.csv", "odometry/data.csv"):
+                self.assertTrue(os.path.isfile(os.path.join(out, f)), f)
+            live = roomsense("run", "--frames", "4", "--json", "-", *sets)
+            replayed = roomsense("replay", out, "--json", "-")
+            self.assertEqual(live.returncode, 0, live.stderr)
+            self.assertEqual(replayed.returncode, 0, replayed.stderr)
+            volatile = {"timing_ms", "heap_allocs", "work_ms", "deadline_miss"}
+            strip = lambda line: {k: v for k, v in json.loads(line).items() if k not in volatile}
+            a = [strip(l) for l in live.stdout.splitlines()]
+            b = [strip(l) for l in replayed.stdout.splitlines()]
+            self.assertEqual(len(a), 4)
+            self.assertEqual(a, b, "the replay of a recording sees what the loop saw")
+            # A recording never overwrites one.
+            line = one_line_error(self, roomsense("record", "--out", out, "--frames", "1", *sets))
+            self.assertIn("not an empty directory", line)
+
+
 class Run(unittest.TestCase):
     def test_run_on_the_simulated_camera(self):
         r = roomsense("run", "--frames", "5", "--json", "-", "--set", "sim.width=160", "--set", "sim.height=120")

@@ -7,6 +7,8 @@
 #include "app/link/descriptor.hpp"
 #include "app/session.hpp"
 #include "hal/io/byte_link.hpp"
+#include "hal/source/sim/sim_camera.hpp"
+#include "tests/support/fake_v4l2.hpp"
 #include "tests/support/synthetic_capture.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -186,6 +188,57 @@ TEST(AllocationGuard, SimulatedDriveOf300FramesWithOdometry) {
                            roomsense::app::process_thread_count()};
     }();
     expect_guarded(r, 300);
+}
+
+TEST(AllocationGuard, V4l2CamerasThroughAnErrorAGapAndAnUnplug) {
+    // The board's source: two YUYV nodes of an in-process driver showing a rendered room, through an
+    // error-flagged buffer, lost frames, and the right camera unplugged and plugged in again. The
+    // outage's reopen attempts and the restart take no heap memory either, and no thread.
+    ScratchDir dir;
+    ConfigStore sim_store;
+    for (const char* s : {"sim.width=320", "sim.height=240", "sim.seed=4"}) sim_store.apply_set(s);
+    const roomsense::hal::sim::SimCamera camera(roomsense::app::sim_options(sim_store.typed()));
+    cv::Mat left(240, 320, CV_8UC3), right(240, 320, CV_8UC3);
+    camera.render_view(0, false, left, nullptr);
+    camera.render_view(0, true, right, nullptr);
+    const std::string calib = (dir.path() / "calib.yaml").string();
+    roomsense::hal::write_calibration(camera.calibration(), {320, 240}, calib);
+
+    roomsense::testing::FakeV4l2 driver;
+    for (const auto& [path, image] : {std::pair{"/dev/video0", left}, std::pair{"/dev/video1", right}}) {
+        roomsense::testing::FakeNodeSpec spec;
+        spec.path = path;
+        spec.formats = {{V4L2_PIX_FMT_YUYV, {{320, 240}}, {20.0}}};
+        spec.image = image;
+        driver.add_node(spec);
+    }
+    const std::int64_t t0 = driver.now();
+    driver.flag_error("/dev/video0", 8);
+    driver.drop_sequences("/dev/video1", 12, 2);
+    driver.unplug("/dev/video1", t0 + 1'025'000'000);
+    driver.replug("/dev/video1", t0 + 1'700'000'000);
+
+    ConfigStore store;
+    for (const std::string& s : std::vector<std::string>{"source=v4l2", "calibration.path=" + calib, "v4l2.width=320", "v4l2.height=240",
+                                "v4l2.pixel_format=yuyv", "v4l2.colour=true", "v4l2.frame_rate_hz=20"})
+        store.apply_set(s);
+    const auto cfg = store.typed();
+    Session session(cfg, "", &driver);
+    std::FILE* json = std::getenv("V4L2_GUARD_JSON") ? std::fopen(std::getenv("V4L2_GUARD_JSON"), "w") : std::tmpfile();
+    LoopOutputs outputs;
+    outputs.json = json;
+    session.run(roomsense::app::loop_options(cfg, 80), outputs);
+    std::fclose(json);
+    const auto& t = session.telemetry();
+    EXPECT_EQ(t.frames, 80u);
+    EXPECT_GE(t.invalid_frames, 10u) << "the error buffer and the outage";
+    EXPECT_LE(t.invalid_frames, 25u);
+    if (roomsense::app::heap_counting_enabled()) {
+        EXPECT_EQ(t.steady_heap_allocations, 0u) << "heap allocations after warm-up over " << t.frames << " frames";
+    }
+    EXPECT_EQ(roomsense::app::process_thread_count(), 1);
+    EXPECT_EQ(driver.opens("/dev/video1"), 2) << "the right camera was reopened once";
+    EXPECT_TRUE(driver.streaming("/dev/video1"));
 }
 
 TEST(AllocationGuard, RecomputedRectificationOnRectifiedInput) {

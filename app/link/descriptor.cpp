@@ -95,6 +95,7 @@ void fill_descriptor(const hal::StereoFrame& frame, bool valid, const algo::Desc
     std::uint32_t flags = room ? 0u : static_cast<std::uint32_t>(roomsense_v1_StatusFlag_STATUS_NO_ROOM);
     if (facts.deadline_miss) flags |= roomsense_v1_StatusFlag_STATUS_DEADLINE_MISS;
     if (facts.source_gap) flags |= roomsense_v1_StatusFlag_STATUS_SOURCE_GAP;
+    if (facts.source_stalled) flags |= roomsense_v1_StatusFlag_STATUS_SOURCE_STALLED;
     if (!valid || !stages.depth) flags |= roomsense_v1_StatusFlag_STATUS_NO_DEPTH;
     out.status_flags = flags;
     if (valid) {

@@ -17,6 +17,7 @@ struct FrameFacts {
     std::uint64_t frame = 0;
     bool deadline_miss = false;
     bool source_gap = false;
+    bool source_stalled = false;
     std::int64_t total_ns = 0;
     std::int64_t emit_ns = 0;
 };

@@ -56,6 +56,10 @@ void validate_calibration(const StereoCalibration& calib, const CalibrationOptio
 // size takes the frames'. Throws CalibrationError.
 void check_image_size(StereoCalibration& calib, cv::Size frame_size, const std::string& frame_description);
 
+// Writes `calib` as an OpenCV stereo calib.yaml for frames of `image_size` (T in metres, rectification
+// and Q where it has them). Throws std::runtime_error naming the path.
+void write_calibration(const StereoCalibration& calib, cv::Size image_size, const std::string& path);
+
 // One line for people: format, size, focal length, baseline, distortion.
 std::string describe(const StereoCalibration& calib);
 

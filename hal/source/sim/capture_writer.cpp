@@ -540,15 +540,7 @@ CaptureWriteReport write_sim_capture(const SimCamera& cam, int frames, const std
         write_png(dir / "depth_right.png", truth.depth_right_mm);
         write_png(dir / "labels.png", truth.labels);
         write_png(dir / "instances.png", truth.instances);
-        {
-            cv::FileStorage fs_out((dir / "calib.yaml").string(), cv::FileStorage::WRITE);
-            if (!fs_out.isOpened()) throw std::runtime_error((dir / "calib.yaml").string() + ": cannot write");
-            fs_out << "image_width" << K.width << "image_height" << K.height << "M1" << cv::Mat(calib.M1) << "D1"
-                   << calib.D1 << "M2" << cv::Mat(calib.M2) << "D2" << calib.D2 << "R" << cv::Mat(calib.R) << "T"
-                   << cv::Mat(calib.T) << "R1" << cv::Mat(calib.R1) << "R2" << cv::Mat(calib.R2) << "P1"
-                   << cv::Mat(calib.P1) << "P2" << cv::Mat(calib.P2) << "Q" << cv::Mat(calib.Q) << "baseline_m"
-                   << calib.baseline_m();
-        }
+        write_calibration(calib, cv::Size(K.width, K.height), (dir / "calib.yaml").string());
         // The ground truth comes out of the left view's own rays: no separate render.
         const std::string scene = scene_json(cam, k, frames, truth, left_s, right_s, 0.0);
         std::ofstream js(dir / "scene.json");
