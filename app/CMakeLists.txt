@@ -32,6 +32,7 @@ add_library(roomsense_app STATIC
   reflectance_image.cpp
   room_views.cpp
   config.cpp
+  frame_budget.cpp
   frame_loop.cpp
   pipeline.cpp
   session.cpp

@@ -245,6 +245,46 @@ void describe(MemoryConfig& c, V& v) {
       "Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.");
 }
 
+// The frame budget's degradation (app/frame_budget.hpp).
+struct DegradeConfig {
+    std::string mode = "auto";
+    double recover_ratio = 0.7;
+    int recover_frames = 30;
+    int max_level = 4;
+};
+template <class V>
+void describe(DegradeConfig& c, V& v) {
+    v("mode", c.mode, Choices{"auto|on|off"},
+      "Shed work when frames run over budget_ms (docs/design.md, \"The frame budget\"): on, off, or auto = on for "
+      "cameras (v4l2, libcamera), off for replays and the simulator, whose results must not depend on the machine.");
+    v("recover_ratio", c.recover_ratio, Range{.min = 0.1, .max = 1}, "",
+      "A frame whose work is under this share of budget_ms counts towards coming down a level.");
+    v("recover_frames", c.recover_frames, Range{.min = 1, .max = 100000}, "frames",
+      "Frames in a row under recover_ratio before the level comes down one step (doubled after a try that missed).");
+    v("max_level", c.max_level, Range{.min = 0, .max = 4}, "",
+      "The highest level used: 1 no hysteresis filter and fewer diffusion iterations, 2 no segmentation, 3 "
+      "half-resolution matching, 4 every other frame skipped.");
+}
+
+// The loop's process on the board (hal/os/realtime).
+struct RealtimeConfig {
+    bool warm_start = true;
+    bool lock_memory = true;
+    int priority = 0;
+    int cpu = -1;
+};
+template <class V>
+void describe(RealtimeConfig& c, V& v) {
+    v("warm_start", c.warm_start,
+      "At start-up, touch every arena page the stages took and run one blank pair through the stages, so that "
+      "the first frame costs what a later one does.");
+    v("lock_memory", c.lock_memory,
+      "mlockall: the pages the loop has touched stay in memory (a one-line warning where not permitted).");
+    v("priority", c.priority, Range{.min = 0, .max = 99}, "",
+      "SCHED_FIFO at this priority (1..99; needs CAP_SYS_NICE, else a warning); 0 = the normal scheduler.");
+    v("cpu", c.cpu, Range{.min = -1, .max = 1023}, "", "Pin the loop to this CPU; -1 = any.");
+}
+
 struct TelemetryConfig {
     int warmup_frames = 3;
 };
@@ -257,6 +297,7 @@ void describe(TelemetryConfig& c, V& v) {
 struct Config {
     double budget_ms = 100;
     std::string source = "sim";
+    DegradeConfig degrade;
     SimConfig sim;
     ReplayConfig replay;
     V4l2Config v4l2;
@@ -278,6 +319,7 @@ struct Config {
     algo::FunctionConfig function;
     LinkConfig link;
     MemoryConfig memory;
+    RealtimeConfig realtime;
     TelemetryConfig telemetry;
 };
 
@@ -290,6 +332,7 @@ void describe(Config& c, V& v) {
     v("source", c.source, Choices{"sim|replay|v4l2|libcamera"},
       "Where 'roomsense run' takes stereo pairs from: sim = the simulated camera (sim.*), replay = a recorded "
       "capture (replay.path), v4l2 or libcamera = cameras (v4l2.* or libcamera.*, with calibration.path).");
+    v.section("degrade", c.degrade);
     v.section("sim", c.sim);
     v.section("replay", c.replay);
     v.section("v4l2", c.v4l2);
@@ -311,6 +354,7 @@ void describe(Config& c, V& v) {
     v.section("function", c.function);
     v.section("link", c.link);
     v.section("memory", c.memory);
+    v.section("realtime", c.realtime);
     v.section("telemetry", c.telemetry);
 }
 

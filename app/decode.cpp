@@ -102,6 +102,8 @@ json status_json(const roomsense_v1_Status& s) {
             {"link_drops", s.link_drops},
             {"uptime_ms", s.uptime_ms},
             {"link_reopens", s.link_reopens},
+            {"degrade_level", s.degrade_level},
+            {"frames_skipped", s.frames_skipped},
             {"stages", stages}};
 }
 

@@ -137,6 +137,7 @@ void format_frame(JsonLine& line, JsonFields& stage_fields, std::uint64_t index,
     line.field("work_ms", static_cast<double>(work_ns) / 1e6, 3);
     line.field("budget_ms", options.budget_ms, 1);
     line.field("deadline_miss", deadline_miss);
+    line.field("degrade", static_cast<std::int64_t>(telemetry.degrade_level));
     if (heap_counting_enabled()) line.field("heap_allocs", heap_allocations);
     else
         line.null_field("heap_allocs");
@@ -221,7 +222,13 @@ bool dump_frame(hal::ImageWriter& dump, std::uint64_t index, const Pipeline& pip
 // gets all 0 (unknown), so that every frame has its file.
 bool write_labels(hal::ImageWriter& writer, std::uint64_t index, const Pipeline& pipeline, const FrameContext& result,
                   std::string& error) {
-    if (result.valid && result.room_built) return writer.write_indexed(index, result.labels, error);
+    if (result.valid && result.room_built) {
+        if (result.labels.size() == pipeline.frame_size()) return writer.write_indexed(index, result.labels, error);
+        // Processed at another size (rectify.output_*): one class per camera pixel, as the format says.
+        static cv::Mat scaled;
+        cv::resize(result.labels, scaled, pipeline.frame_size(), 0, 0, cv::INTER_NEAREST);
+        return writer.write_indexed(index, scaled, error);
+    }
     static cv::Mat unknown;
     if (unknown.size() != pipeline.frame_size()) unknown = cv::Mat::zeros(pipeline.frame_size(), CV_8UC1);
     return writer.write_indexed(index, unknown, error);
@@ -300,6 +307,8 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
     static std::string dump_error;  // reserved once: a failing dump is reported without a new allocation
     dump_error.reserve(512);
     telemetry.stop_reason = StopReason::max_frames;
+    FrameBudget budget(options.degrade);
+    telemetry.degrade_enabled = options.degrade.enabled;
 
     for (std::uint64_t index = 0;; ++index) {
         if (stop_requested()) {
@@ -317,7 +326,11 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
         const std::int64_t acquire_ns = hal::monotonic_ns() - start_ns;
         telemetry.record(kAcquire, acquire_ns);
 
-        const FrameContext& result = pipeline.process(frame, telemetry);
+        // The level this frame runs at (its work moves it, below).
+        const int degrade_level = budget.level();
+        const bool skipped = frame.valid && budget.skip_this_frame();
+        const FrameContext& result = skipped ? pipeline.skip("skipped to keep the frame budget (degrade level 4)")
+                                             : pipeline.process(frame, telemetry, budget.degradation());
         if (result.valid && result.room_built) telemetry.room.record(result.room, result.doors, result.function_ran ? &result.function : nullptr);
 
         const std::int64_t total_ns = hal::monotonic_ns() - start_ns;
@@ -326,6 +339,10 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
         const std::int64_t work_ns = total_ns - acquire_ns;
         telemetry.record_work(work_ns);
         const bool deadline_miss = static_cast<double>(work_ns) / 1e6 > options.budget_ms;
+        budget.after_frame(work_ns, skipped, result.valid);
+        telemetry.degrade_level = degrade_level;
+        ++telemetry.degrade_frames[static_cast<std::size_t>(degrade_level)];
+        telemetry.skipped_frames += skipped;
 
         // Allocations since the previous line was formatted: this frame's work and the last emit.
         const std::uint64_t heap_now = heap_allocation_count();
@@ -381,6 +398,11 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
         }
         const std::int64_t end_ns = hal::monotonic_ns();
         telemetry.record(kEmit, end_ns - emit_start_ns);
+        if (take_report_request()) {  // SIGUSR1: the counters so far (formatting them allocates)
+            std::fprintf(stderr, "roomsense: SIGUSR1 at frame %llu: the counters so far; the loop goes on\n",
+                         static_cast<unsigned long long>(index));
+            std::fputs(telemetry.summary(heap_counting_enabled()).c_str(), stderr);
+        }
         notes.tick(end_ns, loop_start_ns, telemetry);
     }
     notes.finish();

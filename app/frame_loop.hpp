@@ -1,6 +1,7 @@
 // The frame loop: acquire -> pipeline -> emit, one frame at a time, on one thread.
 #pragma once
 
+#include "app/frame_budget.hpp"
 #include "app/link/descriptor.hpp"
 #include "app/pipeline.hpp"
 #include "app/telemetry.hpp"
@@ -15,6 +16,7 @@ namespace roomsense::app {
 struct LoopOptions {
     std::uint64_t max_frames = 0;  // 0 = until the source ends or a stop signal
     double budget_ms = 100;
+    FrameBudgetOptions degrade;  // its budget_ms is budget_ms
     int warmup_frames = 3;  // frames whose heap allocations are not held against the steady state
 };
 

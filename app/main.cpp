@@ -13,6 +13,7 @@
 #include "hal/calibration/calibration.hpp"
 #include "hal/io/byte_link.hpp"
 #include "hal/io/image_writer.hpp"
+#include "hal/os/realtime.hpp"
 #include "hal/source/sim/capture_writer.hpp"
 
 #include <CLI/CLI.hpp>
@@ -115,6 +116,9 @@ int run_loop(const app::Config& cfg, const std::string& capture, const LoopArgs&
     }
     // Start-up can still fail above with its one line; from here on the run is reported.
     std::fputs(session.startup_report().c_str(), stderr);
+    // After the stages took their memory: what is locked is what the loop uses.
+    std::fputs(hal::apply_realtime({cfg.realtime.lock_memory, cfg.realtime.priority, cfg.realtime.cpu}).c_str(),
+               stderr);
     if (link) std::fprintf(stderr, "roomsense: link: %s\n", link->describe().c_str());
 
     if (dump) std::fputs("roomsense: --dump writes PNG files, which allocates: the heap figures include it\n", stderr);
@@ -127,7 +131,7 @@ int run_loop(const app::Config& cfg, const std::string& capture, const LoopArgs&
     outputs.link = link_writer.get();
     outputs.progress = ::isatty(STDERR_FILENO) == 1;
     app::install_stop_handlers();
-    session.run(app::loop_options(cfg, static_cast<std::uint64_t>(args.frames)), outputs);
+    session.run(app::loop_options(cfg, static_cast<std::uint64_t>(args.frames), !capture.empty()), outputs);
     std::fputs(session.telemetry().summary(app::heap_counting_enabled()).c_str(), stderr);
     std::fputs(session.source().summary().c_str(), stderr);
     if (link) {

@@ -2,6 +2,7 @@
 
 #include "hal/clock.hpp"
 
+#include <cstdio>
 #include <cstring>
 
 namespace roomsense::app {
@@ -35,28 +36,46 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
         const StageEntry& e = table[i];
         if (e.make != nullptr && (e.enabled == nullptr || e.enabled(cfg))) stages_[i] = e.make(cfg, setup_, arena_);
     }
-    arena_.touch_used();  // the first frame's page faults, taken here
-    // One blank pair through every stage at start-up: the libraries' own buffers (the matcher's, the
-    // speckle filter's) are made now, so the first real frame costs what a later one does. No stage keeps
-    // what it saw (a blank pair decides nothing, not even the exchanged-views check).
     hal::StereoFrame blank;
     blank.valid = true;
     blank.left = cv::Mat::zeros(frame_size, left_type);
     blank.right = cv::Mat::zeros(frame_size, right_type);
     const auto scratch = std::make_unique<Telemetry>();
-    process(blank, *scratch);
+    // The degraded paths (the half-size matcher, ...) make their library buffers on a blank pair too:
+    // the first degraded frame, however late, takes no heap memory.
+    if (cfg.degrade.mode != "off") process(blank, *scratch, algo::Degradation{true, true, true, true});
+    if (cfg.realtime.warm_start) {
+        arena_.touch_used();  // the first frame's page faults, taken here
+        // One blank pair through every stage at start-up: the libraries' own buffers (the matcher's, the
+        // speckle filter's) are made now, so the first real frame costs what a later one does. No stage
+        // keeps what it saw (a blank pair decides nothing, not even the exchanged-views check).
+        process(blank, *scratch);
+    }
     frame_.valid = false;
 }
 
-const FrameContext& Pipeline::process(const hal::StereoFrame& frame, Telemetry& telemetry) {
+const FrameContext& Pipeline::skip(const char* reason) {
+    frame_.valid = false;
+    std::snprintf(frame_.reason, sizeof frame_.reason, "%s", reason);
+    return frame_;
+}
+
+const FrameContext& Pipeline::process(const hal::StereoFrame& frame, Telemetry& telemetry,
+                                      const algo::Degradation& degradation) {
     frame_.valid = frame.valid;
     std::memcpy(frame_.reason, frame.reason, sizeof frame_.reason);
     if (!frame.valid) return frame_;
+    frame_.degradation = degradation;
+    // What a shed stage would have written reads as "did not run" (the stages after it check these).
+    frame_.segmented = false;
     frame_.left = frame.left;
     frame_.right = frame.right;
     frame_.odometry = algo::OdometryPose{frame.odometry.valid, frame.odometry.x_m, frame.odometry.y_m, frame.odometry.yaw_rad};
+    const auto table = stage_table();
     for (std::size_t i = 0; i < stages_.size(); ++i) {
-        if (!stages_[i]) continue;
+        ran_[i] = false;
+        if (!stages_[i] || (table[i].shed != nullptr && table[i].shed(degradation))) continue;
+        ran_[i] = true;
         const std::int64_t start_ns = hal::monotonic_ns();
         stages_[i]->run(frame_);
         telemetry.record(i, hal::monotonic_ns() - start_ns);
@@ -66,21 +85,21 @@ const FrameContext& Pipeline::process(const hal::StereoFrame& frame, Telemetry& 
 
 void Pipeline::fields(algo::FieldSink& sink) const {
     if (!frame_.valid) return;
-    for (const auto& s : stages_)
-        if (s) s->fields(frame_, sink);
+    for (std::size_t i = 0; i < stages_.size(); ++i)
+        if (ran_[i]) stages_[i]->fields(frame_, sink);
 }
 
 void Pipeline::images(algo::ImageSink& sink) const {
     if (!frame_.valid) return;
-    for (const auto& s : stages_)
-        if (s) s->images(frame_, sink);
+    for (std::size_t i = 0; i < stages_.size(); ++i)
+        if (ran_[i]) stages_[i]->images(frame_, sink);
 }
 
 algo::DescriptorFacts Pipeline::facts() const {
     algo::DescriptorFacts f;
     if (!frame_.valid) return f;
-    for (const auto& s : stages_)
-        if (s) s->facts(frame_, f);
+    for (std::size_t i = 0; i < stages_.size(); ++i)
+        if (ran_[i]) stages_[i]->facts(frame_, f);
     return f;
 }
 

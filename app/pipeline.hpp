@@ -31,9 +31,13 @@ public:
     Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::Size frame_size, int left_type,
              int right_type);
 
-    // Runs every built stage on one frame, each timed into `telemetry` under its table index; an
-    // invalid frame is passed through with its reason. The context stays valid until the next call.
-    const FrameContext& process(const hal::StereoFrame& frame, Telemetry& telemetry);
+    // Runs every built stage on one frame, each timed into `telemetry` under its table index, but those
+    // the `degradation` sheds (the table's "shed when"); an invalid frame is passed through with its
+    // reason. The context stays valid until the next call.
+    const FrameContext& process(const hal::StereoFrame& frame, Telemetry& telemetry,
+                                const algo::Degradation& degradation = {});
+    // A frame the frame budget skips: not processed, invalid with `reason`.
+    const FrameContext& skip(const char* reason);
 
     // The last frame's outputs, stage by stage in the table's order (a valid frame's only).
     void fields(algo::FieldSink& sink) const;
@@ -48,6 +52,7 @@ private:
     algo::Arena arena_;
     algo::StageSetup setup_;
     std::array<std::unique_ptr<algo::Stage>, kMaxStages> stages_;  // by table index; empty: a loop phase or disabled
+    std::array<bool, kMaxStages> ran_{};                             // on the last frame
     FrameContext frame_;
 };
 

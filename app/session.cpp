@@ -156,10 +156,16 @@ std::string Session::startup_report() const {
 
 void use_one_thread() { cv::setNumThreads(0); }
 
-LoopOptions loop_options(const Config& cfg, std::uint64_t max_frames) {
+LoopOptions loop_options(const Config& cfg, std::uint64_t max_frames, bool replaying) {
     LoopOptions o;
     o.max_frames = max_frames;
     o.budget_ms = cfg.budget_ms;
+    const bool camera = !replaying && (cfg.source == "v4l2" || cfg.source == "libcamera");
+    o.degrade.enabled = cfg.degrade.mode == "on" || (cfg.degrade.mode == "auto" && camera);
+    o.degrade.budget_ms = cfg.budget_ms;
+    o.degrade.recover_ratio = cfg.degrade.recover_ratio;
+    o.degrade.recover_frames = cfg.degrade.recover_frames;
+    o.degrade.max_level = cfg.degrade.max_level;
     o.warmup_frames = cfg.telemetry.warmup_frames;
     return o;
 }

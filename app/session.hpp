@@ -52,7 +52,7 @@ std::unique_ptr<hal::StereoSource> make_source(const Config& cfg, const std::str
 // The V4L2 cameras the config's v4l2.* keys describe.
 hal::v4l2::V4l2Options v4l2_options(const Config& cfg);
 
-// The loop options the config implies.
-LoopOptions loop_options(const Config& cfg, std::uint64_t max_frames);
+// The loop options the config implies (`replaying`: the loop runs over a capture given on the command line).
+LoopOptions loop_options(const Config& cfg, std::uint64_t max_frames, bool replaying = false);
 
 }  // namespace roomsense::app

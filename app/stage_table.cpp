@@ -31,29 +31,31 @@ bool filter_stage(const Config& c) { return c.filter.enabled; }
 bool colour_stages(const Config& c) { return c.segment.enabled; }  // reflectance, segment and texture together
 bool diffuse_stage(const Config& c) { return c.diffusion.enabled; }
 bool fuse_stage(const Config& c) { return c.fuse.enabled; }
+bool without_filter(const algo::Degradation& d) { return d.without_filter; }
+bool without_segmentation(const algo::Degradation& d) { return d.without_segmentation; }
 
 // clang-format off
 const StageEntry kStages[] = {
     // budget_us: about 1.5x the stage's p50 on EuRoC's 752x480 frames (docs/results.md), so that together
     // they are about the default budget_ms of 100 ms.
-    // name          wire value in Status                  budget_us  runs when      built by
-    {"acquire",     roomsense_v1_Stage_STAGE_ACQUIRE,      0,         nullptr,       nullptr},
-    {"rectify",     roomsense_v1_Stage_STAGE_RECTIFY,      3500,      nullptr,       make<algo::RectifyStage, &Config::rectify>},
-    {"stereo",      roomsense_v1_Stage_STAGE_STEREO,       33000,     nullptr,       make<algo::StereoStage, &Config::stereo>},
-    {"filter",      roomsense_v1_Stage_STAGE_FILTER,       21000,     filter_stage,  make<algo::FilterStage, &Config::filter>},
-    {"depth",       roomsense_v1_Stage_STAGE_UNSPECIFIED,  1000,      nullptr,       make<algo::DepthStage>},
-    {"reflectance", roomsense_v1_Stage_STAGE_REFLECTANCE,  4500,      colour_stages, make<algo::ReflectanceStage, &Config::reflectance>},
-    {"segment",     roomsense_v1_Stage_STAGE_SEGMENT,      12000,     colour_stages, make<algo::SegmentStage, &Config::segment>},
-    {"texture",     roomsense_v1_Stage_STAGE_TEXTURE,      2000,      colour_stages, make<algo::TextureStage, &Config::texture>},
-    {"diffuse",     roomsense_v1_Stage_STAGE_DIFFUSE,      21000,     diffuse_stage, make<algo::DiffuseStage, &Config::regions, &Config::diffusion>},
-    {"edges",       roomsense_v1_Stage_STAGE_EDGES,        3000,      nullptr,       make<algo::EdgesStage, &Config::edges>},
-    {"planes",      roomsense_v1_Stage_STAGE_PLANES,       3000,      nullptr,       make<algo::PlanesStage, &Config::planes>},
-    {"room",        roomsense_v1_Stage_STAGE_ROOM,         3000,      nullptr,       make<algo::RoomStage, &Config::room>},
-    {"doors",       roomsense_v1_Stage_STAGE_DOORS,        3000,      nullptr,       make<algo::DoorsStage, &Config::room, &Config::doors>},
-    {"fuse",        roomsense_v1_Stage_STAGE_FUSE,         1000,      fuse_stage,    make<algo::FuseStage, &Config::fuse, &Config::function>},
-    {"function",    roomsense_v1_Stage_STAGE_FUNCTION,     1000,      nullptr,       make<algo::FunctionStage, &Config::function>},
-    {"emit",        roomsense_v1_Stage_STAGE_EMIT,         1000,      nullptr,       nullptr},
-    {"total",       roomsense_v1_Stage_STAGE_TOTAL,        0,         nullptr,       nullptr},
+    // name          wire value in Status                  budget_us  runs when      shed when              built by
+    {"acquire",      roomsense_v1_Stage_STAGE_ACQUIRE,     0,         nullptr,       nullptr,               nullptr},
+    {"rectify",      roomsense_v1_Stage_STAGE_RECTIFY,     3500,      nullptr,       nullptr,               make<algo::RectifyStage, &Config::rectify>},
+    {"stereo",       roomsense_v1_Stage_STAGE_STEREO,      33000,     nullptr,       nullptr,               make<algo::StereoStage, &Config::stereo>},
+    {"filter",       roomsense_v1_Stage_STAGE_FILTER,      21000,     filter_stage,  without_filter,        make<algo::FilterStage, &Config::filter>},
+    {"depth",        roomsense_v1_Stage_STAGE_UNSPECIFIED, 1000,      nullptr,       nullptr,               make<algo::DepthStage>},
+    {"reflectance",  roomsense_v1_Stage_STAGE_REFLECTANCE, 4500,      colour_stages, without_segmentation,  make<algo::ReflectanceStage, &Config::reflectance>},
+    {"segment",      roomsense_v1_Stage_STAGE_SEGMENT,     12000,     colour_stages, without_segmentation,  make<algo::SegmentStage, &Config::segment>},
+    {"texture",      roomsense_v1_Stage_STAGE_TEXTURE,     2000,      colour_stages, without_segmentation,  make<algo::TextureStage, &Config::texture>},
+    {"diffuse",      roomsense_v1_Stage_STAGE_DIFFUSE,     21000,     diffuse_stage, nullptr,               make<algo::DiffuseStage, &Config::regions, &Config::diffusion>},
+    {"edges",        roomsense_v1_Stage_STAGE_EDGES,       3000,      nullptr,       nullptr,               make<algo::EdgesStage, &Config::edges>},
+    {"planes",       roomsense_v1_Stage_STAGE_PLANES,      3000,      nullptr,       nullptr,               make<algo::PlanesStage, &Config::planes>},
+    {"room",         roomsense_v1_Stage_STAGE_ROOM,        3000,      nullptr,       nullptr,               make<algo::RoomStage, &Config::room>},
+    {"doors",        roomsense_v1_Stage_STAGE_DOORS,       3000,      nullptr,       nullptr,               make<algo::DoorsStage, &Config::room, &Config::doors>},
+    {"fuse",         roomsense_v1_Stage_STAGE_FUSE,        1000,      fuse_stage,    nullptr,               make<algo::FuseStage, &Config::fuse, &Config::function>},
+    {"function",     roomsense_v1_Stage_STAGE_FUNCTION,    1000,      nullptr,       nullptr,               make<algo::FunctionStage, &Config::function>},
+    {"emit",         roomsense_v1_Stage_STAGE_EMIT,        1000,      nullptr,       nullptr,               nullptr},
+    {"total",        roomsense_v1_Stage_STAGE_TOTAL,       0,         nullptr,       nullptr,               nullptr},
 };
 // clang-format on
 static_assert(std::size(kStages) <= kMaxStages);

@@ -1,6 +1,7 @@
 // The stage table: the pipeline as an ordered list (as ArduPilot's scheduler table lists its tasks and
 // libcamera's IPA its algorithms). Each line names a stage (its timing_ms key, the summary's and the
-// bench's name), its value in the link's Stage enum, its time budget, when it runs, and how it is built.
+// bench's name), its value in the link's Stage enum, its time budget, when it runs, when the frame budget
+// sheds it (app/frame_budget.hpp), and how it is built.
 // Lines without a builder are the loop's own phases (acquire, emit, total). Nothing lists the stages
 // a second time: telemetry, the JSON, the descriptor, the dumps and the link's Status read this table.
 #pragma once
@@ -24,6 +25,7 @@ struct StageEntry {
     roomsense_v1_Stage wire;         // append-only in the .proto; STAGE_UNSPECIFIED: not in Status
     std::int32_t budget_us;          // recorded for now (the frame budget acts on budget_ms)
     bool (*enabled)(const Config&);  // nullptr: always
+    bool (*shed)(const algo::Degradation&);  // not run on a frame the budget degrades so; nullptr: never shed
     std::unique_ptr<algo::Stage> (*make)(const Config&, algo::StageSetup&, algo::Arena&);  // nullptr: a loop phase
 };
 

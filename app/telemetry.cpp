@@ -73,6 +73,14 @@ std::string Telemetry::summary(bool heap_counted) const {
         case StopReason::end_of_stream: out += "roomsense: the source ended\n"; break;
         case StopReason::max_frames: break;
     }
+    if (degrade_enabled) {
+        std::snprintf(line, sizeof line,
+                      "roomsense: degrade: frames at level 0: %llu, 1: %llu, 2: %llu, 3: %llu, 4: %llu; %llu skipped\n",
+                      static_cast<unsigned long long>(degrade_frames[0]), static_cast<unsigned long long>(degrade_frames[1]),
+                      static_cast<unsigned long long>(degrade_frames[2]), static_cast<unsigned long long>(degrade_frames[3]),
+                      static_cast<unsigned long long>(degrade_frames[4]), static_cast<unsigned long long>(skipped_frames));
+        out += line;
+    }
     if (views_looked_swapped) out += "roomsense: warning: the stereo views looked exchanged (see above)\n";
     out += room.summary();
     out += "roomsense: stage        p50 ms    p99 ms    max ms   frames\n";

@@ -52,6 +52,10 @@ public:
     std::uint64_t frames = 0;
     std::uint64_t invalid_frames = 0;
     std::uint64_t deadline_misses = 0;
+    bool degrade_enabled = false;                    // the frame budget sheds work (degrade.mode)
+    std::array<std::uint64_t, 5> degrade_frames{};   // frames at each level (app/frame_budget.hpp)
+    std::uint64_t skipped_frames = 0;                // frames the budget skipped (level 4)
+    int degrade_level = 0;                           // the last frame's
     std::uint64_t steady_heap_allocations = 0;  // after warm-up
     std::uint64_t warmup_heap_allocations = 0;
     StopReason stop_reason = StopReason::max_frames;

@@ -9,6 +9,20 @@ budget_ms: 100
 # one of sim,replay,v4l2,libcamera; default: sim
 source: sim
 
+degrade:
+  # Shed work when frames run over budget_ms (docs/design.md, "The frame budget"): on, off, or auto = on for cameras (v4l2, libcamera), off for replays and the simulator, whose results must not depend on the machine.
+  # one of auto,on,off; default: auto
+  mode: auto
+  # A frame whose work is under this share of budget_ms counts towards coming down a level.
+  # a number in 0.1..1; default: 0.7
+  recover_ratio: 0.7
+  # Frames in a row under recover_ratio before the level comes down one step (doubled after a try that missed).
+  # unit: frames; an integer in 1..100000; default: 30
+  recover_frames: 30
+  # The highest level used: 1 no hysteresis filter and fewer diffusion iterations, 2 no segmentation, 3 half-resolution matching, 4 every other frame skipped.
+  # an integer in 0..4; default: 4
+  max_level: 4
+
 sim:
   # Seed of the simulated room: the same seed gives the same room, pose and noise.
   # an integer in 0..2147483647; default: 1
@@ -176,6 +190,12 @@ rectify:
   # Use R1 R2 P1 P2 from the calibration when it has them; false = always compute them from R and T.
   # true or false; default: true
   use_calibration_rectification: true
+  # Processing width: the rectified images and every stage after are this wide (e.g. 320 for a 640x480 camera); 0 = the camera's width. Set with output_height.
+  # unit: px; an integer in 0..8192; default: 0
+  output_width: 0
+  # Processing height; 0 = the camera's. Both 0, or both set.
+  # unit: px; an integer in 0..8192; default: 0
+  output_height: 0
 
 stereo:
   # Matcher: bm = OpenCV StereoBM with a left-right check (the default, faster), sgbm = StereoSGBM 3-way.
@@ -394,6 +414,9 @@ diffusion:
   # Most passes over the blocks per multigrid level (seed 000: MaxItr); a frame that hits it reports converged: false.
   # an integer in 1..100000; default: 500
   max_iterations: 500
+  # Most passes per level on frames the frame budget degrades to fewer diffusion iterations (docs/design.md, "The frame budget").
+  # an integer in 1..100000; default: 40
+  degraded_max_iterations: 40
   # Multigrid levels (1 = none); each halves the size, the coarsest is at least two blocks wide.
   # an integer in 1..8; default: 4
   levels: 4
@@ -752,6 +775,20 @@ memory:
   # Memory the pipeline's stages take their buffers from at start-up; too little fails start-up.
   # unit: MiB; an integer in 1..4096; default: 128
   arena_mb: 128
+
+realtime:
+  # At start-up, touch every arena page the stages took and run one blank pair through the stages, so that the first frame costs what a later one does.
+  # true or false; default: true
+  warm_start: true
+  # mlockall: the pages the loop has touched stay in memory (a one-line warning where not permitted).
+  # true or false; default: true
+  lock_memory: true
+  # SCHED_FIFO at this priority (1..99; needs CAP_SYS_NICE, else a warning); 0 = the normal scheduler.
+  # an integer in 0..99; default: 0
+  priority: 0
+  # Pin the loop to this CPU; -1 = any.
+  # an integer in -1..1023; default: -1
+  cpu: -1
 
 telemetry:
   # Frames at the start excluded from the steady-state heap-allocation figure.

@@ -1,8 +1,9 @@
 # hal/: everything that touches devices and files. Interfaces at the top (stereo_source, clock); camera
 # backends under source/ (replay/, sim/, v4l2/), calibration readers and checks under calibration/, files and
-# the byte link under io/. Every .cpp of these folders is built.
+# the byte link under io/, the process's real-time set-up under os/. Every .cpp of these folders is built.
 file(GLOB_RECURSE ROOMSENSE_HAL_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/source/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/calibration/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/source/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/calibration/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/os/*.cpp)
 # The libcamera module is built apart (below): loading libcamera starts its threads.
 list(FILTER ROOMSENSE_HAL_SOURCES EXCLUDE REGEX "/source/libcamera/module/")
 add_library(roomsense_hal STATIC ${ROOMSENSE_HAL_SOURCES})

@@ -89,7 +89,8 @@ roomsense_test(roomsense_unit_tests
   test_sim.cpp
   test_stereo.cpp
   test_telemetry.cpp
-  test_v4l2.cpp test_fake_v4l2.cpp)
+  test_v4l2.cpp test_fake_v4l2.cpp
+  test_frame_budget.cpp)
 # The guard runs in its own process, so the thread count and the heap figures are its own.
 roomsense_test(roomsense_alloc_guard test_alloc_guard.cpp)
 

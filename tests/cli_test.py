@@ -885,6 +885,63 @@ class Run(unittest.TestCase):
         self.assertIn("roomsense: stopped by SIGINT", err)
         self.assertNotIn("the source ended", err)
 
+    def test_sigusr1_prints_the_counters_and_the_loop_goes_on(self):
+        proc = subprocess.Popen([ARGS.roomsense, "run", "--json", "-", "--set", "sim.width=160", "--set",
+                                 "sim.height=120"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for _ in range(2):
+            proc.stdout.readline()
+        proc.send_signal(signal.SIGUSR1)
+        seen = 2
+        while seen < 6:  # frames after the report: the loop went on
+            json.loads(proc.stdout.readline())
+            seen += 1
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        self.assertEqual(proc.returncode, 0, err)
+        m = re.search(r"^roomsense: SIGUSR1 at frame (\d+): the counters so far; the loop goes on$", err, re.M)
+        self.assertIsNotNone(m, err)
+        self.assertEqual(len(re.findall(r"^roomsense: \d+ frames, \d+ invalid", err, re.M)), 2, err)
+        self.assertIn("roomsense: stopped by SIGINT", err)
+
+    def test_the_frame_budget_sheds_work_in_order_and_says_so(self):
+        with tempfile.TemporaryDirectory() as d:
+            cap = os.path.join(d, "drive")
+            self.assertEqual(roomsense("simulate", "--seed", "31", "--frames", "8", "--out", cap, "--set",
+                                       "sim.width=320", "--set", "sim.height=240", "--set",
+                                       "sim.motion=trajectory").returncode, 0)
+            # A replay keeps the whole pipeline by default (degrade.mode auto): its figures must not
+            # depend on the machine, however slow.
+            r = roomsense("replay", cap, "--json", "-", "--set", "budget_ms=1")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual({json.loads(l)["degrade"] for l in r.stdout.splitlines()}, {0})
+            self.assertNotIn("roomsense: degrade:", r.stderr)
+            # On, with a budget no frame keeps: one level per frame, then every other frame skipped.
+            r = roomsense("replay", cap, "--json", "-", "--set", "budget_ms=1", "--set", "degrade.mode=on")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            frames = [json.loads(l) for l in r.stdout.splitlines()]
+            self.assertEqual([f["degrade"] for f in frames], [0, 1, 2, 3, 4, 4, 4, 4])
+            self.assertIn("filter", frames[0]["timing_ms"])
+            self.assertNotIn("filter", frames[1]["timing_ms"])
+            self.assertIn("segment", frames[1]["timing_ms"])
+            self.assertNotIn("segment", frames[2]["timing_ms"])
+            self.assertNotIn("walls", frames[2])  # a shed stage writes no fields
+            self.assertEqual([f["valid"] for f in frames[4:]], [False, True, False, True])
+            self.assertEqual(frames[4]["reason"], "skipped to keep the frame budget (degrade level 4)")
+            # Half-resolution matching still gives depth and a room.
+            self.assertGreater(frames[3]["depth"]["dense_fraction"], 0.5)
+            self.assertTrue(frames[3]["room"]["walls"] or frames[3]["room"]["floor"])
+            self.assertIn("roomsense: degrade: frames at level 0: 1, 1: 1, 2: 1, 3: 1, 4: 4; 2 skipped", r.stderr)
+            # Room to spare: the whole pipeline throughout.
+            r = roomsense("replay", cap, "--json", "-", "--set", "budget_ms=10000", "--set", "degrade.mode=on")
+            self.assertEqual({json.loads(l)["degrade"] for l in r.stdout.splitlines()}, {0})
+
+    def test_realtime_steps_not_permitted_are_one_warning_each(self):
+        # CPU 1023 is on no machine here: a warning, and the run goes on.
+        r = roomsense("run", "--frames", "1", "--set", "sim.width=160", "--set", "sim.height=120",
+                      "--set", "realtime.cpu=1023")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("roomsense: realtime: warning: not pinned to CPU 1023", r.stderr)
+
 
 def main():
     global ARGS

@@ -241,6 +241,31 @@ TEST(AllocationGuard, V4l2CamerasThroughAnErrorAGapAndAnUnplug) {
     EXPECT_TRUE(driver.streaming("/dev/video1"));
 }
 
+TEST(AllocationGuard, EveryLevelOfTheFrameBudget) {
+    // A budget no frame can keep walks the loop through every level in its first frames (each miss
+    // raises one) and then skips every other frame: the degraded paths take no heap memory either.
+    ConfigStore store;
+    for (const char* s : {"source=sim", "sim.width=160", "sim.height=120", "sim.seed=6", "degrade.mode=on",
+                          "budget_ms=1"})
+        store.apply_set(s);
+    const auto cfg = store.typed();
+    Session session(cfg, "");
+    std::FILE* json = std::tmpfile();
+    LoopOutputs outputs;
+    outputs.json = json;
+    session.run(roomsense::app::loop_options(cfg, 16), outputs);
+    std::fclose(json);
+    const auto& t = session.telemetry();
+    EXPECT_EQ(t.frames, 16u);
+    for (std::size_t level = 0; level < 4; ++level) EXPECT_EQ(t.degrade_frames[level], 1u) << "level " << level;
+    EXPECT_EQ(t.degrade_frames[4], 12u);
+    EXPECT_EQ(t.skipped_frames, 6u);
+    EXPECT_EQ(t.invalid_frames, 6u) << "the skipped frames";
+    if (roomsense::app::heap_counting_enabled()) {
+        EXPECT_EQ(t.steady_heap_allocations, 0u) << "heap allocations after warm-up over " << t.frames << " frames";
+    }
+}
+
 TEST(AllocationGuard, RecomputedRectificationOnRectifiedInput) {
     // Forces the remap path on an already rectified capture, and the pass-through path by default.
     ScratchDir dir;

@@ -88,13 +88,16 @@ struct RectifiedPair {
 };
 
 RectifiedPair rectify(const roomsense::hal::StereoCalibration& calib, const cv::Mat& left, const cv::Mat& right,
-                      bool use_file_rectification = true) {
+                      bool use_file_rectification = true, cv::Size output = {}) {
     Arena arena(64 << 20, "test");
     RectifierConfig cfg;
     cfg.use_calibration_rectification = use_file_rectification;
+    cfg.output_width = output.width;
+    cfg.output_height = output.height;
     Rectifier rect(cfg, roomsense::app::to_rig(calib), arena);
     RectifiedPair out;
-    cv::Mat l(left.size(), left.type()), r(right.size(), right.type());
+    const cv::Size size = output.area() > 0 ? output : left.size();
+    cv::Mat l(size, left.type()), r(size, right.type());
     rect.rectify_left(left, l);
     rect.rectify_right(right, r);
     out.left = l.clone();
@@ -132,6 +135,35 @@ TEST(Rectifier, RectifiedInputIsPassedThrough) {
     EXPECT_EQ(cv::norm(pair.left, left, cv::NORM_INF), 0.0);
     EXPECT_NEAR(pair.geometry.baseline_m, 0.05, 1e-12);
     EXPECT_NEAR(pair.geometry.fx, 387.516, 1e-9);
+}
+
+TEST(Rectifier, AProcessingSizeOfItsOwnScalesTheProjectionAndSamplesTheImage) {
+    REQUIRE_SHARED_DATA();
+    // A 640x480 rectified pair processed at 320x240: the focal length halves, pixel centres stay where
+    // they were, and each output pixel is the mean of the 2x2 input pixels under it.
+    const auto calib = roomsense::hal::read_calibration({(data_dir() / "dev/d000/calib.yaml").string()}, {});
+    const cv::Mat left = cv::imread((data_dir() / "dev/d000/left.png").string());
+    const cv::Mat right = cv::imread((data_dir() / "dev/d000/right.png").string());
+    const RectifiedPair full = rectify(calib, left, right);
+    const RectifiedPair half = rectify(calib, left, right, true, {320, 240});
+    EXPECT_FALSE(half.geometry.identity);
+    EXPECT_EQ(half.geometry.image_size, cv::Size(320, 240));
+    EXPECT_NEAR(half.geometry.fx, full.geometry.fx / 2, 1e-9);
+    EXPECT_NEAR(half.geometry.cx, (full.geometry.cx + 0.5) / 2 - 0.5, 1e-9);
+    EXPECT_NEAR(half.geometry.cy, (full.geometry.cy + 0.5) / 2 - 0.5, 1e-9);
+    EXPECT_NEAR(half.geometry.baseline_m, full.geometry.baseline_m, 1e-12);
+    // Depth for a disparity scales with it: the same point, half the disparity, the same depth.
+    EXPECT_NEAR(half.geometry.depth_m(10.0), full.geometry.depth_m(20.0), 1e-9);
+    cv::Mat box;
+    cv::resize(left, box, {320, 240}, 0, 0, cv::INTER_AREA);
+    cv::Mat diff;
+    cv::absdiff(half.left, box, diff);
+    EXPECT_LT(cv::mean(diff.reshape(1))[0], 0.6) << "mean |rectified - 2x2 mean| (grey levels)";
+    // One side only is refused.
+    Arena arena(1 << 20, "test");
+    RectifierConfig cfg;
+    cfg.output_width = 320;
+    EXPECT_THROW(Rectifier(cfg, roomsense::app::to_rig(calib), arena), std::invalid_argument);
 }
 
 TEST(Rectifier, SyntheticDistortedRigRowsAlignAndDepthIsRight) {

@@ -215,7 +215,7 @@ TEST(Depth, DisparityToMillimetres) {
 TEST(Depth, DepthStageConvertsTheFilteredDisparity) {
     roomsense::algo::Arena arena(1 << 20, "test");
     roomsense::algo::StageSetup setup;
-    setup.frame_size = {4, 1};
+    setup.frame_size = setup.geometry.image_size = {4, 1};
     setup.geometry.fx = 400;
     setup.geometry.baseline_m = 0.1;
     roomsense::algo::DepthStage stage(setup, arena);

@@ -27,7 +27,18 @@ struct PairCheck {
     double matched_fraction = 0, swapped_matched_fraction = 0;
 };
 
+// What the loop's frame budget asks of this frame's stages (app/frame_budget.hpp sets it by level; all
+// false: the full pipeline). A stage that sheds work reads its own flag.
+struct Degradation {
+    bool without_filter = false;            // the hysteresis filter does not run (the matcher's map goes on)
+    bool fewer_iterations = false;          // diffuse: at most diffusion.degraded_max_iterations passes
+    bool without_segmentation = false;      // reflectance, segment, texture do not run (diffuse uses its Sobel map)
+    bool half_resolution_matching = false;  // stereo: the pair matched at half size, the disparity scaled up
+};
+
 struct FrameContext {
+    Degradation degradation;
+
     // The pair as the camera delivered it (grey or BGR), and whether it could be read; the odometry.
     bool valid = false;
     char reason[256] = {};

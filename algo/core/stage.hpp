@@ -17,7 +17,7 @@ namespace roomsense::algo {
 // What the stages are built for. Filled as they are built: the rectify stage adds the rectified geometry
 // that the later ones use.
 struct StageSetup {
-    cv::Size frame_size;
+    cv::Size frame_size;  // the camera's; the stages after rectify work at geometry.image_size
     int left_type = 0, right_type = 0;  // CV_8UC1 or CV_8UC3
     StereoRig rig;
     RectifiedGeometry geometry;

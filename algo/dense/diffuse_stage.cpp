@@ -8,10 +8,10 @@ namespace roomsense::algo {
 
 DiffuseStage::DiffuseStage(const EdgeRegionsConfig& regions_cfg, const DiffusionConfig& cfg, StageSetup& setup,
                            Arena& arena)
-    : regions_(regions_cfg, setup.frame_size, arena),
-      diffusion_(cfg, setup.frame_size, arena),
+    : regions_(regions_cfg, setup.geometry.image_size, arena),
+      diffusion_(cfg, setup.geometry.image_size, arena),
       geometry_(setup.geometry) {
-    const cv::Size size = setup.frame_size;
+    const cv::Size size = setup.geometry.image_size;
     region_map_ = arena.mat(size, CV_16UC1, "diffusion regions");
     dense_px_ = arena.mat(size, CV_32FC1, "dense disparity");
     dense_mm_ = arena.mat(size, CV_16UC1, "dense depth");
@@ -27,7 +27,9 @@ void DiffuseStage::run(FrameContext& frame) {
         auto* s = sparse_px_.ptr<float>(y);
         for (int x = 0; x < sparse_px_.cols; ++x) s[x] = d[x] > 0 ? static_cast<float>(d[x]) / kDisparityScale : 0.0f;
     }
-    frame.diffusion_stats = diffusion_.run(sparse_px_, region_map_, dense_px_, &confidence_);
+    frame.diffusion_stats =
+        diffusion_.run(sparse_px_, region_map_, dense_px_, &confidence_,
+                       frame.degradation.fewer_iterations ? diffusion_.config().degraded_max_iterations : 0);
     disparity_px_to_depth_mm(dense_px_, geometry_.fx, geometry_.baseline_m, dense_mm_, geometry_.disparity_offset_px());
     frame.diffusion_regions = region_map_;
     frame.disparity_dense = dense_px_;

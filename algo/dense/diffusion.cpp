@@ -25,7 +25,7 @@ inline cv::v_float32x4 estimated4(const std::uint8_t* links, const float* data) 
 }  // namespace
 #endif
 
-Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg) {
+Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : pass_limit_(cfg.max_iterations), cfg_(cfg) {
     check_keys(cfg, "diffusion");
     if (size.width < 1 || size.height < 1) throw std::invalid_argument("diffusion: empty image size");
     const int T = cfg.block_px;
@@ -84,7 +84,9 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
     std::fill(zero_line_, zero_line_ + T, 0.0f);
 }
 
-DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense, cv::Mat* confidence) {
+DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense, cv::Mat* confidence,
+                              int max_iterations) {
+    pass_limit_ = max_iterations > 0 ? std::min(max_iterations, cfg_.max_iterations) : cfg_.max_iterations;
     Level& top = levels_[0];
     const cv::Size size(top.width, top.height);
     if (sparse.size() != size || sparse.type() != CV_32FC1 || regions.size() != size || regions.type() != CV_16UC1 ||

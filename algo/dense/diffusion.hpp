@@ -22,6 +22,7 @@ struct DiffusionConfig {
                                            // AbsErr <= AbsErrTol; the seed's comparison converges to 0.01). A block's
                                            // sweep change bounds its residual, so this is also the seed's EpsTol.
     int max_iterations = 500;              // passes over the dirty blocks per level (seed: MaxItr)
+    int degraded_max_iterations = 40;      // the same on frames the frame budget degrades (app/frame_budget)
     int levels = 4;                        // multigrid levels (1 = none)
     int block_px = 16;                     // side of a block (the working set of one visit)
     double coarse_tolerance_factor = 2.0;  // level k (0 = finest) is solved to abs_err_tol_px * factor^k
@@ -58,6 +59,9 @@ void describe(DiffusionConfig& c, V& v) {
     v("max_iterations", c.max_iterations, Range{.min = 1, .max = 100000}, "",
       "Most passes over the blocks per multigrid level (seed 000: MaxItr); a frame that hits it reports "
       "converged: false.");
+    v("degraded_max_iterations", c.degraded_max_iterations, Range{.min = 1, .max = 100000}, "",
+      "Most passes per level on frames the frame budget degrades to fewer diffusion iterations (docs/design.md, "
+      "\"The frame budget\").");
     v("levels", c.levels, Range{.min = 1, .max = 8}, "",
       "Multigrid levels (1 = none); each halves the size, the coarsest is at least two blocks wide.");
     v("block_px", c.block_px, Range{.min = 4, .max = 256}, "px",
@@ -105,11 +109,14 @@ public:
     // confidence (CV_8UC1, optional): 255 = a sample; 1..254 = diffused and supported, 1 + 253 (1 - r / R)
     // (1 - c / C) with r the distance to the nearest sample of its region, c the difference to its value,
     // R = support_radius_px, C = support_change_px; 0 = guessed (r > R or c > C) or no estimate.
-    DiffusionStats run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense, cv::Mat* confidence = nullptr);
+    // max_iterations > 0: at most that many passes (the frame budget's lower level), never more than the config's.
+    DiffusionStats run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense, cv::Mat* confidence = nullptr,
+                       int max_iterations = 0);
 
     const DiffusionConfig& config() const { return cfg_; }
 
 private:
+    int pass_limit_ = 0;  // this run's most passes per level
     // One multigrid level. Its images are stored with a one-pixel frame of empty pixels (no region,
     // no couplings, value 0) so that the 4 neighbours of every pixel exist: pixel (x, y) is at
     // (y + 1) * stride + x + 1.

@@ -367,7 +367,7 @@ void Diffusion::solve_level(Level& l, float tol, DiffusionStats* stats) {
         }
         return any;
     };
-    while (pass < cfg_.max_iterations) {
+    while (pass < pass_limit_) {
         ++pass;
         bool any = false;
         // Raster order, reversed every other pass, so that values travel both ways equally fast.

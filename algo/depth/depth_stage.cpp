@@ -5,7 +5,7 @@
 namespace roomsense::algo {
 
 DepthStage::DepthStage(StageSetup& setup, Arena& arena) : geometry_(setup.geometry) {
-    depth_mm_ = arena.mat(setup.frame_size, CV_16UC1, "depth");
+    depth_mm_ = arena.mat(setup.geometry.image_size, CV_16UC1, "depth");
 }
 
 void DepthStage::run(FrameContext& frame) {

@@ -3,8 +3,8 @@
 namespace roomsense::algo {
 
 FilterStage::FilterStage(const HysteresisConfig& cfg, StageSetup& setup, Arena& arena)
-    : filter_(cfg, setup.frame_size, arena) {
-    filtered_ = arena.mat(setup.frame_size, CV_16SC1, "filtered disparity");
+    : filter_(cfg, setup.geometry.image_size, arena) {
+    filtered_ = arena.mat(setup.geometry.image_size, CV_16SC1, "filtered disparity");
 }
 
 void FilterStage::run(FrameContext& frame) {

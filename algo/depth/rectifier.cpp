@@ -41,12 +41,30 @@ Rectifier::Rectifier(const RectifierConfig& cfg, const StereoRig& rig, Arena& ar
         P1 = cv::Matx34d(p1);
         P2 = cv::Matx34d(p2);
     }
+    // A processing size of its own: the projections scaled to it (pixel centres kept: x' = (x + 0.5) s - 0.5).
+    const cv::Size out = cfg.output_width == 0 && cfg.output_height == 0 ? rig.image_size
+                                                                           : cv::Size(cfg.output_width, cfg.output_height);
+    if (out.width <= 0 || out.height <= 0)
+        throw std::invalid_argument("rectify.output_width and rectify.output_height: set both, or neither");
+    const bool resized = out != rig.image_size;
+    if (resized) {
+        const double sx = static_cast<double>(out.width) / rig.image_size.width;
+        const double sy = static_cast<double>(out.height) / rig.image_size.height;
+        for (cv::Matx34d* P : {&P1, &P2}) {
+            for (int c = 0; c < 4; ++c) {
+                (*P)(0, c) *= sx;
+                (*P)(1, c) *= sy;
+            }
+            (*P)(0, 2) += 0.5 * sx - 0.5;
+            (*P)(1, 2) += 0.5 * sy - 0.5;
+        }
+    }
     // Q from P1/P2 (horizontal rig): the form cv::stereoRectify writes, see its documentation.
     const double tx = P2(0, 3) / P2(0, 0);  // -baseline for a left-right rig
     Q = cv::Matx44d(1, 0, 0, -P1(0, 2), 0, 1, 0, -P1(1, 2), 0, 0, 0, P1(0, 0), 0, 0, -1.0 / tx,
                     (P1(0, 2) - P2(0, 2)) / tx);
 
-    geometry_.image_size = rig.image_size;
+    geometry_.image_size = out;
     geometry_.fx = P1(0, 0);
     geometry_.fy = P1(1, 1);
     geometry_.cx = P1(0, 2);
@@ -55,9 +73,9 @@ Rectifier::Rectifier(const RectifierConfig& cfg, const StereoRig& rig, Arena& ar
     geometry_.baseline_m = std::abs(tx);
     geometry_.Q = Q;
     geometry_.R1 = R1;
-    geometry_.identity = is_identity_rectification(rig, R1, R2, P1, P2);
+    geometry_.identity = !resized && is_identity_rectification(rig, R1, R2, P1, P2);
 
-    const cv::Size size = rig.image_size;
+    const cv::Size size = out;
     left_map_xy_ = arena.mat(size, CV_16SC2, "rectifier left map");
     left_map_frac_ = arena.mat(size, CV_16UC1, "rectifier left map");
     right_map_xy_ = arena.mat(size, CV_16SC2, "rectifier right map");

@@ -1,5 +1,7 @@
 // The stereo stage: rectified grey pair -> disparity (x16) and confidence (StereoMatcher). On the first
-// frames it also matches the pair with the views exchanged, to tell a swapped camera (PairCheck).
+// frames it also matches the pair with the views exchanged, to tell a swapped camera (PairCheck). On a
+// frame the frame budget degrades to half-resolution matching, the pair is matched at half size (half
+// the disparities, a quarter of the pixels) and the disparity scaled back up (nearest, values x2).
 #pragma once
 
 #include "algo/core/stage.hpp"
@@ -20,8 +22,11 @@ public:
 
 private:
     void check_pair(FrameContext& frame);
+    void match_at_half_size(FrameContext& frame);
     StereoMatcher matcher_;
+    StereoMatcher half_matcher_;
     cv::Mat disparity_, confidence_, swapped_disparity_, swapped_confidence_;
+    cv::Mat half_left_, half_right_, half_disparity_, half_confidence_;
     int pair_checks_left_ = 30;  // frames the check may take to decide
 };
 

@@ -7,10 +7,10 @@
 namespace roomsense::algo {
 
 EdgesStage::EdgesStage(const EdgesConfig& cfg, StageSetup& setup, Arena& arena)
-    : edges_(cfg, setup.frame_size, arena) {
-    measured_px_ = arena.mat(setup.frame_size, CV_32FC1, "edges input");
-    labels_ = arena.mat(setup.frame_size, CV_8UC1, "edge labels");
-    regions_ = arena.mat(setup.frame_size, CV_16UC1, "surface regions");
+    : edges_(cfg, setup.geometry.image_size, arena) {
+    measured_px_ = arena.mat(setup.geometry.image_size, CV_32FC1, "edges input");
+    labels_ = arena.mat(setup.geometry.image_size, CV_8UC1, "edge labels");
+    regions_ = arena.mat(setup.geometry.image_size, CV_16UC1, "surface regions");
 }
 
 void EdgesStage::run(FrameContext& frame) {

@@ -3,8 +3,8 @@
 namespace roomsense::algo {
 
 PlanesStage::PlanesStage(const PlanesConfig& cfg, StageSetup& setup, Arena& arena)
-    : segmentation_(cfg, setup.geometry, setup.frame_size, arena) {
-    plane_ids_ = arena.mat(setup.frame_size, CV_16UC1, "plane ids");
+    : segmentation_(cfg, setup.geometry, setup.geometry.image_size, arena) {
+    plane_ids_ = arena.mat(setup.geometry.image_size, CV_16UC1, "plane ids");
 }
 
 void PlanesStage::run(FrameContext& frame) {

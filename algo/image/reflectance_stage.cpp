@@ -3,7 +3,7 @@
 namespace roomsense::algo {
 
 ReflectanceStage::ReflectanceStage(const ReflectanceConfig& cfg, StageSetup& setup, Arena& arena)
-    : reflectance_(cfg, setup.frame_size, arena) {}
+    : reflectance_(cfg, setup.geometry.image_size, arena) {}
 
 void ReflectanceStage::run(FrameContext& frame) {
     // The rectified left image is on the disparity's pixel grid (the left view): no registration needed.

@@ -3,9 +3,9 @@
 namespace roomsense::algo {
 
 SegmentStage::SegmentStage(const SegmenterConfig& cfg, StageSetup& setup, Arena& arena)
-    : segmenter_(cfg, setup.frame_size, arena) {
-    regions_ = arena.mat(setup.frame_size, CV_16UC1, "segmentation regions");
-    fine_regions_ = arena.mat(setup.frame_size, CV_16UC1, "segmentation regions");
+    : segmenter_(cfg, setup.geometry.image_size, arena) {
+    regions_ = arena.mat(setup.geometry.image_size, CV_16UC1, "segmentation regions");
+    fine_regions_ = arena.mat(setup.geometry.image_size, CV_16UC1, "segmentation regions");
 }
 
 void SegmentStage::run(FrameContext& frame) {

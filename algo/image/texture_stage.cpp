@@ -3,8 +3,8 @@
 namespace roomsense::algo {
 
 TextureStage::TextureStage(const TextureConfig& cfg, StageSetup& setup, Arena& arena)
-    : texture_(cfg, setup.frame_size, arena) {
-    wall_mask_ = arena.mat(setup.frame_size, CV_8UC1, "wall mask");
+    : texture_(cfg, setup.geometry.image_size, arena) {
+    wall_mask_ = arena.mat(setup.geometry.image_size, CV_8UC1, "wall mask");
 }
 
 void TextureStage::run(FrameContext& frame) {

@@ -48,9 +48,9 @@ void door_fields(FieldSink& sink, const Door& d, bool with_state, const RoomFunc
 }  // namespace
 
 DoorsStage::DoorsStage(const RoomConfig& room_cfg, const DoorsConfig& cfg, StageSetup& setup, Arena& arena)
-    : finder_(cfg, room_cfg, setup.frame_size, arena), geometry_(setup.geometry) {
-    labels_ = arena.mat(setup.frame_size, CV_8UC1, "pixel labels with doors");
-    wall_mask_ = arena.mat(setup.frame_size, CV_8UC1, "wall-like mask less doors");
+    : finder_(cfg, room_cfg, setup.geometry.image_size, arena), geometry_(setup.geometry) {
+    labels_ = arena.mat(setup.geometry.image_size, CV_8UC1, "pixel labels with doors");
+    wall_mask_ = arena.mat(setup.geometry.image_size, CV_8UC1, "wall-like mask less doors");
     const cv::Mat one = finder_.grid(0);
     grids_ = arena.mat(cv::Size(one.cols, one.rows * kMaxRoomWalls), CV_8UC3, "door grids for --dump");
 }

@@ -31,8 +31,8 @@ void metres_or_null(FieldSink& sink, const char* key, double m) {
 }  // namespace
 
 RoomStage::RoomStage(const RoomConfig& cfg, StageSetup& setup, Arena& arena)
-    : builder_(cfg, setup.frame_size, arena), geometry_(setup.geometry) {
-    labels_ = arena.mat(setup.frame_size, CV_8UC1, "pixel labels");
+    : builder_(cfg, setup.geometry.image_size, arena), geometry_(setup.geometry) {
+    labels_ = arena.mat(setup.geometry.image_size, CV_8UC1, "pixel labels");
 }
 
 void RoomStage::run(FrameContext& frame) {

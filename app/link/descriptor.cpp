@@ -120,6 +120,8 @@ void fill_status(const Telemetry& telemetry, const hal::ByteLinkStats& link, std
     out.link_drops = link.frames_dropped;
     out.link_reopens = link.reopens;
     out.uptime_ms = static_cast<std::uint64_t>(std::max<std::int64_t>(0, uptime_ns / 1000000));
+    out.degrade_level = static_cast<std::uint32_t>(telemetry.degrade_level);
+    out.frames_skipped = telemetry.skipped_frames;
     const auto table = stage_table();
     constexpr auto kWireStages = sizeof(out.stages) / sizeof(out.stages[0]);
     for (std::size_t i = 0; i < table.size() && out.stages_count < kWireStages; ++i) {
