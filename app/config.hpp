@@ -84,6 +84,7 @@ struct ReplayConfig {
     double frame_period_ms = 50;
     double max_skew_ms = 2;
     bool realtime = false;
+    bool loop = false;
 };
 template <class V>
 void describe(ReplayConfig& c, V& v) {
@@ -96,6 +97,9 @@ void describe(ReplayConfig& c, V& v) {
       "ASL captures: a right image further than this in time from the left one makes no pair.");
     v("realtime", c.realtime,
       "Deliver frames at the pace of their timestamps, as the camera did; false = as fast as the loop runs.");
+    v("loop", c.loop,
+      "At the end of the capture start again from its first frame, times and sequence numbers going on (for "
+      "soak runs); --frames stops it.");
 }
 
 // V4L2 cameras (hal/source/v4l2): two nodes, or one node with both views side by side.
@@ -251,6 +255,7 @@ struct DegradeConfig {
     double recover_ratio = 0.7;
     int recover_frames = 30;
     int max_level = 4;
+    int min_level = 0;
 };
 template <class V>
 void describe(DegradeConfig& c, V& v) {
@@ -262,8 +267,10 @@ void describe(DegradeConfig& c, V& v) {
     v("recover_frames", c.recover_frames, Range{.min = 1, .max = 100000}, "frames",
       "Frames in a row under recover_ratio before the level comes down one step (doubled after a try that missed).");
     v("max_level", c.max_level, Range{.min = 0, .max = 4}, "",
-      "The highest level used: 1 no hysteresis filter and fewer diffusion iterations, 2 no segmentation, 3 "
+      "The highest level used: 1 no segmentation, 2 no hysteresis filter and fewer diffusion iterations, 3 "
       "half-resolution matching, 4 every other frame skipped.");
+    v("min_level", c.min_level, Range{.min = 0, .max = 4}, "",
+      "The lowest level: a board that always runs degraded starts and stays at or above it (at most max_level).");
 }
 
 // The loop's process on the board (hal/os/realtime).

@@ -339,7 +339,9 @@ void run_frame_loop(hal::StereoSource& source, Pipeline& pipeline, const LoopOpt
         const std::int64_t work_ns = total_ns - acquire_ns;
         telemetry.record_work(work_ns);
         const bool deadline_miss = static_cast<double>(work_ns) / 1e6 > options.budget_ms;
-        budget.after_frame(work_ns, skipped, result.valid);
+        // The first frames (telemetry.warmup_frames) run on cold caches: no measure of the load.
+        budget.after_frame(work_ns, skipped,
+                           result.valid && index >= static_cast<std::uint64_t>(options.warmup_frames));
         telemetry.degrade_level = degrade_level;
         ++telemetry.degrade_frames[static_cast<std::size_t>(degrade_level)];
         telemetry.skipped_frames += skipped;

@@ -128,6 +128,7 @@ std::unique_ptr<hal::StereoSource> make_source(const Config& cfg, const std::str
     opt.frame_period_ns = static_cast<std::int64_t>(cfg.replay.frame_period_ms * 1e6);
     opt.max_skew_ns = static_cast<std::int64_t>(cfg.replay.max_skew_ms * 1e6);
     opt.realtime = cfg.replay.realtime;
+    opt.loop = cfg.replay.loop;
     return std::make_unique<hal::ReplaySource>(opt);
 }
 
@@ -166,6 +167,7 @@ LoopOptions loop_options(const Config& cfg, std::uint64_t max_frames, bool repla
     o.degrade.recover_ratio = cfg.degrade.recover_ratio;
     o.degrade.recover_frames = cfg.degrade.recover_frames;
     o.degrade.max_level = cfg.degrade.max_level;
+    o.degrade.min_level = cfg.degrade.min_level;
     o.warmup_frames = cfg.telemetry.warmup_frames;
     return o;
 }

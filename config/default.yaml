@@ -22,6 +22,9 @@ degrade:
   # The highest level used: 1 no hysteresis filter and fewer diffusion iterations, 2 no segmentation, 3 half-resolution matching, 4 every other frame skipped.
   # an integer in 0..4; default: 4
   max_level: 4
+  # The lowest level: a board that always runs degraded starts and stays at or above it (at most max_level).
+  # an integer in 0..4; default: 0
+  min_level: 0
 
 sim:
   # Seed of the simulated room: the same seed gives the same room, pose and noise.
@@ -74,6 +77,9 @@ replay:
   # Deliver frames at the pace of their timestamps, as the camera did; false = as fast as the loop runs.
   # true or false; default: false
   realtime: false
+  # At the end of the capture start again from its first frame, times and sequence numbers going on (for soak runs); --frames stops it.
+  # true or false; default: false
+  loop: false
 
 v4l2:
   # two_nodes = a left and a right capture node; side_by_side = one node whose frame is 2*width x height, the left view in its left half (common USB stereo cameras).

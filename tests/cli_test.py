@@ -906,7 +906,7 @@ class Run(unittest.TestCase):
     def test_the_frame_budget_sheds_work_in_order_and_says_so(self):
         with tempfile.TemporaryDirectory() as d:
             cap = os.path.join(d, "drive")
-            self.assertEqual(roomsense("simulate", "--seed", "31", "--frames", "8", "--out", cap, "--set",
+            self.assertEqual(roomsense("simulate", "--seed", "31", "--frames", "11", "--out", cap, "--set",
                                        "sim.width=320", "--set", "sim.height=240", "--set",
                                        "sim.motion=trajectory").returncode, 0)
             # A replay keeps the whole pipeline by default (degrade.mode auto): its figures must not
@@ -919,18 +919,19 @@ class Run(unittest.TestCase):
             r = roomsense("replay", cap, "--json", "-", "--set", "budget_ms=1", "--set", "degrade.mode=on")
             self.assertEqual(r.returncode, 0, r.stderr)
             frames = [json.loads(l) for l in r.stdout.splitlines()]
-            self.assertEqual([f["degrade"] for f in frames], [0, 1, 2, 3, 4, 4, 4, 4])
-            self.assertIn("filter", frames[0]["timing_ms"])
-            self.assertNotIn("filter", frames[1]["timing_ms"])
-            self.assertIn("segment", frames[1]["timing_ms"])
-            self.assertNotIn("segment", frames[2]["timing_ms"])
-            self.assertNotIn("walls", frames[2])  # a shed stage writes no fields
-            self.assertEqual([f["valid"] for f in frames[4:]], [False, True, False, True])
-            self.assertEqual(frames[4]["reason"], "skipped to keep the frame budget (degrade level 4)")
+            # (the first 3 frames, telemetry.warmup_frames, are not held against it)
+            self.assertEqual([f["degrade"] for f in frames], [0, 0, 0, 0, 1, 2, 3, 4, 4, 4, 4])
+            self.assertIn("segment", frames[3]["timing_ms"])
+            self.assertNotIn("segment", frames[4]["timing_ms"])
+            self.assertNotIn("walls", frames[4])  # a shed stage writes no fields
+            self.assertIn("filter", frames[4]["timing_ms"])
+            self.assertNotIn("filter", frames[5]["timing_ms"])
+            self.assertEqual([f["valid"] for f in frames[7:]], [False, True, False, True])
+            self.assertEqual(frames[7]["reason"], "skipped to keep the frame budget (degrade level 4)")
             # Half-resolution matching still gives depth and a room.
-            self.assertGreater(frames[3]["depth"]["dense_fraction"], 0.5)
-            self.assertTrue(frames[3]["room"]["walls"] or frames[3]["room"]["floor"])
-            self.assertIn("roomsense: degrade: frames at level 0: 1, 1: 1, 2: 1, 3: 1, 4: 4; 2 skipped", r.stderr)
+            self.assertGreater(frames[6]["depth"]["dense_fraction"], 0.5)
+            self.assertTrue(frames[6]["room"]["walls"] or frames[6]["room"]["floor"])
+            self.assertIn("roomsense: degrade: frames at level 0: 4, 1: 1, 2: 1, 3: 1, 4: 4; 2 skipped", r.stderr)
             # Room to spare: the whole pipeline throughout.
             r = roomsense("replay", cap, "--json", "-", "--set", "budget_ms=10000", "--set", "degrade.mode=on")
             self.assertEqual({json.loads(l)["degrade"] for l in r.stdout.splitlines()}, {0})

@@ -242,7 +242,7 @@ TEST(AllocationGuard, V4l2CamerasThroughAnErrorAGapAndAnUnplug) {
 }
 
 TEST(AllocationGuard, EveryLevelOfTheFrameBudget) {
-    // A budget no frame can keep walks the loop through every level in its first frames (each miss
+    // A budget no frame can keep walks the loop through every level after the warm-up frames (each miss
     // raises one) and then skips every other frame: the degraded paths take no heap memory either.
     ConfigStore store;
     for (const char* s : {"source=sim", "sim.width=160", "sim.height=120", "sim.seed=6", "degrade.mode=on",
@@ -257,10 +257,11 @@ TEST(AllocationGuard, EveryLevelOfTheFrameBudget) {
     std::fclose(json);
     const auto& t = session.telemetry();
     EXPECT_EQ(t.frames, 16u);
-    for (std::size_t level = 0; level < 4; ++level) EXPECT_EQ(t.degrade_frames[level], 1u) << "level " << level;
-    EXPECT_EQ(t.degrade_frames[4], 12u);
-    EXPECT_EQ(t.skipped_frames, 6u);
-    EXPECT_EQ(t.invalid_frames, 6u) << "the skipped frames";
+    EXPECT_EQ(t.degrade_frames[0], 4u) << "the 3 warm-up frames are not held against the budget";
+    for (std::size_t level = 1; level < 4; ++level) EXPECT_EQ(t.degrade_frames[level], 1u) << "level " << level;
+    EXPECT_EQ(t.degrade_frames[4], 9u);
+    EXPECT_EQ(t.skipped_frames, 5u);
+    EXPECT_EQ(t.invalid_frames, 5u) << "the skipped frames";
     if (roomsense::app::heap_counting_enabled()) {
         EXPECT_EQ(t.steady_heap_allocations, 0u) << "heap allocations after warm-up over " << t.frames << " frames";
     }

@@ -107,6 +107,33 @@ TEST(Replay, EuRoCCaptureReplaysEveryFrame) {
     EXPECT_GT(cv::norm(frames[0].left), 0.0);
 }
 
+TEST(Replay, ALoopedReplayGoesOnInTimeAndNumbering) {
+    REQUIRE_SHARED_DATA();
+    ReplayOptions o = options((data_dir() / "euroc_v1_01_easy").string());
+    o.loop = true;
+    ReplaySource source(o);
+    StereoFrame frame;
+    std::vector<std::int64_t> t;
+    std::vector<std::uint64_t> sequence;
+    cv::Mat first;
+    for (int k = 0; k < 85; ++k) {
+        ASSERT_EQ(source.next(frame), NextResult::Frame);
+        ASSERT_TRUE(frame.valid) << frame.reason;
+        if (k == 0) first = frame.left.clone();
+        if (k == 40 || k == 80) {
+            EXPECT_EQ(cv::norm(frame.left, first, cv::NORM_INF), 0.0) << "the first frame again";
+        }
+        t.push_back(frame.t_ns);
+        sequence.push_back(frame.sequence);
+    }
+    for (int k = 1; k < 85; ++k) {
+        EXPECT_EQ(sequence[k], sequence[k - 1] + 1) << k;
+        EXPECT_GT(t[k], t[k - 1]) << k;
+    }
+    // The step over the end is the capture's mean frame period (EuRoC: 50 ms).
+    EXPECT_NEAR(static_cast<double>(t[40] - t[39]), 50e6, 1e6);
+}
+
 TEST(Replay, AslPairingSkewAndMissingRightImage) {
     REQUIRE_SHARED_DATA();
     ScratchDir dir;

@@ -1,6 +1,7 @@
 // The V4L2 source against an in-process driver (tests/support/fake_v4l2): formats, pairing, gaps,
 // error-flagged buffers, skew, stalls, unplug and replug, controls, the device listing.
 #include "app/devices.hpp"
+#include "app/heap_counter.hpp"
 #include "hal/source/v4l2/v4l2_source.hpp"
 #include "tests/support/fake_v4l2.hpp"
 
@@ -10,7 +11,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <chrono>
+#include <cstdio>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -182,6 +186,50 @@ TEST(V4l2, MjpegIsDecodedIntoTheFrame) {
         EXPECT_LT(mean_abs_diff(frame.left, rig.left), 4.0);  // JPEG's loss at OpenCV's default quality
         EXPECT_LT(mean_abs_diff(frame.right, rig.right), 4.0);
     }
+}
+
+TEST(V4l2, GreyAndYuyvFramesTakeNoHeapMjpegTakesLibjpegsFixedShare) {
+    if (!roomsense::app::heap_counting_enabled()) GTEST_SKIP() << "heap counting is off in this build";
+    const auto per_frame = [](std::uint32_t fourcc) {
+        Rig rig({fourcc});
+        V4l2Source source(rig.driver, two_nodes(), calibration());
+        StereoFrame frame;
+        std::vector<std::uint64_t> counts;
+        for (int k = 0; k < 12; ++k) {
+            const std::uint64_t before = roomsense::app::heap_allocation_count();
+            EXPECT_EQ(source.next(frame), NextResult::Frame);
+            EXPECT_TRUE(frame.valid) << frame.reason;
+            counts.push_back(roomsense::app::heap_allocation_count() - before);
+        }
+        return std::vector<std::uint64_t>(counts.begin() + 2, counts.end());  // after warm-up
+    };
+    EXPECT_EQ(per_frame(V4L2_PIX_FMT_GREY), std::vector<std::uint64_t>(10, 0));
+    EXPECT_EQ(per_frame(V4L2_PIX_FMT_YUYV), std::vector<std::uint64_t>(10, 0));
+    // libjpeg takes its working memory per image and frees it at the image's end: the same count every
+    // frame (docs/results.md has it), never growing.
+    const auto mjpeg = per_frame(V4L2_PIX_FMT_MJPEG);
+    EXPECT_GT(mjpeg.front(), 0u);
+    EXPECT_EQ(mjpeg, std::vector<std::uint64_t>(10, mjpeg.front()));
+    // What a 640x480 pair costs to deliver, GREY against MJPEG (a figure for people, not a check).
+    const auto ms_per_pair = [](std::uint32_t fourcc) {
+        FakeV4l2 driver;
+        driver.add_node(node("/dev/video0", texture(11, 640, 480), {fourcc}));
+        driver.add_node(node("/dev/video1", texture(12, 640, 480), {fourcc}));
+        V4l2Options o = two_nodes();
+        o.left.width = 640;
+        o.left.height = 480;
+        StereoCalibration c = calibration();
+        V4l2Source source(driver, o, c);
+        StereoFrame frame;
+        source.next(frame);
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int k = 0; k < 20; ++k) source.next(frame);
+        return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 20;
+    };
+    std::printf("[ measured ] MJPEG: %llu heap allocations per stereo pair (libjpeg's pools, two decodes); "
+                "640x480 pair delivered in %.2f ms (GREY: %.2f ms)\n",
+                static_cast<unsigned long long>(mjpeg.front()), ms_per_pair(V4L2_PIX_FMT_MJPEG),
+                ms_per_pair(V4L2_PIX_FMT_GREY));
 }
 
 TEST(V4l2, SideBySideMjpegInColour) {

@@ -343,6 +343,8 @@ ReplaySource::ReplaySource(const ReplayOptions& options) : reader_(kMaxReplaySid
     if (!is_dir(path)) throw CaptureError(path + ": no such capture directory");
     if (options.frame_period_ns <= 0) throw CaptureError("replay: frame period must be > 0");
     realtime_ = options.realtime;
+    loop_ = options.loop;
+    frame_period_ns_ = options.frame_period_ns;
 
     fs::path cam0, cam1;
     const bool asl = find_asl(path, cam0, cam1);
@@ -402,7 +404,17 @@ ReplaySource::ReplaySource(const ReplayOptions& options) : reader_(kMaxReplaySid
 }
 
 NextResult ReplaySource::next(StereoFrame& frame) {
-    if (next_index_ >= entries_.size()) return NextResult::EndOfStream;
+    if (next_index_ >= entries_.size()) {
+        if (!loop_ || entries_.empty()) return NextResult::EndOfStream;
+        // Once more from the start, later in time and numbering: a camera that goes on.
+        const Entry& last = entries_.back();
+        const std::int64_t span_ns = last.t_ns - entries_.front().t_ns;
+        const auto n = static_cast<std::int64_t>(entries_.size());
+        const std::int64_t step_ns = n > 1 ? span_ns / (n - 1) : frame_period_ns_;  // the mean frame period
+        loop_t_offset_ns_ += span_ns + std::max<std::int64_t>(1, step_ns);
+        loop_sequence_offset_ += last.sequence + 1;
+        next_index_ = 0;
+    }
     if (realtime_) {
         // Frame k arrives at its capture time relative to the first frame's. A camera that delivers faster
         // than the loop takes frames keeps only the newest: the loop gets the newest frame that has
@@ -424,9 +436,9 @@ NextResult ReplaySource::next(StereoFrame& frame) {
     const Entry& e = entries_[next_index_++];
     frame.left = left_;
     frame.right = right_;
-    frame.t_ns = e.t_ns;
+    frame.t_ns = e.t_ns + loop_t_offset_ns_;
     frame.skew_ns = e.beyond_skew ? 0 : e.skew_ns;
-    frame.sequence = e.sequence;
+    frame.sequence = e.sequence + loop_sequence_offset_;
     frame.odometry = e.odometry;
     frame.valid = true;
     frame.reason[0] = '\0';

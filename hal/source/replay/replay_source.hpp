@@ -32,6 +32,8 @@ struct ReplayOptions {
     // A caller that falls behind gets the newest frame that has arrived, as from a camera; the ones
     // in between are lost and show as gaps in StereoFrame::sequence.
     bool realtime = false;
+    // At the end, start again from the first frame, with times and sequence numbers going on (soak runs).
+    bool loop = false;
 };
 
 class ReplaySource final : public StereoSource {
@@ -76,6 +78,10 @@ private:
     std::vector<Entry> entries_;
     std::size_t next_index_ = 0;
     bool realtime_ = false;
+    bool loop_ = false;
+    std::int64_t frame_period_ns_ = 0;
+    std::int64_t loop_t_offset_ns_ = 0;
+    std::uint64_t loop_sequence_offset_ = 0;
     std::int64_t pace_origin_ns_ = 0;  // monotonic time at which the first frame was delivered
     std::int64_t first_t_ns_ = 0;
     StereoCalibration calibration_;
