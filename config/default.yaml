@@ -19,7 +19,7 @@ degrade:
   # Frames in a row under recover_ratio before the level comes down one step (doubled after a try that missed).
   # unit: frames; an integer in 1..100000; default: 30
   recover_frames: 30
-  # The highest level used: 1 no hysteresis filter and fewer diffusion iterations, 2 no segmentation, 3 half-resolution matching, 4 every other frame skipped.
+  # The highest level used: 1 no segmentation, 2 no hysteresis filter and fewer diffusion iterations, 3 half-resolution matching, 4 every other frame skipped.
   # an integer in 0..4; default: 4
   max_level: 4
   # The lowest level: a board that always runs degraded starts and stays at or above it (at most max_level).
