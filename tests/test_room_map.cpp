@@ -145,7 +145,8 @@ TEST(RoomMap, AMovingCameraIsTrackedByTheWallsAndTheOdometry) {
             if (odometry) {
                 const double h = cam.heading_rad - 0.5;
                 const cv::Vec3d d = cam.position - cv::Vec3d(1.0, 1.0, 0.4);
-                odo = OdometryPose{true, std::cos(-0.5) * d[0] - std::sin(-0.5) * d[1], std::sin(-0.5) * d[0] + std::cos(-0.5) * d[1], h};
+                odo = OdometryPose{true, std::cos(-0.5) * d[0] - std::sin(-0.5) * d[1],
+                                   std::sin(-0.5) * d[0] + std::cos(-0.5) * d[1], h};
             }
             run.step(frame_room(cam, 120), DoorList{}, odo);
             ASSERT_TRUE(run.map.pose().registered) << i << ": " << run.map.pose().reason;
@@ -162,7 +163,7 @@ TEST(RoomMap, AMovingCameraIsTrackedByTheWallsAndTheOdometry) {
 TEST(RoomMap, ClutterInFrontOfAWallGivesWayToTheWall) {
     Sequence run;
     Camera cam;
-    cam.heading_rad = 0;  // facing the wall x = 4
+    cam.heading_rad = 0;                                              // facing the wall x = 4
     for (int i = 0; i < 6; ++i) run.step(frame_room(cam, 60, -1.0));  // a cabinet 1 m in front of it
     ASSERT_EQ(run.fused.wall_count, 1);
     EXPECT_NEAR(run.fused.walls[0].plane.d, 1.0, 1e-6);
@@ -252,6 +253,40 @@ TEST(RoomMap, PassingThroughAnOpenDoorwayBeginsANewRoom) {
     EXPECT_EQ(run.map.stats().rooms, 2);
     EXPECT_EQ(run.map.stats().room_id, 1);
     EXPECT_EQ(run.map.stats().frames_fused, 0);  // nothing of the new room seen yet
+}
+
+TEST(RoomMap, ADoorsHeightIsItsLargestLowerBoundUntilItsHeadIsSeen) {
+    // A closed door 2.05 m high in the wall y = 5, x in [1.6, 2.4]. Frames that do not see its head give
+    // what they see of it (less as the camera comes nearer); one that sees the head gives the height.
+    Sequence run;
+    Camera cam;
+    cam.heading_rad = kPi / 2;
+    OdometryPose odo{true, 0, 0, 0};
+    const auto door = [&](double seen_height_m, bool top_seen) {
+        DoorList doors;
+        Door& d = doors.doors[doors.count++];
+        d.state = DoorState::closed;
+        d.wall = 0;
+        const cv::Vec3d bl(1.6, kDepth, 0), br(2.4, kDepth, 0), up(0, 0, seen_height_m);
+        d.corners[0] = cam.to_camera(bl - cam.position);
+        d.corners[1] = cam.to_camera(br - cam.position);
+        d.corners[2] = cam.to_camera(br + up - cam.position);
+        d.corners[3] = cam.to_camera(bl + up - cam.position);
+        d.width_m = 0.8, d.height_m = seen_height_m, d.top_seen = top_seen, d.confidence = 0.8;
+        return doors;
+    };
+    const auto fused_height = [&] {
+        EXPECT_EQ(run.fused_doors.count, 1);
+        return run.fused_doors.count > 0 ? run.fused_doors.doors[0].height_m : 0.0;
+    };
+    for (const double seen : {1.9, 1.6, 1.4}) run.step(frame_room(cam, 60), door(seen, false), odo);
+    EXPECT_NEAR(fused_height(), 1.9, 1e-9) << "the largest lower bound, not their mean";
+    EXPECT_FALSE(run.fused_doors.doors[0].top_seen);
+    run.step(frame_room(cam, 60), door(2.05, true), odo);
+    EXPECT_NEAR(fused_height(), 2.05, 1e-9);
+    EXPECT_TRUE(run.fused_doors.doors[0].top_seen);
+    run.step(frame_room(cam, 60), door(1.5, false), odo);
+    EXPECT_NEAR(fused_height(), 2.05, 1e-9) << "a seen head is not lowered by a view that misses it";
 }
 
 TEST(RoomMap, ManyWallsAndDoorsFillTheMapAndAreCountedNeverOverrun) {

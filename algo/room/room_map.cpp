@@ -83,7 +83,8 @@ bool RoomMap::register_frame(const RoomModel& room, const OdometryPose& odometry
         const double c = std::cos(last_odometry_.yaw_rad), s = std::sin(last_odometry_.yaw_rad);
         const double forward = c * dx + s * dy, left = -s * dx + c * dy;
         const double h = pose_.heading_rad;
-        out.position += cv::Vec3d(std::cos(h) * forward - std::sin(h) * left, std::sin(h) * forward + std::cos(h) * left, 0);
+        out.position +=
+            cv::Vec3d(std::cos(h) * forward - std::sin(h) * left, std::sin(h) * forward + std::cos(h) * left, 0);
         const double turn = wrap(odometry.yaw_rad - last_odometry_.yaw_rad);
         out.heading_rad = wrap(h + turn);
         // The rotation turned with it, levelled by the frame's own up where it measured one.
@@ -96,8 +97,9 @@ bool RoomMap::register_frame(const RoomModel& room, const OdometryPose& odometry
     } else if (have_pose_) {  // no odometry: turning on as in the last steps (a position is not carried on: too noisy)
         out.heading_rad = wrap(out.heading_rad + turn_rad_);
     }
-    const double step_sigma = odo ? cfg_.odometry_step_sigma_m + cfg_.odometry_step_sigma_rel * cv::norm(out.position - pose_.position)
-                                  : cfg_.motion_sigma_m;
+    const double step_sigma =
+        odo ? cfg_.odometry_step_sigma_m + cfg_.odometry_step_sigma_rel * cv::norm(out.position - pose_.position)
+            : cfg_.motion_sigma_m;
     for (int a = 0; a < 2; ++a) out.position_var_m2[a] = pose_.position_var_m2[a] + step_sigma * step_sigma;
     const double turn_sigma = (odo ? cfg_.odometry_turn_sigma_deg : cfg_.turn_sigma_deg) * kPi / 180;
     out.heading_var_rad2 = pose_.heading_var_rad2 + turn_sigma * turn_sigma;
@@ -121,7 +123,8 @@ bool RoomMap::register_frame(const RoomModel& room, const OdometryPose& odometry
         return false;
     }
     const double meas_var = std::pow(cfg_.heading_sigma_deg * kPi / 180, 2);
-    if (have_pose_ && (best_turn > cfg_.turn_max_deg * kPi / 180 || best_turn > 3 * std::sqrt(out.heading_var_rad2 + meas_var))) {
+    if (have_pose_ &&
+        (best_turn > cfg_.turn_max_deg * kPi / 180 || best_turn > 3 * std::sqrt(out.heading_var_rad2 + meas_var))) {
         out.reason = "its walls' directions are too far from the predicted heading";
         out.refused_heading_rad = heading_of(R);
         return false;
@@ -319,8 +322,13 @@ void RoomMap::merge(const RoomModel& room, const DoorList& doors, std::uint64_t 
         d.offset_m = (d.offset_m * w + offset) / (w + 1);
         d.along0_m = (d.along0_m * w + a0) / (w + 1);
         d.along1_m = (d.along1_m * w + a1) / (w + 1);
-        // The head: where it was seen, its mean; an unseen head gives what was seen of the height.
-        if (fd.top_seen || !d.top_seen) d.height_m = d.top_seen == fd.top_seen ? (d.height_m * w + fd.height_m) / (w + 1) : fd.height_m;
+        // The head: where it was seen, its mean. An unseen head gives only a lower bound (what the view
+        // took in of the height, less as the camera comes nearer): the largest one, until a frame sees it.
+        if (fd.top_seen && d.top_seen) d.height_m = (d.height_m * w + fd.height_m) / (w + 1);
+        else if (fd.top_seen)
+            d.height_m = fd.height_m;
+        else if (!d.top_seen)
+            d.height_m = std::max(d.height_m, fd.height_m);
         d.top_seen = d.top_seen || fd.top_seen;
         d.confidence = (d.confidence * d.frames + fd.confidence) / (d.frames + 1);
         ++d.votes[state];
@@ -386,7 +394,9 @@ void RoomMap::write_fused(const RoomModel& room, const RectifiedGeometry& g, Roo
         if (h < 0 || std::abs(walls_[h].offset_m - md.offset_m) >= cfg_.match_m) continue;
         Door& d = fused_doors.doors[fused_doors.count++];
         d = Door{};
-        const int most = md.votes[1] > md.votes[0] && md.votes[1] >= md.votes[2] ? 1 : md.votes[2] > md.votes[0] ? 2 : 0;
+        const int most = md.votes[1] > md.votes[0] && md.votes[1] >= md.votes[2] ? 1
+                         : md.votes[2] > md.votes[0]                             ? 2
+                                                                                 : 0;
         d.state = most == 0 ? DoorState::open : most == 1 ? DoorState::closed : DoorState::boundary;
         d.wall = fused_index[h];
         d.width_m = md.along1_m - md.along0_m;
@@ -396,14 +406,16 @@ void RoomMap::write_fused(const RoomModel& room, const RectifiedGeometry& g, Roo
         d.along0_m = md.along0_m, d.along1_m = md.along1_m;
         const cv::Vec3d base = -walls_[h].offset_m * axis(md.direction), t = axis(md.direction + 1);
         const cv::Vec3d corner_map[4] = {base + md.along0_m * t, base + md.along1_m * t,
-                                         base + md.along1_m * t + md.height_m * kUp, base + md.along0_m * t + md.height_m * kUp};
+                                         base + md.along1_m * t + md.height_m * kUp,
+                                         base + md.along0_m * t + md.height_m * kUp};
         for (int c = 0; c < 4; ++c) d.corners[c] = Rt * (corner_map[c] - p);
         d.centre = 0.25 * (d.corners[0] + d.corners[1] + d.corners[2] + d.corners[3]);
         d.in_view = set_image_box(d, g);
     }
 }
 
-void RoomMap::update(const RoomModel& room, const DoorList& doors, const OdometryPose& odometry, std::uint64_t frame_index) {
+void RoomMap::update(const RoomModel& room, const DoorList& doors, const OdometryPose& odometry,
+                     std::uint64_t frame_index) {
     placed_ = false;
     if (!room.found && !odometry.valid) {  // nothing to register or place (also start-up's blank frame)
         pose_.registered = pose_.predicted = false;
@@ -418,9 +430,9 @@ void RoomMap::update(const RoomModel& room, const DoorList& doors, const Odometr
     // heading was wrong (its first frames misread the room's directions). Its walls go; this frame starts it.
     if (!registered && next.refused_heading_rad != 0) {
         const double moved = next.heading_rad - pose_.heading_rad;  // the odometry's turn since the last frame
-        const bool agrees = heading_failures_ == 0 ||
-                            std::abs(std::remainder(next.refused_heading_rad - (failed_heading_rad_ + moved), kPi / 2)) <
-                                3 * cfg_.heading_sigma_deg * kPi / 180;
+        const bool agrees =
+            heading_failures_ == 0 || std::abs(std::remainder(next.refused_heading_rad - (failed_heading_rad_ + moved),
+                                                              kPi / 2)) < 3 * cfg_.heading_sigma_deg * kPi / 180;
         heading_failures_ = agrees ? heading_failures_ + 1 : 1;
         failed_heading_rad_ = next.refused_heading_rad;
         if (heading_failures_ >= std::max(cfg_.restart_after_frames, stats_.frames_fused / 2)) {
@@ -482,8 +494,9 @@ void RoomMap::add_reach(const double reach_m[4]) {
         if (reach_m[j] > 0) reach_bound_m_[j] = std::max(reach_bound_m_[j], reach_m[j] - axis(j).dot(pose_.position));
 }
 
-void RoomMap::write(const RoomModel& room, const DoorList& doors, const double own_reach_m[4], const RectifiedGeometry& g,
-                    RoomModel& fused, DoorList& fused_doors, double fused_reach_m[4]) const {
+void RoomMap::write(const RoomModel& room, const DoorList& doors, const double own_reach_m[4],
+                    const RectifiedGeometry& g, RoomModel& fused, DoorList& fused_doors,
+                    double fused_reach_m[4]) const {
     if (!hands_back_fused()) {  // nothing to hand back but the frame's own room
         fused = room;
         fused_doors = doors;
