@@ -161,8 +161,6 @@ bool V4l2Source::convert(StereoFrame& frame) {
         frame.invalidate("%s", reason);
         return false;
     }
-    frame.left = left_;
-    frame.right = right_;
     frame.valid = true;
     return true;
 }

@@ -6,6 +6,9 @@
 // timestamps within max_skew (as the V4L2 source does), copies the Y planes and requeues.
 #include "hal/source/libcamera/libcamera_source.hpp"
 
+#include "hal/clock.hpp"
+#include "hal/format.hpp"
+
 #include <libcamera/libcamera.h>
 
 #include <poll.h>
@@ -16,7 +19,6 @@
 #include <dirent.h>
 #include <atomic>
 #include <cerrno>
-#include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -35,16 +37,6 @@ using libcamera::Request;
 using libcamera::Stream;
 using libcamera::StreamRole;
 
-std::string text(const char* format, ...) __attribute__((format(printf, 1, 2)));
-std::string text(const char* format, ...) {
-    char buf[512];
-    va_list args;
-    va_start(args, format);
-    std::vsnprintf(buf, sizeof buf, format, args);
-    va_end(args);
-    return buf;
-}
-
 int thread_count() {
     int n = 0;
     if (DIR* d = opendir("/proc/self/task")) {
@@ -60,7 +52,8 @@ CameraManager& manager() {
     static std::unique_ptr<CameraManager> cm = [] {
         auto m = std::make_unique<CameraManager>();
         const int r = m->start();
-        if (r != 0) throw std::runtime_error(text("libcamera: CameraManager::start failed: %s", std::strerror(-r)));
+        if (r != 0)
+            throw std::runtime_error(format_text("libcamera: CameraManager::start failed: %s", std::strerror(-r)));
         return m;
     }();
     return *cm;
@@ -69,13 +62,13 @@ CameraManager& manager() {
 std::shared_ptr<Camera> find_camera(const std::string& which) {
     const auto cameras = manager().cameras();
     if (cameras.empty())
-        throw std::runtime_error(text("libcamera %s: no camera found ('roomsense devices' lists what it sees)",
-                                      CameraManager::version().c_str()));
+        throw std::runtime_error(format_text("libcamera %s: no camera found ('roomsense devices' lists what it sees)",
+                                             CameraManager::version().c_str()));
     char* end = nullptr;
     const long index = std::strtol(which.c_str(), &end, 10);
     if (!which.empty() && *end == '\0') {
         if (index < 0 || index >= static_cast<long>(cameras.size()))
-            throw std::runtime_error(text("libcamera: camera %ld asked, %zu found", index, cameras.size()));
+            throw std::runtime_error(format_text("libcamera: camera %ld asked, %zu found", index, cameras.size()));
         return cameras[static_cast<std::size_t>(index)];
     }
     auto camera = manager().get(which);
@@ -110,7 +103,7 @@ class LibcameraSource final : public StereoSource {
 public:
     explicit LibcameraSource(const LibcameraOptions& o) : options_(o) {
         event_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-        if (event_fd_ < 0) throw std::runtime_error(text("libcamera: eventfd: %s", std::strerror(errno)));
+        if (event_fd_ < 0) throw std::runtime_error(format_text("libcamera: eventfd: %s", std::strerror(errno)));
         side_[0].camera = find_camera(o.left_camera);
         side_[1].camera = find_camera(o.right_camera);
         if (side_[0].camera == side_[1].camera)
@@ -123,7 +116,7 @@ public:
         right_.create(o.height, o.width, CV_8UC1);
         period_ns_ = static_cast<std::int64_t>(1e9 / o.frame_rate_hz);
         last_pair_ns_ = now_ns();
-        description_ = text(
+        description_ = format_text(
             "libcamera %s: %s + %s, YUV420 (Y) %dx%d, %.2f Hz asked, %d buffers each; libcamera runs "
             "%d threads of its own beside the loop's one",
             CameraManager::version().c_str(), side_[0].camera->id().c_str(), side_[1].camera->id().c_str(), o.width,
@@ -148,7 +141,7 @@ public:
     int right_type() const override { return CV_8UC1; }
     const char* description() const override { return description_.c_str(); }
     std::string summary() const override {
-        return text(
+        return format_text(
             "roomsense: libcamera: %llu pairs, %llu frames dropped unpaired, %llu error frames, %llu stall "
             "reports\n",
             static_cast<unsigned long long>(pairs_), static_cast<unsigned long long>(skew_drops_),
@@ -231,20 +224,16 @@ private:
         unsigned first_sequence = 0;
     };
 
-    static std::int64_t now_ns() {
-        timespec ts{};
-        clock_gettime(CLOCK_MONOTONIC, &ts);
-        return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-    }
+    static std::int64_t now_ns() { return monotonic_ns(); }
 
     std::size_t configure(int i) {
         Side& s = side_[i];
         const char* id = s.camera->id().c_str();
-        if (s.camera->acquire() != 0) throw std::runtime_error(text("libcamera: camera %s is in use", id));
+        if (s.camera->acquire() != 0) throw std::runtime_error(format_text("libcamera: camera %s is in use", id));
         s.acquired = true;
         s.config = s.camera->generateConfiguration({StreamRole::Viewfinder});
         if (!s.config || s.config->size() != 1)
-            throw std::runtime_error(text("libcamera: camera %s has no viewfinder stream", id));
+            throw std::runtime_error(format_text("libcamera: camera %s has no viewfinder stream", id));
         libcamera::StreamConfiguration& sc = s.config->at(0);
         sc.pixelFormat = libcamera::formats::YUV420;
         sc.size = {static_cast<unsigned>(options_.width), static_cast<unsigned>(options_.height)};
@@ -256,18 +245,18 @@ private:
             std::string sizes;
             for (const auto& size : sc.formats().sizes(libcamera::formats::YUV420))
                 sizes += (sizes.empty() ? "" : ", ") + size.toString();
-            throw std::runtime_error(text(
+            throw std::runtime_error(format_text(
                 "libcamera: camera %s does not give YUV420 %dx%d (it would give %s; YUV420 "
                 "sizes: %s)",
                 id, options_.width, options_.height, sc.toString().c_str(), sizes.empty() ? "none" : sizes.c_str()));
         }
         if (s.camera->configure(s.config.get()) != 0)
-            throw std::runtime_error(text("libcamera: camera %s refused its configuration", id));
+            throw std::runtime_error(format_text("libcamera: camera %s refused its configuration", id));
         s.stream = sc.stream();
         s.stride = sc.stride;
         s.allocator = std::make_unique<libcamera::FrameBufferAllocator>(s.camera);
         if (s.allocator->allocate(s.stream) < 0)
-            throw std::runtime_error(text("libcamera: camera %s: buffers cannot be allocated", id));
+            throw std::runtime_error(format_text("libcamera: camera %s: buffers cannot be allocated", id));
         const auto& buffers = s.allocator->buffers(s.stream);
         for (std::size_t k = 0; k < buffers.size(); ++k) {
             FrameBuffer* b = buffers[k].get();
@@ -276,11 +265,12 @@ private:
             const std::size_t length = y.offset + y.length;
             void* address = mmap(nullptr, length, PROT_READ, MAP_SHARED, y.fd.get(), 0);
             if (address == MAP_FAILED)
-                throw std::runtime_error(text("libcamera: camera %s: mmap of a buffer: %s", id, std::strerror(errno)));
+                throw std::runtime_error(
+                    format_text("libcamera: camera %s: mmap of a buffer: %s", id, std::strerror(errno)));
             s.maps.push_back({address, length, static_cast<const std::uint8_t*>(address) + y.offset});
             auto request = s.camera->createRequest(static_cast<std::uint64_t>(i) << 32 | k);
             if (!request || request->addBuffer(s.stream, b) != 0)
-                throw std::runtime_error(text("libcamera: camera %s: a request cannot be made", id));
+                throw std::runtime_error(format_text("libcamera: camera %s: a request cannot be made", id));
             s.requests.push_back(std::move(request));
         }
         s.camera->requestCompleted.connect(this, &LibcameraSource::on_completed);
@@ -299,12 +289,12 @@ private:
             controls.set(libcamera::controls::AnalogueGain, options_.analogue_gain);
         }
         if (s.camera->start(&controls) != 0)
-            throw std::runtime_error(text("libcamera: camera %s does not start", s.camera->id().c_str()));
+            throw std::runtime_error(format_text("libcamera: camera %s does not start", s.camera->id().c_str()));
         s.started = true;
         for (auto& r : s.requests)
             if (s.camera->queueRequest(r.get()) != 0)
                 throw std::runtime_error(
-                    text("libcamera: camera %s: a request cannot be queued", s.camera->id().c_str()));
+                    format_text("libcamera: camera %s: a request cannot be queued", s.camera->id().c_str()));
     }
 
     // libcamera's thread: hand over, nothing else.
@@ -388,14 +378,15 @@ extern "C" __attribute__((visibility("default"))) roomsense::hal::StereoSource* 
 
 extern "C" __attribute__((visibility("default"))) std::string roomsense_libcamera_list() {
     using namespace roomsense::hal::libcam;
+    using roomsense::hal::format_text;
     std::string out;
     const auto cameras = manager().cameras();
-    out += text("libcamera %s: %zu camera%s\n", CameraManager::version().c_str(), cameras.size(),
-                cameras.size() == 1 ? "" : "s");
+    out += format_text("libcamera %s: %zu camera%s\n", CameraManager::version().c_str(), cameras.size(),
+                       cameras.size() == 1 ? "" : "s");
     for (std::size_t i = 0; i < cameras.size(); ++i) {
         const auto& camera = cameras[i];
         const auto model = camera->properties().get(libcamera::properties::Model);
-        out += text("  %zu: %s (%s)\n", i, camera->id().c_str(), model ? model->c_str() : "model unknown");
+        out += format_text("  %zu: %s (%s)\n", i, camera->id().c_str(), model ? model->c_str() : "model unknown");
         const auto config = camera->generateConfiguration({StreamRole::Viewfinder});
         if (!config || config->size() == 0) continue;
         const auto& formats = config->at(0).formats();
