@@ -585,6 +585,9 @@ room:
   # A wall's points reach this high above the floor (or the image's top tenth): clutter stops lower.
   # unit: m; a number in 0..10; default: 1.5
   wall_min_height_m: 1.5
+  # A wall's points and contact lines extend this far along it (5th to 95th percentile): a surface, not a vertical line such as a corner's edge, a pipe or a leg seen end-on.
+  # unit: m; a number in 0..10; default: 0.15
+  wall_min_width_m: 0.15
   # A wall's points are at least this share in the texture stage's wall-like mask (seed 000 ranks walls by texture); 0 = not asked.
   # a number in 0..1; default: 0
   wall_like_min: 0

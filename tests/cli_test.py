@@ -309,9 +309,9 @@ class Replay(unittest.TestCase):
     def test_the_rooms_function_is_in_the_json_and_on_the_link(self):
         need_data(self)
         # d005: a dining room with an open boundary onto a hall (seed 000's kitchen-or-dining rule);
-        # d010: a bathroom, its one door and two close walls in view (the single-door rule, by size).
+        # d006: a bedroom, its one open door in view (the single-door rule, by size).
         with tempfile.TemporaryDirectory() as d:
-            for name, kind, rule in (("d005", "dining", "boundary"), ("d010", "bathroom", "single_door")):
+            for name, kind, rule in (("d005", "dining", "boundary"), ("d006", "bedroom", "single_door")):
                 room = os.path.join(ARGS.data, "dev", name)
                 link = os.path.join(d, name + ".link")
                 r = roomsense("replay", room, "--json", "-", "--link", link)

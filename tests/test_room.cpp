@@ -40,11 +40,14 @@ struct CuboidRoom {
     std::vector<Surface> surfaces;
     double height_m = 2.5;
 
-    CuboidRoom(double camera_height_m, double pitch_deg, double yaw_deg, const double wall_m[4]) {
+    CuboidRoom(double camera_height_m, double pitch_deg, double yaw_deg, const double wall_m[4], double roll_deg = 0) {
         const double p = pitch_deg * kPi / 180;
         up = cv::Vec3d(0, -std::cos(p), std::sin(p));
         forward = cv::Vec3d(0, std::sin(p), std::cos(p));
         right = cv::Vec3d(1, 0, 0);
+        const double r = roll_deg * kPi / 180;  // the camera turned about its optical axis
+        for (cv::Vec3d* v : {&up, &forward, &right})
+            *v = cv::Vec3d(std::cos(r) * (*v)[0] - std::sin(r) * (*v)[1], std::sin(r) * (*v)[0] + std::cos(r) * (*v)[1], (*v)[2]);
         surfaces.push_back({up, camera_height_m, kLabelFloor});
         surfaces.push_back({-up, height_m - camera_height_m, kLabelCeiling});
         for (int k = 0; k < 4; ++k) {
@@ -189,6 +192,71 @@ TEST(RoomOfACuboid, ClutterInFrontOfAWallIsLabelledClutterAndIsNotTheWall) {
     const double found = static_cast<double>(cv::countNonZero(clutter & (b.labels == kLabelClutter))) /
                          cv::countNonZero(clutter);
     EXPECT_GT(found, 0.95);
+}
+
+TEST(RoomOfACuboid, AFloorSeenOnlyAlongItsGroutLinesGivesUpAndTheCameraHeight) {
+    // No plane at all (a dark floor measured only along its grout lines), the camera pitched and rolled
+    // away from the nominal up: up is where the low points gather, not the nominal one.
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {3.0, 2.5, 2.0, 2.5};
+    const CuboidRoom scene(0.3, 10, 0, walls, 6);
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels);
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 0; x < g.image_size.width; ++x) {
+            const double z = depth.at<std::uint16_t>(y, x) * 1e-3;
+            const cv::Vec3d p((x - g.cx) / g.fx * z, (y - g.cy) / g.fy * z, z);
+            const double a = std::fmod(p.dot(scene.forward) + 10, 0.25), b = std::fmod(p.dot(scene.right) + 10, 0.25);
+            if (labels.at<std::uint8_t>(y, x) != kLabelFloor || (a > 0.01 && b > 0.01)) depth.at<std::uint16_t>(y, x) = 0;
+        }
+    ASSERT_GT(cv::countNonZero(depth), 500);
+    Arena arena(16u << 20, "test");
+    RoomBuilder builder(RoomConfig{}, g.image_size, arena);
+    const RoomModel room = builder.build(nullptr, 0, cv::Mat(), 16, depth, cv::Mat(), g);
+    ASSERT_TRUE(room.has_floor);
+    EXPECT_LT(angle_deg(room.floor.plane.n, scene.up), 1.0);
+    EXPECT_NEAR(room.camera_height_m, 0.3, 0.03);
+    expect_finite(room);
+}
+
+TEST(RoomOfACuboid, AVerticalPoleIsNoWall) {
+    // A pillar's face 10 cm wide to the right, from floor to ceiling, before a matte wall ahead (no depth
+    // of its own), where the right wall is out of view: it faces the right wall's direction and stands
+    // tall, but it is a line, not a wall.
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {3.0, 2.5, 2.0, 2.5};
+    const CuboidRoom scene(0.5, 5, 0, walls);
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels);
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 0; x < g.image_size.width; ++x) {
+            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+            if (std::abs(ray.dot(scene.forward) * depth.at<std::uint16_t>(y, x) * 1e-3 - 3.0) < 0.01) {
+                disparity.at<std::int16_t>(y, x) = 0;  // the matte wall ahead
+                depth.at<std::uint16_t>(y, x) = 0;
+            }
+            const double t = 2.0 / ray.dot(scene.forward);
+            const cv::Vec3d p = ray * t;
+            const double above_floor = scene.up.dot(p) + 0.5;
+            if (std::abs(p.dot(scene.right) - 0.9) > 0.05 || above_floor < 0 || above_floor > scene.height_m) continue;
+            disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
+            depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+        }
+    auto pole_is_a_wall = [&](double min_width_m) {
+        RoomConfig rc;
+        rc.min_span = 0.01;  // the pole's few columns pass the span test: the width test is what is left
+        rc.wall_min_width_m = min_width_m;
+        Built b(PlanesConfig{}, rc, g);
+        b.run(disparity, depth, g);
+        EXPECT_TRUE(b.room.has_floor);
+        bool pole = false;
+        for (int i = 0; i < b.room.wall_count; ++i)
+            pole |= angle_deg(b.room.walls[i].plane.n, -scene.right) < 3 && std::abs(b.room.walls[i].plane.d - 0.9) < 0.1;
+        expect_finite(b.room);
+        return pole;
+    };
+    EXPECT_TRUE(pole_is_a_wall(0)) << "without the width test the pole is taken (the scene tests the rule)";
+    EXPECT_FALSE(pole_is_a_wall(RoomConfig{}.wall_min_width_m));
 }
 
 TEST(RoomBadInput, NoValidDepthGivesNoRoomAndUnknownLabels) {

@@ -28,8 +28,10 @@ CameraPlane through(const cv::Vec3d& n, const cv::Vec3d& p) {
 // Up where neither floor nor ceiling is seen: walls are vertical, so up is perpendicular to their
 // normals: the least principal axis of the normals when two directions are seen, else the nominal up
 // made perpendicular to the one direction.
+// `directions`: how many wall directions fixed it (0, 1: the only one's normal in `only_normal`, 2).
 cv::Vec3d up_from_walls(const Plane* planes, int plane_count, double min_cells, const cv::Vec3d& nominal_up,
-                        double tilt_max_deg) {
+                        double tilt_max_deg, int& directions, cv::Vec3d& only_normal) {
+    directions = 0;
     const double sin_vertical = std::sin(radians(tilt_max_deg));
     Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
     for (int i = 0; i < plane_count; ++i) {
@@ -44,13 +46,18 @@ cv::Vec3d up_from_walls(const Plane* planes, int plane_count, double min_cells, 
     cv::Vec3d up;
     if (eig.eigenvalues()(1) > 0.05 * eig.eigenvalues()(2)) {
         up = cv::Vec3d(least(0), least(1), least(2));
+        directions = 2;
     } else {
         const Eigen::Vector3d& only = eig.eigenvectors().col(2);
-        const cv::Vec3d n(only(0), only(1), only(2));
-        up = nominal_up - n * n.dot(nominal_up);
+        only_normal = cv::Vec3d(only(0), only(1), only(2));
+        up = nominal_up - only_normal * only_normal.dot(nominal_up);
+        directions = 1;
     }
     const double norm = cv::norm(up);
-    if (!(norm > 1e-9)) return nominal_up;
+    if (!(norm > 1e-9)) {
+        directions = 0;
+        return nominal_up;
+    }
     up /= norm;
     return up.dot(nominal_up) < 0 ? -up : up;
 }
@@ -92,6 +99,7 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
     heading_w_ = arena.array<int>(heading, "room heading point weights");
     heading_bin_ = arena.array<int>(heading, "room heading point bins");
     counts_ = arena.array<int>(2 * kBins, "room sweep counts");
+    extent_bins_ = arena.array<int>(kBins, "room sweep extents");
     sums_ = arena.array<double>(2 * kBins, "room sweep sums");
     masks_ = arena.array<std::uint64_t>(2 * kBins, "room sweep spans");
 }
@@ -160,6 +168,33 @@ bool RoomBuilder::stands_tall(double d, double half_window, const CameraPlane& f
     return false;
 }
 
+double RoomBuilder::extent_along(const cv::Vec3d& along, double d, double half_window, std::uint8_t skip_bits,
+                                 const int* extra, int extra_count) const {
+    // Bins of 2 kBinM over -12..12 m: a percentile to a few centimetres without sorting.
+    constexpr double kExtentBinM = 2 * kBinM;
+    std::fill(extent_bins_, extent_bins_ + kBins, 0);
+    int total = 0;
+    auto add = [&](int i, int weight) {
+        if (std::abs(s_[i] - d) > half_window) return;
+        const double a = along[0] * x_[i] + along[1] * y_[i] + along[2] * z_[i];
+        const int b = std::clamp(static_cast<int>(std::floor(a / kExtentBinM)) + kBins / 2, 0, kBins - 1);
+        extent_bins_[b] += weight;
+        total += weight;
+    };
+    for (int i = 0; i < points_; ++i)
+        if ((on_[i] & skip_bits) == 0) add(i, 1);
+    for (int e = 0; e < extra_count; ++e) add(extra[e], kContactWeight);
+    if (total == 0) return 0;
+    const int low = total / 20, high = total - 1 - total / 20;  // the 5th and 95th percentile's ranks
+    int first = -1, last = -1, seen = 0;
+    for (int b = 0; b < kBins && last < 0; ++b) {
+        seen += extent_bins_[b];
+        if (first < 0 && seen > low) first = b;
+        if (seen > high) last = b;
+    }
+    return (last - first) * kExtentBinM;
+}
+
 bool RoomBuilder::mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const {
     // A floor (or ceiling) is not made of a wall's points: the lowest points of a wall seen from near
     // gather at one height too. Most of a horizontal surface's points are on no plane or a level one.
@@ -177,8 +212,69 @@ bool RoomBuilder::mostly_on_slanted_planes(const cv::Vec3d& n, double d, double 
     return 2 * slanted > in_window;
 }
 
+cv::Vec3d RoomBuilder::level_up(const cv::Vec3d& base_up, const Plane* planes, const cv::Vec3d* wall_normal) {
+    // A few thousand of the points below the camera, but none on a plane too steep for a floor: a wall's
+    // many points would gather best where up leans towards the wall's normal.
+    const double cos_level = std::cos(radians(cfg_.floor_tilt_max_deg));
+    bool steep[256];
+    steep[0] = false;
+    for (int id = 1; id <= max_plane_id_; ++id) steep[id] = std::abs(planes[id - 1].camera.n.dot(base_up)) < cos_level;
+    const int stride = std::max(1, points_ / kHeadingPoints);
+    int* sample = heading_bin_;
+    int count = 0;
+    for (int i = 0; i < points_ && count < kHeadingPoints; i += stride)
+        if (!steep[plane_of_[i]] && base_up.dot(cv::Vec3d(x_[i], y_[i], z_[i])) < 0) sample[count++] = i;
+    if (count < kMinHeadingPoints) return base_up;
+    // The tilts: about the wall's normal only (up stays in the wall's plane), else towards the optical
+    // axis (pitch) and the image's x (roll).
+    cv::Vec3d tilt1, tilt2(0, 0, 0);
+    if (wall_normal != nullptr) {
+        tilt1 = wall_normal->cross(base_up);
+    } else {
+        tilt1 = cv::Vec3d(0, 0, 1) - base_up * base_up[2];
+        tilt2 = base_up.cross(tilt1 / cv::norm(tilt1));
+    }
+    tilt1 /= cv::norm(tilt1);
+    auto up_at = [&](double a_deg, double b_deg) {
+        const cv::Vec3d u = base_up + std::tan(radians(a_deg)) * tilt1 + std::tan(radians(b_deg)) * tilt2;
+        return u / cv::norm(u);
+    };
+    // How well the points gather into heights along u: the sum of squared counts of 2 cm bins.
+    int* bins = counts_;
+    auto gathered = [&](const cv::Vec3d& u) {
+        std::fill(bins, bins + kBins, 0);
+        const float u0 = static_cast<float>(u[0] / kBinM), u1 = static_cast<float>(u[1] / kBinM),
+                    u2 = static_cast<float>(u[2] / kBinM);
+        for (int k = 0; k < count; ++k) {
+            const int i = sample[k];
+            const int b = static_cast<int>(-(u0 * x_[i] + u1 * y_[i] + u2 * z_[i]));
+            if (b >= 0 && b < kBins) ++bins[b];
+        }
+        double total = 0;
+        for (int b = 0; b < kBins; ++b) total += static_cast<double>(bins[b]) * bins[b];
+        return total;
+    };
+    // Coarse (4 degrees over the tilt range), then 1 degree, then a quarter, each around the best.
+    const double range = cfg_.floor_tilt_max_deg;
+    double best_pitch = 0, best_roll = 0, best = gathered(base_up);
+    const double roll_scale = wall_normal != nullptr ? 0.0 : 1.0;  // one tilt only
+    for (const double step : {4.0, 1.0, 0.25}) {
+        const double reach = step == 4.0 ? range : 3 * step;
+        const double centre_pitch = best_pitch, centre_roll = best_roll;
+        for (double dp = -reach; dp <= reach + 1e-9; dp += step)
+            for (double dr = -reach * roll_scale; dr <= reach * roll_scale + 1e-9; dr += step) {
+                const double pitch = centre_pitch + dp, roll = centre_roll + dr;
+                if (pitch * pitch + roll * roll > range * range) continue;
+                const double g = gathered(up_at(pitch, roll));
+                if (g > best) best = g, best_pitch = pitch, best_roll = roll;
+            }
+    }
+    return up_at(best_pitch, best_roll);
+}
+
 RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits, const int* extra,
-                                      int extra_count, const CameraPlane* floor, const Plane* planes) {
+                                      int extra_count, const CameraPlane* floor, const Plane* planes,
+                                      const cv::Vec3d* along) {
     int* counts = counts_;
     double* sums = sums_;
     std::uint64_t* masks = masks_;
@@ -246,6 +342,8 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits
             continue;
         if (floor != nullptr && (!stands_tall(d, half, *floor) || !looks_like_wall(d, half))) continue;
         if (planes != nullptr && mostly_on_slanted_planes(n, d, half, planes)) continue;
+        if (along != nullptr && extent_along(*along, d, half, skip_bits, extra, extra_count) < cfg_.wall_min_width_m)
+            continue;
         out.d = d;
         out.points = window_counts[b];
         out.span = span;
@@ -300,17 +398,32 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
             room.ceiling.plane = through(-room.up, planes[room.ceiling.source_plane].centroid_m);
         }
     }
-    if (!room.up_measured) room.up = up_from_walls(planes, plane_count, min_cells, nominal_up, cfg_.floor_tilt_max_deg);
-    const cv::Vec3d up = room.up;
-    // Floor and ceiling where no plane gave them (a floor seen only along its tiles' grout lines, a
-    // ceiling only at its creases): the farthest well-spanned surface along up and down.
-    if (!room.has_floor) {
-        const Sweep f = sweep(up, 0, nullptr, 0, nullptr, planes);
+    // Floor where no plane gave it (a floor seen only along its tiles' grout lines, at its skirting): the
+    // farthest well-spanned surface along up. Where no floor or ceiling plane measured up, up is the
+    // direction in the camera's tilt range along which the points below the camera gather best.
+    if (!room.up_measured) {
+        // Up from the walls where two directions of them fix it; else (one direction leaves the tilt about
+        // its normal free, none both tilts) where the low points gather best within the camera's tilt range.
+        int directions = 0;
+        cv::Vec3d only_normal;
+        room.up = up_from_walls(planes, plane_count, min_cells, nominal_up, cfg_.floor_tilt_max_deg, directions, only_normal);
+        const cv::Vec3d level = directions < 2 ? level_up(room.up, planes, directions == 1 ? &only_normal : nullptr) : room.up;
+        const Sweep f = sweep(level, 0, nullptr, 0, nullptr, planes);
+        if (f.d > 0 && f.d <= cfg_.camera_height_max_m) {  // else the walls' up, unmeasured
+            room.has_floor = true;
+            room.floor = RoomSurface{CameraPlane{level, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
+            room.up = level;
+            room.up_measured = true;
+        }
+    } else if (!room.has_floor) {
+        const Sweep f = sweep(room.up, 0, nullptr, 0, nullptr, planes);
         if (f.d > 0 && f.d <= cfg_.camera_height_max_m) {
             room.has_floor = true;
-            room.floor = RoomSurface{CameraPlane{up, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
+            room.floor = RoomSurface{CameraPlane{room.up, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
         }
     }
+    const cv::Vec3d up = room.up;
+    // Ceiling where no plane gave it (seen only at its creases): the farthest well-spanned surface down.
     if (!room.has_ceiling && room.has_floor) {
         mark_on(room.floor.plane, kOnFloor);
         // The walls' top edge in each column (the highest point off the floor, where it is not the
@@ -469,7 +582,9 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     double wall_d[4] = {-1, -1, -1, -1};
     if (have_walls) {
         for (int k = 0; k < 4; ++k) {
-            const Sweep w = sweep(room.directions[k], skip_bits, contact_, contacts, room.has_floor ? &room.floor.plane : nullptr, nullptr);
+            const cv::Vec3d along = up.cross(room.directions[k]);
+            const Sweep w = sweep(room.directions[k], skip_bits, contact_, contacts,
+                                  room.has_floor ? &room.floor.plane : nullptr, nullptr, &along);
             if (w.d <= 0) continue;
             wall_d[k] = w.d;
             RoomSurface& surface = room.walls[room.wall_count];

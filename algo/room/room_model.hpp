@@ -34,6 +34,7 @@ struct RoomConfig {
     double span_ratio = 0.7;
     double camera_height_max_m = 3;
     double wall_min_height_m = 1.5;
+    double wall_min_width_m = 0.15;
     int label_dense_confidence_min = 128;
     double wall_like_min = 0;
 };
@@ -72,6 +73,9 @@ void describe(RoomConfig& c, V& v) {
       "A floor farther below the camera than this is not taken.");
     v("wall_min_height_m", c.wall_min_height_m, Range{.min = 0, .max = 10}, "m",
       "A wall's points reach this high above the floor (or the image's top tenth): clutter stops lower.");
+    v("wall_min_width_m", c.wall_min_width_m, Range{.min = 0, .max = 10}, "m",
+      "A wall's points and contact lines extend this far along it (5th to 95th percentile): a surface, not a "
+      "vertical line such as a corner's edge, a pipe or a leg seen end-on.");
     v("wall_like_min", c.wall_like_min, Range{.min = 0, .max = 1}, "",
       "A wall's points are at least this share in the texture stage's wall-like mask (seed 000 ranks walls by "
       "texture); 0 = not asked.");
@@ -181,8 +185,9 @@ public:
     // `floor`: when given, a surface must stand tall on it (a wall, not clutter); `planes`: when given,
     // a surface's points must not be mostly on slanted planes (a floor, not a wall's foot).
     // `skip_bits`: points marked on these surfaces (kOnFloor, kOnCeiling, by mark_on()) are left out.
+    // `along`: when given, a surface's points must extend wall_min_width_m along it in this direction.
     Sweep sweep(const cv::Vec3d& n, std::uint8_t skip_bits, const int* extra, int extra_count,
-                const CameraPlane* floor, const Plane* planes);
+                const CameraPlane* floor, const Plane* planes, const cv::Vec3d* along = nullptr);
 
 private:
     static constexpr std::uint8_t kOnFloor = 1, kOnCeiling = 2;
@@ -192,6 +197,14 @@ private:
     bool mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const;
     bool looks_like_wall(double d, double half_window) const;
     bool stands_tall(double d, double half_window, const CameraPlane& floor) const;
+    // Up where no plane measured it: within floor_tilt_max_deg of `base_up` (and perpendicular to
+    // `wall_normal` when given), the direction along which the measured points below the camera gather
+    // into the fewest heights (the floor, tops, grout lines).
+    cv::Vec3d level_up(const cv::Vec3d& base_up, const Plane* planes, const cv::Vec3d* wall_normal);
+    // The 5th-to-95th percentile extent along `along` of the unskipped points within half_window of d
+    // (s_), the contact points `extra` weighted as in the sweep.
+    double extent_along(const cv::Vec3d& along, double d, double half_window, std::uint8_t skip_bits, const int* extra,
+                        int extra_count) const;
 
     static constexpr int kBins = 600;          // 2 cm bins from 0 to 12 m
     static constexpr double kBinM = 0.02;
@@ -215,6 +228,7 @@ private:
         *heading_bin_ = nullptr;
     float *heading_h1_ = nullptr, *heading_h2_ = nullptr;
     int* counts_ = nullptr;
+    int* extent_bins_ = nullptr;  // extent_along()'s histogram
     double* sums_ = nullptr;
     std::uint64_t* masks_ = nullptr;
 };
