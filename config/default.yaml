@@ -614,6 +614,9 @@ doors:
   # An opening whose top is seen is at least this high (seed 001: doorways 1.8-2.4 m).
   # unit: m; a number in 0.1..5; default: 1.8
   door_height_min_m: 1.8
+  # An opening whose top is out of the image is this high where less of it is seen (the middle of seed 001's 1.8-2.4 m); more where more is seen.
+  # unit: m; a number in 0.1..5; default: 2.1
+  door_height_nominal_m: 2.1
   # An open boundary (seed 000: a kitchen or dining area joined to a hall) is at least this wide.
   # unit: m; a number in 0.1..20; default: 1.4
   boundary_width_min_m: 1.4

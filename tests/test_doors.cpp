@@ -131,6 +131,27 @@ cv::Mat room_labels(const cv::Mat& truth) {
 
 }  // namespace
 
+TEST(Doors, AnOpenDoorwayWhoseHeadIsOutOfViewIsADoorwaysUsualHeight) {
+    // 1.4 m from the wall the view ends about 1.5 m up: the doorway's empty cells run on to the grid's top
+    // where nothing is seen, but the door is as high as a doorway usually is, and its centre with it.
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    scene.height_m = 0.3;
+    scene.wall_m = 1.4;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(f.doors.count, 1);
+    const Door& d = f.doors.doors[0];
+    EXPECT_EQ(d.state, DoorState::open);
+    EXPECT_FALSE(d.top_seen);
+    EXPECT_NEAR(d.height_m, DoorsConfig{}.door_height_nominal_m, 0.05);
+    const cv::Vec3d centre = -scene.wall_m * scene.room().walls[0].plane.n + (1.05 - scene.height_m) * scene.up();
+    EXPECT_LT(cv::norm(d.centre - centre), 0.1) << d.centre;
+    expect_finite(f.doors);
+}
+
 TEST(Doors, AnOpenDoorwayIsFoundWithItsWidthAndItsPixelsSeenThrough) {
     const RectifiedGeometry g = geometry();
     WallScene scene;

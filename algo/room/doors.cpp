@@ -306,7 +306,19 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
                           (width_m < cfg_.boundary_width_min_m &&
                            width_m - cfg_.door_width_max_m < cfg_.boundary_width_min_m - width_m);
         const double share = c.evidence > 0 ? static_cast<double>(c.beyond) / c.evidence : 0;
-        add(g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(c.c1 + 1), top_m, top_seen,
+        // A top out of view: the opening is as high as it is seen in all its columns (its empty cells may
+        // run on to the grid's top where nothing is seen), or a doorway's usual height where it is seen less.
+        double height_m = top_m;
+        if (!top_seen) {
+            int seen_rows = rows_;
+            for (int col = c.c0; col <= c.c1; ++col) {
+                int r = rows_ - 1;
+                while (r >= 0 && s.at<std::uint8_t>(r, col) == kNotSeen) --r;
+                seen_rows = std::min(seen_rows, r + 1);
+            }
+            height_m = std::max(std::min(top_m, seen_rows * cfg_.cell_m), cfg_.door_height_nominal_m);
+        }
+        add(g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(c.c1 + 1), height_m, top_seen,
             share * (top_seen ? 1.0 : 0.8), out);
     }
 }

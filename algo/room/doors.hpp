@@ -33,6 +33,7 @@ struct DoorsConfig {
     double door_width_min_m = 0.6;
     double door_width_max_m = 1.3;
     double door_height_min_m = 1.8;
+    double door_height_nominal_m = 2.1;
     double boundary_width_min_m = 1.4;
     double seen_height_min_m = 1.0;
     double open_share_min = 0.35;
@@ -64,6 +65,9 @@ void describe(DoorsConfig& c, V& v) {
       "A doorway is at most this wide; between it and boundary_width_min_m the nearer one is taken.");
     v("door_height_min_m", c.door_height_min_m, Range{.min = 0.1, .max = 5}, "m",
       "An opening whose top is seen is at least this high (seed 001: doorways 1.8-2.4 m).");
+    v("door_height_nominal_m", c.door_height_nominal_m, Range{.min = 0.1, .max = 5}, "m",
+      "An opening whose top is out of the image is this high where less of it is seen (the middle of seed 001's "
+      "1.8-2.4 m); more where more is seen.");
     v("boundary_width_min_m", c.boundary_width_min_m, Range{.min = 0.1, .max = 20}, "m",
       "An open boundary (seed 000: a kitchen or dining area joined to a hall) is at least this wide.");
     v("seen_height_min_m", c.seen_height_min_m, Range{.min = 0.1, .max = 5}, "m",
