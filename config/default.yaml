@@ -573,6 +573,9 @@ room:
   # A surface's peak in the sweep holds this many times the points of the windows three widths off (a surface seen edge-on spreads its points evenly and has no peak).
   # a number in 0..100; default: 0
   sweep_prominence: 0
+  # A floor or ceiling found by the sweep has at most this share of the swept points beyond it (farther than its window and the labels' tolerance): nothing is below a floor or above a ceiling but outliers; a table's or a shelf's top has more.
+  # a number in 0..1; default: 0.1
+  beyond_share_max: 0.1
   # Least share of the image's width a surface's measured points span to be a floor, ceiling or wall.
   # a number in 0..1; default: 0.1
   min_span: 0.1
@@ -582,6 +585,9 @@ room:
   # A floor farther below the camera than this is not taken.
   # unit: m; a number in 0.1..100; default: 3
   camera_height_max_m: 3
+  # A ceiling is at least this high above the floor (building codes ask 2.1-2.5 m of a habitable room; lower only under a sloping roof): a lower level surface is a shelf's, a table's or a cabinet's.
+  # unit: m; a number in 0..10; default: 2
+  room_height_min_m: 2
   # A wall's points reach this high above the floor (or the image's top tenth): clutter stops lower.
   # unit: m; a number in 0..10; default: 1.5
   wall_min_height_m: 1.5

@@ -259,6 +259,82 @@ TEST(RoomOfACuboid, AVerticalPoleIsNoWall) {
     EXPECT_FALSE(pole_is_a_wall(RoomConfig{}.wall_min_width_m));
 }
 
+TEST(RoomOfACuboid, AMatteCeilingIsPlacedByTheWallsTopEdgesThroughTheDepthsNoise) {
+    // A matte ceiling (no depth of its own) over far walls, the depth from disparity with a quarter
+    // pixel of noise: at 4-5 m the creases' points scatter by a few decimetres, some above the ceiling.
+    RectifiedGeometry g = geometry();
+    g.fx = g.fy = 200;
+    const double walls[4] = {4.5, 3.0, 4.0, 3.0};
+    const CuboidRoom scene(0.4, 10, 20, walls);
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels, 0.25);
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 0; x < g.image_size.width; ++x) {
+            const double d_px = disparity.at<std::int16_t>(y, x) / 16.0;
+            const bool ceiling = labels.at<std::uint8_t>(y, x) == kLabelCeiling;
+            if (ceiling) disparity.at<std::int16_t>(y, x) = 0;
+            depth.at<std::uint16_t>(y, x) =
+                ceiling || d_px <= 0 ? 0 : static_cast<std::uint16_t>(std::lround(1000 * g.fx * g.baseline_m / d_px));
+        }
+    // The depth alone, no planes: the sweeps and their tests on the points.
+    auto build = [&](const RoomConfig& rc) {
+        Arena arena(16u << 20, "test");
+        RoomBuilder builder(rc, g.image_size, arena);
+        return builder.build(nullptr, 0, cv::Mat(), 16, depth, cv::Mat(), g);
+    };
+    const RoomModel room = build(RoomConfig{});
+    ASSERT_TRUE(room.has_floor);
+    ASSERT_TRUE(room.has_ceiling);
+    EXPECT_NEAR(room.height_m, scene.height_m, 0.03 * scene.height_m);
+    expect_finite(room);
+    // The noise does put points above the ceiling: with none allowed it is refused.
+    RoomConfig strict;
+    strict.beyond_share_max = 0;
+    EXPECT_FALSE(build(strict).has_ceiling);
+}
+
+TEST(RoomOfACuboid, AWallThatRunsOutOfViewAtTheTopGivesNoCeiling) {
+    // A camera 0.95 m from a wall it looks at: the wall fills the image's top, no ceiling is in view. The
+    // matcher's border leaves the first rows without depth; the wall's highest points there are where the
+    // view ends, not a crease (and they are on the wall's plane: no ceiling is made of them either).
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {0.95, 2.0, 3.0, 2.0};
+    const CuboidRoom scene(0.2, 0, 0, walls);
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels);
+    ASSERT_EQ(cv::countNonZero(labels.rowRange(0, 5) == kLabelCeiling), 0);
+    disparity.rowRange(0, 4).setTo(0);
+    depth.rowRange(0, 4).setTo(0);
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    ASSERT_TRUE(b.room.has_floor);
+    EXPECT_FALSE(b.room.has_ceiling) << "a ceiling " << b.room.ceiling.plane.d << " m above the camera";
+    expect_finite(b.room);
+}
+
+TEST(RoomOfACuboid, ALevelSurfaceLowerThanARoomIsNoCeiling) {
+    // A box 1.4 m high around the camera: its top is seen as a ceiling would be, but no room is that low
+    // (a shelf's or a cabinet's top, seen from under it); allowed lower, it is the ceiling.
+    RectifiedGeometry g = geometry();
+    g.fx = g.fy = 200;
+    const double walls[4] = {3.0, 1.5, 2.0, 1.2};
+    CuboidRoom scene(0.5, 5, 25, walls);
+    scene.height_m = 1.4;
+    scene.surfaces[1].d = scene.height_m - 0.5;
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels);
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    ASSERT_TRUE(b.room.has_floor);
+    EXPECT_FALSE(b.room.has_ceiling);
+    RoomConfig low;
+    low.room_height_min_m = 1.0;
+    Built allowed(PlanesConfig{}, low, g);
+    allowed.run(disparity, depth, g);
+    ASSERT_TRUE(allowed.room.has_ceiling);
+    EXPECT_NEAR(allowed.room.height_m, 1.4, 0.05);
+}
+
 TEST(RoomBadInput, NoValidDepthGivesNoRoomAndUnknownLabels) {
     const RectifiedGeometry g = geometry();
     Built b(PlanesConfig{}, RoomConfig{}, g);

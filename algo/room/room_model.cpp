@@ -62,8 +62,10 @@ cv::Vec3d up_from_walls(const Plane* planes, int plane_count, double min_cells, 
     return up.dot(nominal_up) < 0 ? -up : up;
 }
 
-constexpr double kCeilingBeyondMax = 0.01;  // share of the swept points above a ceiling
-constexpr float kEdgeRows = 4;  // a contact this near the image's edge is where the view ends
+// A contact this near the view's edge (the image's, or the rectified image's black border) is where the
+// view ends: the block matcher leaves half its window (up to 10 rows) without depth there, and the
+// points are sampled every few rows.
+constexpr float kEdgeRows = 12;
 constexpr int kContactWeight = 4;       // a contact point stands for a short line of its surface
 constexpr int kSweepPoints = 35000;     // measured points the sweeps look at, about
 constexpr int kHeadingPoints = 3000;    // the measured points that decide the heading, at most
@@ -93,6 +95,8 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
     column_point_ = arena.array<int>(static_cast<std::size_t>(columns_), "room contact per column");
     contact_ = arena.array<int>(static_cast<std::size_t>(2 * columns_), "room contact points");
     floor_contact_ = arena.array<int>(static_cast<std::size_t>(columns_), "room floor contact per column");
+    view_top_ = arena.array<float>(static_cast<std::size_t>(columns_), "room view top per column");
+    view_bottom_ = arena.array<float>(static_cast<std::size_t>(columns_), "room view bottom per column");
     const auto heading = static_cast<std::size_t>(kHeadingPoints + 2 * columns_);
     heading_h1_ = arena.array<float>(heading, "room heading points e1");
     heading_h2_ = arena.array<float>(heading, "room heading points e2");
@@ -105,7 +109,7 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
 }
 
 void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, const cv::Mat& plane_cells, int cell_px,
-                         const cv::Mat& wall_mask) {
+                         const cv::Mat& wall_mask, const cv::Mat& gray) {
     points_ = 0;
     int max_id = 0;
     for (int y = 0; y < depth_mm.rows; y += step_) {
@@ -131,6 +135,18 @@ void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, co
         }
     }
     max_plane_id_ = max_id;
+    // Per sampled column, the view's first and last rows: the rectified image is black (0) where no
+    // source pixel maps.
+    for (int c = 0; c < columns_; ++c) {
+        int top = 0, bottom = depth_mm.rows - 1;
+        if (!gray.empty()) {
+            const int x = c * step_;
+            while (top < bottom && gray.at<std::uint8_t>(top, x) == 0) ++top;
+            while (bottom > top && gray.at<std::uint8_t>(bottom, x) == 0) --bottom;
+        }
+        view_top_[c] = static_cast<float>(top);
+        view_bottom_[c] = static_cast<float>(bottom);
+    }
 }
 
 void RoomBuilder::mark_on(const CameraPlane& plane, std::uint8_t bit) {
@@ -347,22 +363,30 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits
         out.d = d;
         out.points = window_counts[b];
         out.span = span;
-        out.beyond_bin = std::min(kBins, b + 1 + static_cast<int>(std::lround(half / kBinM)));
         break;
     }
     if (out.d > 0) {
+        // Beyond it: farther than its window and than the depth's own error at the point's depth (the
+        // labels' tolerance): a far crease's points scatter by more than the window.
+        const double half = std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * out.d);
         int total = 0, beyond = 0;
-        for (int b = 0; b < kBins; ++b) (b >= out.beyond_bin ? beyond : total) += counts[b];
-        out.beyond_fraction = static_cast<double>(beyond) / std::max(1, total + beyond);
+        for (int i = 0; i < points_; ++i) {
+            if ((on_[i] & skip_bits) != 0 || s_[i] <= 0) continue;
+            ++total;
+            const double tolerance = std::max({half, cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_[i]});
+            beyond += s_[i] > out.d + tolerance;
+        }
+        out.beyond_fraction = static_cast<double>(beyond) / std::max(1, total);
     }
     return out;
 }
 
 RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat& plane_cells, int cell_px,
-                              const cv::Mat& depth_mm, const cv::Mat& wall_mask, const RectifiedGeometry& g) {
+                              const cv::Mat& depth_mm, const cv::Mat& wall_mask, const RectifiedGeometry& g,
+                              const cv::Mat& gray) {
     const int cells_total = plane_cells.rows * plane_cells.cols;
     RoomModel room;
-    gather(depth_mm, g, plane_cells, cell_px, wall_mask);
+    gather(depth_mm, g, plane_cells, cell_px, wall_mask, gray);
     const double min_cells = std::max(1.0, cfg_.min_support_fraction * cells_total);
     const double cos_tilt = std::cos(radians(cfg_.floor_tilt_max_deg));
     const double pitch = radians(cfg_.nominal_pitch_deg);
@@ -380,11 +404,13 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     // Up: the floor's normal; else the ceiling's (below); else the nominal pitch.
     room.up = room.has_floor ? room.floor.plane.n : nominal_up;
     room.up_measured = room.has_floor;
-    // Ceiling: the farthest near-horizontal plane above the camera, facing down.
+    // Ceiling: the farthest near-horizontal plane above the camera, facing down, and a room's height above
+    // the floor (a lower one is a shelf, a table's underside, a cabinet's top).
     const double cos_parallel = std::cos(radians(room.has_floor ? cfg_.manhattan_tol_deg : cfg_.floor_tilt_max_deg));
     for (int i = 0; i < plane_count; ++i) {
         const Plane& p = planes[i];
         if (p.cells < min_cells || -p.camera.n.dot(room.up) < cos_parallel) continue;
+        if (room.has_floor && room.floor.plane.d + p.camera.d < cfg_.room_height_min_m) continue;
         if (!room.has_ceiling || p.camera.d > room.ceiling.plane.d) {
             room.has_ceiling = true;
             room.ceiling = RoomSurface{p.camera, i, p.cells, support_confidence(p.cells, min_cells)};
@@ -409,15 +435,19 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
         room.up = up_from_walls(planes, plane_count, min_cells, nominal_up, cfg_.floor_tilt_max_deg, directions, only_normal);
         const cv::Vec3d level = directions < 2 ? level_up(room.up, planes, directions == 1 ? &only_normal : nullptr) : room.up;
         const Sweep f = sweep(level, 0, nullptr, 0, nullptr, planes);
-        if (f.d > 0 && f.d <= cfg_.camera_height_max_m) {  // else the walls' up, unmeasured
-            room.has_floor = true;
-            room.floor = RoomSurface{CameraPlane{level, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
+        // Nothing is below a floor but outliers: a surface with more below it is a bed's or a table's top,
+        // level all the same: up is its normal. Without any, up stays the walls', unmeasured.
+        if (f.d > 0 && f.d <= cfg_.camera_height_max_m) {
             room.up = level;
             room.up_measured = true;
+            if (f.beyond_fraction <= cfg_.beyond_share_max) {
+                room.has_floor = true;
+                room.floor = RoomSurface{CameraPlane{level, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
+            }
         }
     } else if (!room.has_floor) {
         const Sweep f = sweep(room.up, 0, nullptr, 0, nullptr, planes);
-        if (f.d > 0 && f.d <= cfg_.camera_height_max_m) {
+        if (f.d > 0 && f.d <= cfg_.camera_height_max_m && f.beyond_fraction <= cfg_.beyond_share_max) {
             room.has_floor = true;
             room.floor = RoomSurface{CameraPlane{room.up, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
         }
@@ -427,20 +457,22 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     if (!room.has_ceiling && room.has_floor) {
         mark_on(room.floor.plane, kOnFloor);
         // The walls' top edge in each column (the highest point off the floor, where it is not the
-        // image's edge) is where a matte ceiling meets them: its contact line. Nothing is above a
-        // ceiling: a peak with points beyond it is a shelf or a cupboard's top.
-        std::fill(column_point_, column_point_ + columns_, -1);
-        for (int i = 0; i < points_; ++i) {
-            if (column_point_[column_[i]] >= 0 || row_[i] < kEdgeRows) continue;
+        // view's edge: there the wall goes on out of view) is where a matte ceiling meets them: its
+        // contact line. Nothing is above a ceiling: a peak with points beyond it is a shelf or a cupboard's top.
+        constexpr int kUndecided = -1, kAtTheEdge = -2;
+        std::fill(column_point_, column_point_ + columns_, kUndecided);
+        for (int i = 0; i < points_; ++i) {  // rows run downwards: a column's first point is its highest
+            if (column_point_[column_[i]] != kUndecided) continue;
             const cv::Vec3d p(x_[i], y_[i], z_[i]);
             const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
-            if (room.floor.plane.n.dot(p) + room.floor.plane.d > tolerance) column_point_[column_[i]] = i;
+            if (room.floor.plane.n.dot(p) + room.floor.plane.d > tolerance)
+                column_point_[column_[i]] = row_[i] < view_top_[column_[i]] + kEdgeRows ? kAtTheEdge : i;
         }
         int tops = 0;
         for (int c = 0; c < columns_; ++c)
             if (column_point_[c] >= 0) contact_[tops++] = column_point_[c];
         const Sweep c = sweep(-up, kOnFloor, contact_, tops, nullptr, planes);
-        if (c.d > 0 && c.beyond_fraction <= kCeilingBeyondMax) {
+        if (c.d > 0 && c.beyond_fraction <= cfg_.beyond_share_max && room.floor.plane.d + c.d >= cfg_.room_height_min_m) {
             room.has_ceiling = true;
             room.ceiling = RoomSurface{CameraPlane{-up, c.d}, -1, c.points, span_confidence(c.span, cfg_.min_span)};
         }
@@ -473,7 +505,7 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
         for (int c = 0; c < columns_; ++c) {
             const int i = column_point_[c];
             if (i < 0) continue;
-            if (is_floor ? row_[i] < kEdgeRows : row_[i] > static_cast<float>(size_.height - 1) - kEdgeRows) {
+            if (is_floor ? row_[i] < view_top_[c] + kEdgeRows : row_[i] > view_bottom_[c] - kEdgeRows) {
                 column_point_[c] = -1;
                 continue;
             }

@@ -30,9 +30,11 @@ struct RoomConfig {
     double sweep_window_m = 0.04;
     double sweep_window_rel = 0.02;
     double sweep_prominence = 0;
+    double beyond_share_max = 0.1;
     double min_span = 0.1;
     double span_ratio = 0.7;
     double camera_height_max_m = 3;
+    double room_height_min_m = 2.0;
     double wall_min_height_m = 1.5;
     double wall_min_width_m = 0.15;
     int label_dense_confidence_min = 128;
@@ -64,6 +66,10 @@ void describe(RoomConfig& c, V& v) {
     v("sweep_prominence", c.sweep_prominence, Range{.min = 0, .max = 100}, "",
       "A surface's peak in the sweep holds this many times the points of the windows three widths off (a "
       "surface seen edge-on spreads its points evenly and has no peak).");
+    v("beyond_share_max", c.beyond_share_max, Range{.min = 0, .max = 1}, "",
+      "A floor or ceiling found by the sweep has at most this share of the swept points beyond it (farther than "
+      "its window and the labels' tolerance): nothing is below a floor or above a ceiling but outliers; a "
+      "table's or a shelf's top has more.");
     v("min_span", c.min_span, Range{.min = 0, .max = 1}, "",
       "Least share of the image's width a surface's measured points span to be a floor, ceiling or wall.");
     v("span_ratio", c.span_ratio, Range{.min = 0, .max = 1}, "",
@@ -71,6 +77,9 @@ void describe(RoomConfig& c, V& v) {
       "in that direction (the convexity assumption; a patch seen through a doorway spans less).");
     v("camera_height_max_m", c.camera_height_max_m, Range{.min = 0.1, .max = 100}, "m",
       "A floor farther below the camera than this is not taken.");
+    v("room_height_min_m", c.room_height_min_m, Range{.min = 0, .max = 10}, "m",
+      "A ceiling is at least this high above the floor (building codes ask 2.1-2.5 m of a habitable room; "
+      "lower only under a sloping roof): a lower level surface is a shelf's, a table's or a cabinet's.");
     v("wall_min_height_m", c.wall_min_height_m, Range{.min = 0, .max = 10}, "m",
       "A wall's points reach this high above the floor (or the image's top tenth): clutter stops lower.");
     v("wall_min_width_m", c.wall_min_width_m, Range{.min = 0, .max = 10}, "m",
@@ -163,8 +172,10 @@ public:
     // `plane_cells`: the plane of each cell of `cell_px` pixels (PlaneSegmentation::cell_planes());
     // `depth_mm`: the measured depth (CV_16UC1, 0 = none), swept along each direction of the room.
     // `wall_mask`: the texture stage's wall-like mask (CV_8UC1, or empty: every pixel may be wall).
+    // `gray`: the rectified left image (CV_8UC1, 0 where no source pixel maps; empty: all in view).
     RoomModel build(const Plane* planes, int plane_count, const cv::Mat& plane_cells, int cell_px,
-                    const cv::Mat& depth_mm, const cv::Mat& wall_mask, const RectifiedGeometry& g);
+                    const cv::Mat& depth_mm, const cv::Mat& wall_mask, const RectifiedGeometry& g,
+                    const cv::Mat& gray = cv::Mat());
 
     // Labels every pixel (CV_8UC1 out): the first room surface along its ray, against the depth
     // `depth_mm` (CV_16UC1, 0 = none): on it, nearer (clutter) or farther (seen through an opening).
@@ -178,7 +189,6 @@ public:
         double d = -1;
         int points = 0;
         double span = 0;  // share of the image's width its points cover
-        int beyond_bin = 0;
         double beyond_fraction = 0;  // of the swept points, those beyond it
     };
     // `extra`: indices of points that always count (the floor's and ceiling's contact lines), weighted.
@@ -210,7 +220,7 @@ private:
     static constexpr double kBinM = 0.02;
     static constexpr int kSlots = 64;          // image columns, in 64 slots, for the span
     void gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, const cv::Mat& plane_cells, int cell_px,
-                const cv::Mat& wall_mask);
+                const cv::Mat& wall_mask, const cv::Mat& gray);
 
     RoomConfig cfg_;
     cv::Size size_;
@@ -218,6 +228,7 @@ private:
     std::uint8_t* slot_ = nullptr;
     std::uint16_t* column_ = nullptr;
     float* row_ = nullptr;
+    float *view_top_ = nullptr, *view_bottom_ = nullptr;  // per sampled column, the view's first and last rows
     double* s_ = nullptr;          // the points' distances along the current sweep's direction
     std::uint8_t* on_ = nullptr;   // kOnFloor | kOnCeiling per point
     int max_plane_id_ = 0;         // the largest plane id among the points
