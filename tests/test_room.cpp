@@ -335,6 +335,70 @@ TEST(RoomOfACuboid, ALevelSurfaceLowerThanARoomIsNoCeiling) {
     EXPECT_NEAR(allowed.room.height_m, 1.4, 0.05);
 }
 
+TEST(RoomOfACuboid, ATableStandingAskewDoesNotTurnTheRoom) {
+    // Matte walls, measured only along their skirting and below the ceiling, and a table 0.7 m x 0.5 m
+    // turned 40 degrees, near, its sides textured (the frame's largest vertical planes), its top measured
+    // along its edges: the room's structure and contact lines gather along the walls.
+    RectifiedGeometry g = geometry();
+    g.fx = g.fy = 200;
+    const double walls[4] = {3.0, 2.0, 2.5, 2.0};
+    const CuboidRoom scene(0.4, 8, 0, walls);
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels);
+    const double turn = 40 * kPi / 180;
+    const cv::Vec3d axis[3] = {std::cos(turn) * scene.forward + std::sin(turn) * scene.right,
+                               -std::sin(turn) * scene.forward + std::cos(turn) * scene.right, scene.up};
+    const double half[3] = {0.35, 0.25, 0.375};
+    const cv::Vec3d centre = 1.6 * scene.forward + 0.3 * scene.right + (0.375 - 0.4) * scene.up;
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 0; x < g.image_size.width; ++x) {
+            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+            auto put = [&](double t) {
+                disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
+                depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+            };
+            double t0 = 0, t1 = 1e9;  // the ray against the table's three slabs
+            for (int k = 0; k < 3; ++k) {
+                const double o = -centre.dot(axis[k]), dk = ray.dot(axis[k]);
+                if (std::abs(dk) < 1e-12) {
+                    if (std::abs(o) > half[k]) t0 = 1e9;
+                    continue;
+                }
+                double a = (-half[k] - o) / dk, b = (half[k] - o) / dk;
+                if (a > b) std::swap(a, b);
+                t0 = std::max(t0, a), t1 = std::min(t1, b);
+            }
+            if (t0 < t1 && t0 > 0) {  // its sides textured, its top measured only along its edges
+                const cv::Vec3d q = ray * t0 - centre;
+                int on_sides = 0;
+                for (int k = 0; k < 3; ++k) on_sides += std::abs(q.dot(axis[k])) > half[k] - 0.03;
+                if (on_sides >= 2 || q.dot(axis[2]) < half[2] - 0.03) put(t0);
+                else {
+                    disparity.at<std::int16_t>(y, x) = 0;
+                    depth.at<std::uint16_t>(y, x) = 0;
+                }
+                continue;
+            }
+            const double z = depth.at<std::uint16_t>(y, x) * 1e-3;
+            const double above_floor = scene.up.dot(ray * z) + 0.4;
+            const std::uint8_t label = labels.at<std::uint8_t>(y, x);
+            if (label == kLabelCeiling || (label == kLabelWall && above_floor > 0.3 && above_floor < scene.height_m - 0.3)) {
+                disparity.at<std::int16_t>(y, x) = 0;
+                depth.at<std::uint16_t>(y, x) = 0;
+            }
+        }
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    ASSERT_TRUE(b.room.has_floor);
+    ASSERT_GE(b.room.wall_count, 1);
+    for (int i = 0; i < b.room.wall_count; ++i) {
+        double best = 180;
+        for (int k = 2; k < 6; ++k) best = std::min(best, angle_deg(b.room.walls[i].plane.n, scene.surfaces[k].n));
+        EXPECT_LT(best, 3) << "wall " << i << " n " << b.room.walls[i].plane.n;
+    }
+    expect_finite(b.room);
+}
+
 TEST(RoomBadInput, NoValidDepthGivesNoRoomAndUnknownLabels) {
     const RectifiedGeometry g = geometry();
     Built b(PlanesConfig{}, RoomConfig{}, g);

@@ -534,8 +534,7 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     }
     // The heading that gathers the room's vertical structure best: along the frame's two axes, the
     // measured points off the floor and ceiling, and the contact lines (where a matte wall stands on
-    // the floor), fall into the fewest distance bins (the sum of squared bin counts, normalised), with
-    // the planes' votes as the second opinion.
+    // the floor), fall into the fewest distance bins (the sum of squared bin counts, normalised).
     // Each point as its two horizontal coordinates (against e1, e2) and its weight: a few thousand at
     // most, so that a heading costs a few thousand multiply-adds.
     int heading_points = 0;
@@ -589,23 +588,37 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     };
     double most_gathered = 0;
     for (int t = 0; t < 90; t += 3) most_gathered = std::max(most_gathered, gathered_at(t));
+    // The basin: the points' concentration alone (a table or a cabinet standing askew can hold planes as
+    // large as a wall's, but the room's structure and the contact lines gather along the walls); the
+    // planes' votes only where no point was measured.
     const double most_votes = *std::max_element(votes, votes + 90);
     auto score = [&](int t) {
-        const double share = most_gathered > 0 ? gathered_at(t) / most_gathered : 0.0;
-        return share + (most_votes > 0 ? 0.5 * votes[(t % 90 + 90) % 90] / most_votes : 0.0);
+        if (most_gathered > 0) return gathered_at(t) / most_gathered;
+        return most_votes > 0 ? votes[(t % 90 + 90) % 90] / most_votes : 0.0;
     };
     int coarse = 0;
     for (int t = 3; t < 90; t += 3)
         if (score(t) > score(coarse)) coarse = t;
-    const int votes_peak = static_cast<int>(std::max_element(votes, votes + 90) - votes);
-    if (most_votes > 0 && score(votes_peak) > score(coarse)) coarse = votes_peak;
+    if (!(most_gathered > 0)) coarse = static_cast<int>(std::max_element(votes, votes + 90) - votes);
     int peak = coarse;
     for (int t = coarse - 2; t <= coarse + 2; ++t)
         if (score(t) > score(peak)) peak = t;
     // A parabola through the peak and its neighbours: the heading to a fraction of a degree.
     const double left = score(peak - 1), mid = score(peak), right = score(peak + 1);
     const double curvature = left - 2 * mid + right;
-    const double offset = curvature < 0 ? std::clamp(0.5 * (left - right) / curvature, -0.5, 0.5) : 0.0;
+    double offset = curvature < 0 ? std::clamp(0.5 * (left - right) / curvature, -0.5, 0.5) : 0.0;
+    // Refined by the vertical planes near it, weighted by support: their normals are the most precise
+    // headings measured.
+    constexpr double kRefineDeg = 4;
+    double weight = 0, shift = 0;
+    for (int i = 0; i < plane_count; ++i) {
+        if (!vertical(planes[i])) continue;
+        const double diff = std::fmod(heading(planes[i]) - (peak + offset) + 135.0, 90.0) - 45.0;  // in [-45, 45)
+        if (std::abs(diff) > kRefineDeg) continue;
+        weight += planes[i].cells;
+        shift += planes[i].cells * diff;
+    }
+    if (weight > 0) offset += shift / weight;
     const double theta0 = radians(peak + offset);
     for (int k = 0; k < 4; ++k) {
         const double a = theta0 + k * kPi / 2;
