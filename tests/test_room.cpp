@@ -103,6 +103,13 @@ struct Built {
     }
 };
 
+// The room from the depth alone (no planes): the sweeps and their tests on the measured points.
+RoomModel room_from_depth(const RoomConfig& rc, const RectifiedGeometry& g, const cv::Mat& depth_mm) {
+    Arena arena(16u << 20, "test");
+    RoomBuilder builder(rc, g.image_size, arena);
+    return builder.build(nullptr, 0, cv::Mat(), 16, depth_mm, cv::Mat(), g);
+}
+
 void expect_finite(const RoomModel& room) {
     EXPECT_TRUE(std::isfinite(room.floor.plane.d) && std::isfinite(room.ceiling.plane.d));
     for (int i = 0; i < room.wall_count; ++i) {
@@ -210,9 +217,7 @@ TEST(RoomOfACuboid, AFloorSeenOnlyAlongItsGroutLinesGivesUpAndTheCameraHeight) {
             if (labels.at<std::uint8_t>(y, x) != kLabelFloor || (a > 0.01 && b > 0.01)) depth.at<std::uint16_t>(y, x) = 0;
         }
     ASSERT_GT(cv::countNonZero(depth), 500);
-    Arena arena(16u << 20, "test");
-    RoomBuilder builder(RoomConfig{}, g.image_size, arena);
-    const RoomModel room = builder.build(nullptr, 0, cv::Mat(), 16, depth, cv::Mat(), g);
+    const RoomModel room = room_from_depth(RoomConfig{}, g, depth);
     ASSERT_TRUE(room.has_floor);
     EXPECT_LT(angle_deg(room.floor.plane.n, scene.up), 1.0);
     EXPECT_NEAR(room.camera_height_m, 0.3, 0.03);
@@ -277,12 +282,7 @@ TEST(RoomOfACuboid, AMatteCeilingIsPlacedByTheWallsTopEdgesThroughTheDepthsNoise
                 ceiling || d_px <= 0 ? 0 : static_cast<std::uint16_t>(std::lround(1000 * g.fx * g.baseline_m / d_px));
         }
     // The depth alone, no planes: the sweeps and their tests on the points.
-    auto build = [&](const RoomConfig& rc) {
-        Arena arena(16u << 20, "test");
-        RoomBuilder builder(rc, g.image_size, arena);
-        return builder.build(nullptr, 0, cv::Mat(), 16, depth, cv::Mat(), g);
-    };
-    const RoomModel room = build(RoomConfig{});
+    const RoomModel room = room_from_depth(RoomConfig{}, g, depth);
     ASSERT_TRUE(room.has_floor);
     ASSERT_TRUE(room.has_ceiling);
     EXPECT_NEAR(room.height_m, scene.height_m, 0.03 * scene.height_m);
@@ -290,7 +290,7 @@ TEST(RoomOfACuboid, AMatteCeilingIsPlacedByTheWallsTopEdgesThroughTheDepthsNoise
     // The noise does put points above the ceiling: with none allowed it is refused.
     RoomConfig strict;
     strict.beyond_share_max = 0;
-    EXPECT_FALSE(build(strict).has_ceiling);
+    EXPECT_FALSE(room_from_depth(strict, g, depth).has_ceiling);
 }
 
 TEST(RoomOfACuboid, AWallThatRunsOutOfViewAtTheTopGivesNoCeiling) {
