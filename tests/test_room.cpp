@@ -447,6 +447,26 @@ TEST(RoomBadInput, OnlyFloorGivesAFloorAndNoWalls) {
     expect_finite(b.room);
 }
 
+TEST(RoomBadInput, LookingStraightDownAtAFloorSeenAlongLinesGivesTheFloorAndNoNaN) {
+    // Mounted looking straight down (nominal up along the optical axis), no plane: the search for up
+    // tilts about the image's axes.
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {50, 50, 50, 50};
+    const CuboidRoom scene(0.5, -90, 0, walls, 3);
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels);
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 0; x < g.image_size.width; ++x)
+            if (x % 16 != 0 && y % 16 != 0) depth.at<std::uint16_t>(y, x) = 0;  // grout lines
+    RoomConfig rc;
+    rc.nominal_pitch_deg = -90;
+    const RoomModel room = room_from_depth(rc, g, depth);
+    expect_finite(room);
+    ASSERT_TRUE(room.has_floor);
+    EXPECT_LT(angle_deg(room.floor.plane.n, scene.up), 1.0);
+    EXPECT_NEAR(room.camera_height_m, 0.5, 0.02);
+}
+
 TEST(RoomBadInput, SamplesAlongOneLineFixNoPlane) {
     const RectifiedGeometry g = geometry();
     cv::Mat disparity = cv::Mat::zeros(g.image_size, CV_16SC1), depth = cv::Mat::zeros(g.image_size, CV_16UC1);

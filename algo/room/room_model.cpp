@@ -246,8 +246,9 @@ cv::Vec3d RoomBuilder::level_up(const cv::Vec3d& base_up, const Plane* planes, c
     cv::Vec3d tilt1, tilt2(0, 0, 0);
     if (wall_normal != nullptr) {
         tilt1 = wall_normal->cross(base_up);
-    } else {
-        tilt1 = cv::Vec3d(0, 0, 1) - base_up * base_up[2];
+    } else {  // towards the optical axis; towards the image's y where up is the optical axis (looking down)
+        const cv::Vec3d towards = std::abs(base_up[2]) < 0.9 ? cv::Vec3d(0, 0, 1) : cv::Vec3d(0, 1, 0);
+        tilt1 = towards - base_up * base_up.dot(towards);
         tilt2 = base_up.cross(tilt1 / cv::norm(tilt1));
     }
     tilt1 /= cv::norm(tilt1);
