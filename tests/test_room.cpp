@@ -293,6 +293,32 @@ TEST(RoomOfACuboid, AMatteCeilingIsPlacedByTheWallsTopEdgesThroughTheDepthsNoise
     EXPECT_FALSE(room_from_depth(strict, g, depth).has_ceiling);
 }
 
+TEST(RoomOfACuboid, ACeilingSeenAtItsCreasesGivesUpWhereNoFloorIsSeen) {
+    // The floor hidden (no depth), the walls matte but for the creases under the ceiling, the camera
+    // pitched up 12 degrees against a nominal 0: down is where the points above the camera gather.
+    RectifiedGeometry g = geometry();
+    g.fx = g.fy = 200;
+    const double walls[4] = {3.0, 2.0, 2.5, 2.0};
+    const CuboidRoom scene(0.4, 12, 20, walls, 2);
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels);
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 0; x < g.image_size.width; ++x) {
+            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+            const double above_floor = scene.up.dot(ray * (depth.at<std::uint16_t>(y, x) * 1e-3)) + 0.4;
+            if (labels.at<std::uint8_t>(y, x) != kLabelWall || above_floor < scene.height_m - 0.1)
+                depth.at<std::uint16_t>(y, x) = 0;
+        }
+    ASSERT_GT(cv::countNonZero(depth), 500);
+    const RoomModel room = room_from_depth(RoomConfig{}, g, depth);
+    expect_finite(room);
+    EXPECT_FALSE(room.has_floor);
+    ASSERT_TRUE(room.has_ceiling);
+    EXPECT_LT(angle_deg(room.ceiling.plane.n, -scene.up), 1.5);
+    EXPECT_NEAR(room.ceiling.plane.d, scene.height_m - 0.4, 0.05);
+    EXPECT_LT(angle_deg(room.up, scene.up), 1.5);
+}
+
 TEST(RoomOfACuboid, AWallThatRunsOutOfViewAtTheTopGivesNoCeiling) {
     // A camera 0.95 m from a wall it looks at: the wall fills the image's top, no ceiling is in view. The
     // matcher's border leaves the first rows without depth; the wall's highest points there are where the

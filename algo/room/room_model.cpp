@@ -453,10 +453,10 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
             room.floor = RoomSurface{CameraPlane{room.up, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
         }
     }
-    const cv::Vec3d up = room.up;
     // Ceiling where no plane gave it (seen only at its creases): the farthest well-spanned surface down.
-    if (!room.has_ceiling && room.has_floor) {
-        mark_on(room.floor.plane, kOnFloor);
+    // Where nothing measured up, down is searched for as up was, among the points above the camera.
+    if (!room.has_ceiling) {
+        if (room.has_floor) mark_on(room.floor.plane, kOnFloor);
         // The walls' top edge in each column (the highest point off the floor, where it is not the
         // view's edge: there the wall goes on out of view) is where a matte ceiling meets them: its
         // contact line. Nothing is above a ceiling: a peak with points beyond it is a shelf or a cupboard's top.
@@ -466,18 +466,22 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
             if (column_point_[column_[i]] != kUndecided) continue;
             const cv::Vec3d p(x_[i], y_[i], z_[i]);
             const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * p[2]);
-            if (room.floor.plane.n.dot(p) + room.floor.plane.d > tolerance)
+            if (!room.has_floor || room.floor.plane.n.dot(p) + room.floor.plane.d > tolerance)
                 column_point_[column_[i]] = row_[i] < view_top_[column_[i]] + kEdgeRows ? kAtTheEdge : i;
         }
         int tops = 0;
         for (int c = 0; c < columns_; ++c)
             if (column_point_[c] >= 0) contact_[tops++] = column_point_[c];
-        const Sweep c = sweep(-up, kOnFloor, contact_, tops, nullptr, planes);
-        if (c.d > 0 && c.beyond_fraction <= cfg_.beyond_share_max && room.floor.plane.d + c.d >= cfg_.room_height_min_m) {
+        const cv::Vec3d down = room.up_measured ? -room.up : level_up(-room.up, planes, nullptr);
+        const Sweep c = sweep(down, room.has_floor ? kOnFloor : std::uint8_t{0}, contact_, tops, nullptr, planes);
+        if (c.d > 0 && c.beyond_fraction <= cfg_.beyond_share_max &&
+            (!room.has_floor || room.floor.plane.d + c.d >= cfg_.room_height_min_m)) {
             room.has_ceiling = true;
-            room.ceiling = RoomSurface{CameraPlane{-up, c.d}, -1, c.points, span_confidence(c.span, cfg_.min_span)};
+            room.ceiling = RoomSurface{CameraPlane{down, c.d}, -1, c.points, span_confidence(c.span, cfg_.min_span)};
+            if (!room.up_measured) room.up = -down, room.up_measured = true;
         }
     }
+    const cv::Vec3d up = room.up;
     // Per direction, the wall: the farthest well-spanned surface facing it among the measured points
     // (convexity: what stands in front is clutter), the floor and ceiling's points left out.
     CameraPlane skip[2];
