@@ -117,6 +117,24 @@ TEST(RoomMap, OneFrameIsTheFramesOwnRoom) {
     EXPECT_LT(run.fused.width_m, 0);  // one wall: no dimension
 }
 
+TEST(RoomMap, ACeilingWithoutAnyFloorIsTheFramesOwn) {
+    // No floor seen yet: the map holds no ceiling height, but the frame's ceiling is reported as seen.
+    Camera cam;
+    cam.heading_rad = 0.3;
+    RoomModel room = frame_room(cam);
+    room.has_floor = false;
+    room.has_ceiling = true;
+    room.ceiling.plane = {-room.up, 2.1};
+    room.ceiling.confidence = 0.6;
+    Sequence run;
+    run.step(room);
+    EXPECT_FALSE(run.fused.has_floor);
+    ASSERT_TRUE(run.fused.has_ceiling);
+    EXPECT_NEAR(run.fused.ceiling.plane.d, 2.1, 1e-9);
+    EXPECT_LT(cv::norm(run.fused.ceiling.plane.n + room.up), 1e-6);
+    EXPECT_LT(run.fused.height_m, 0);  // no floor: no height
+}
+
 TEST(RoomMap, TurningOnTheSpotSeesEveryWallAndTheRoomsSize) {
     Sequence run;
     Camera cam;

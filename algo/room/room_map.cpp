@@ -359,6 +359,10 @@ void RoomMap::write_fused(const RoomModel& room, const RectifiedGeometry& g, Roo
         f.ceiling.confidence = room.has_ceiling ? room.ceiling.confidence : 0.5;
         f.ceiling.source_plane = room.has_ceiling ? room.ceiling.source_plane : -1;
         f.height_m = ceiling_height_m_;
+    } else if (!has_floor_ && room.has_ceiling) {  // no floor to hold its height: the frame's own, as seen
+        f.has_ceiling = true;
+        f.ceiling = room.ceiling;
+        f.ceiling.plane = CameraPlane{-f.up, room.ceiling.plane.d};
     }
     int fused_index[kMaxWalls];
     double offset[4] = {-1, -1, -1, -1};
