@@ -211,14 +211,17 @@ double RoomBuilder::extent_along(const cv::Vec3d& along, double d, double half_w
     return (last - first) * kExtentBinM;
 }
 
+void RoomBuilder::slanted_planes(const cv::Vec3d& n, const Plane* planes, bool slanted[256]) const {
+    const double cos_level = std::cos(radians(cfg_.floor_tilt_max_deg));
+    slanted[0] = false;
+    for (int id = 1; id <= max_plane_id_; ++id) slanted[id] = std::abs(planes[id - 1].camera.n.dot(n)) < cos_level;
+}
+
 bool RoomBuilder::mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const {
     // A floor (or ceiling) is not made of a wall's points: the lowest points of a wall seen from near
     // gather at one height too. Most of a horizontal surface's points are on no plane or a level one.
-    const double cos_level = std::cos(radians(cfg_.floor_tilt_max_deg));
-    // Per plane id (0: none) whether it is slanted to n: once, not per point.
     bool slanted_plane[256];
-    slanted_plane[0] = false;
-    for (int id = 1; id <= max_plane_id_; ++id) slanted_plane[id] = std::abs(planes[id - 1].camera.n.dot(n)) < cos_level;
+    slanted_planes(n, planes, slanted_plane);
     int in_window = 0, slanted = 0;
     for (int i = 0; i < points_; ++i) {
         if (std::abs(s_[i] - d) > half_window) continue;
@@ -231,10 +234,8 @@ bool RoomBuilder::mostly_on_slanted_planes(const cv::Vec3d& n, double d, double 
 cv::Vec3d RoomBuilder::level_up(const cv::Vec3d& base_up, const Plane* planes, const cv::Vec3d* wall_normal) {
     // A few thousand of the points below the camera, but none on a plane too steep for a floor: a wall's
     // many points would gather best where up leans towards the wall's normal.
-    const double cos_level = std::cos(radians(cfg_.floor_tilt_max_deg));
     bool steep[256];
-    steep[0] = false;
-    for (int id = 1; id <= max_plane_id_; ++id) steep[id] = std::abs(planes[id - 1].camera.n.dot(base_up)) < cos_level;
+    slanted_planes(base_up, planes, steep);
     const int stride = std::max(1, points_ / kHeadingPoints);
     int* sample = heading_bin_;
     int count = 0;
@@ -366,20 +367,21 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits
         out.span = span;
         break;
     }
-    if (out.d > 0) {
-        // Beyond it: farther than its window and than the depth's own error at the point's depth (the
-        // labels' tolerance): a far crease's points scatter by more than the window.
-        const double half = std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * out.d);
-        int total = 0, beyond = 0;
-        for (int i = 0; i < points_; ++i) {
-            if ((on_[i] & skip_bits) != 0 || s_[i] <= 0) continue;
-            ++total;
-            const double tolerance = std::max({half, cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_[i]});
-            beyond += s_[i] > out.d + tolerance;
-        }
-        out.beyond_fraction = static_cast<double>(beyond) / std::max(1, total);
-    }
     return out;
+}
+
+double RoomBuilder::share_beyond(double d, std::uint8_t skip_bits) const {
+    // Farther than the surface's window and than the depth's own error at the point's depth (the labels'
+    // tolerance): a far crease's points scatter by more than the window.
+    const double half = std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * d);
+    int total = 0, beyond = 0;
+    for (int i = 0; i < points_; ++i) {
+        if ((on_[i] & skip_bits) != 0 || s_[i] <= 0) continue;
+        ++total;
+        const double tolerance = std::max({half, cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_[i]});
+        beyond += s_[i] > d + tolerance;
+    }
+    return static_cast<double>(beyond) / std::max(1, total);
 }
 
 RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat& plane_cells, int cell_px,
@@ -441,14 +443,14 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
         if (f.d > 0 && f.d <= cfg_.camera_height_max_m) {
             room.up = level;
             room.up_measured = true;
-            if (f.beyond_fraction <= cfg_.beyond_share_max) {
+            if (share_beyond(f.d, 0) <= cfg_.beyond_share_max) {
                 room.has_floor = true;
                 room.floor = RoomSurface{CameraPlane{level, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
             }
         }
     } else if (!room.has_floor) {
         const Sweep f = sweep(room.up, 0, nullptr, 0, nullptr, planes);
-        if (f.d > 0 && f.d <= cfg_.camera_height_max_m && f.beyond_fraction <= cfg_.beyond_share_max) {
+        if (f.d > 0 && f.d <= cfg_.camera_height_max_m && share_beyond(f.d, 0) <= cfg_.beyond_share_max) {
             room.has_floor = true;
             room.floor = RoomSurface{CameraPlane{room.up, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
         }
@@ -474,7 +476,7 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
             if (column_point_[c] >= 0) contact_[tops++] = column_point_[c];
         const cv::Vec3d down = room.up_measured ? -room.up : level_up(-room.up, planes, nullptr);
         const Sweep c = sweep(down, room.has_floor ? kOnFloor : std::uint8_t{0}, contact_, tops, nullptr, planes);
-        if (c.d > 0 && c.beyond_fraction <= cfg_.beyond_share_max &&
+        if (c.d > 0 && share_beyond(c.d, room.has_floor ? kOnFloor : std::uint8_t{0}) <= cfg_.beyond_share_max &&
             (!room.has_floor || room.floor.plane.d + c.d >= cfg_.room_height_min_m)) {
             room.has_ceiling = true;
             room.ceiling = RoomSurface{CameraPlane{down, c.d}, -1, c.points, span_confidence(c.span, cfg_.min_span)};

@@ -189,7 +189,6 @@ public:
         double d = -1;
         int points = 0;
         double span = 0;  // share of the image's width its points cover
-        double beyond_fraction = 0;  // of the swept points, those beyond it
     };
     // `extra`: indices of points that always count (the floor's and ceiling's contact lines), weighted.
     // `floor`: when given, a surface must stand tall on it (a wall, not clutter); `planes`: when given,
@@ -205,6 +204,11 @@ private:
     void mark_on(const CameraPlane& plane, std::uint8_t bit);
     // The candidate tests of sweep(): on the points' distances along its direction (s_).
     bool mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const;
+    // Per plane id (0: none, never slanted) whether the plane is more than floor_tilt_max_deg off facing n.
+    void slanted_planes(const cv::Vec3d& n, const Plane* planes, bool slanted[256]) const;
+    // Of the points the last sweep measured (s_, those not marked skip_bits), the share beyond the surface
+    // at d: farther than its window and the labels' tolerance at their own depth.
+    double share_beyond(double d, std::uint8_t skip_bits) const;
     bool looks_like_wall(double d, double half_window) const;
     bool stands_tall(double d, double half_window, const CameraPlane& floor) const;
     // Up where no plane measured it: within floor_tilt_max_deg of `base_up` (and perpendicular to

@@ -11,12 +11,6 @@
 namespace roomsense::hal {
 namespace fs = std::filesystem;
 
-namespace {
-bool write_png(const fs::path& path, const cv::Mat& image, std::string& error) {
-    return hal::write_png(path.string(), image, error);
-}
-}  // namespace
-
 ImageWriter::ImageWriter(std::string root, const std::string& option) : root_(std::move(root)) {
     std::error_code ec;
     const std::string what = option + " " + root_ + ": ";
@@ -46,13 +40,13 @@ bool ImageWriter::write_frame_image(std::uint64_t frame_index, const char* name,
         error = folder.string() + ": cannot create directory: " + ec.message();
         return false;
     }
-    return write_png(folder / name, image, error);
+    return hal::write_png((folder / name).string(), image, error);
 }
 
 bool ImageWriter::write_indexed(std::uint64_t frame_index, const cv::Mat& image, std::string& error) {
     char name[24];
     std::snprintf(name, sizeof name, "%06llu.png", static_cast<unsigned long long>(frame_index));
-    return write_png(fs::path(root_) / name, image, error);
+    return hal::write_png((fs::path(root_) / name).string(), image, error);
 }
 
 }  // namespace roomsense::hal
