@@ -600,6 +600,9 @@ room:
   # Pixels without a measured depth are labelled by their dense depth where its confidence (0..255) is at least this, else by the room surface their ray meets (256: never the dense depth).
   # an integer in 0..256; default: 128
   label_dense_confidence_min: 128
+  # A pixel without depth that the texture stage does not call wall-like is clutter, not the room surface its ray meets, when its colour region (seed 000's reflectance segmentation: one region, one surface) has at least this many pixels with a depth on or in front of the room's surfaces and more of them in front (0: the box alone decides).
+  # unit: px; an integer in 0..1000000; default: 20
+  label_region_votes_min: 20
 
 doors:
   # Cell of the grid in a wall's plane (seed 001's projection of the depth onto the wall).

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <vector>
@@ -199,6 +200,66 @@ TEST(RoomOfACuboid, ClutterInFrontOfAWallIsLabelledClutterAndIsNotTheWall) {
     const double found = static_cast<double>(cv::countNonZero(clutter & (b.labels == kLabelClutter))) /
                          cv::countNonZero(clutter);
     EXPECT_GT(found, 0.95);
+}
+
+// A plain cabinet front gives stereo depth only along its edges; its colour region and texture say the
+// rest of it is the same object. A plain wall's hole and a textured wall's patch stay wall.
+TEST(RoomOfACuboid, APlainCabinetMeasuredOnlyAtItsEdgesIsClutterThroughItsColourRegion) {
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {3.0, 1.5, 2.0, 1.2};
+    CuboidRoom scene(0.3, 10, 0, walls);
+    cv::Mat disparity, depth, truth_labels;
+    scene.render(g, disparity, depth, truth_labels);
+    const Surface cabinet{scene.surfaces[2].n, 2.0, kLabelClutter};
+    cv::Mat regions(g.image_size, CV_16UC1, cv::Scalar(1));  // 1: the room's surfaces
+    cv::Mat wall_mask(g.image_size, CV_8UC1, cv::Scalar(255));
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 110; x < 210; ++x) {
+            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+            const double t = -cabinet.d / cabinet.n.dot(ray);
+            const double above_floor = scene.up.dot(ray * t) + 0.3;
+            if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 0.8) {
+                disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
+                depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+                truth_labels.at<std::uint8_t>(y, x) = kLabelClutter;
+                regions.at<std::uint16_t>(y, x) = 2;
+                wall_mask.at<std::uint8_t>(y, x) = 0;
+            }
+        }
+    // A textured patch of the wall ahead (not wall-like, its own region) above the cabinet.
+    const cv::Rect patch(130, 10, 60, 30);
+    regions(patch).setTo(3);
+    wall_mask(patch).setTo(0);
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    ASSERT_TRUE(b.room.found);
+    // The depth the matcher would give: the cabinet's and the patch's 3-pixel rims, and a hole in the wall.
+    cv::Mat rimmed = depth.clone();
+    for (const std::uint16_t id : {std::uint16_t{2}, std::uint16_t{3}}) {
+        cv::Mat inside = regions == id, core;
+        cv::erode(inside, core, cv::Mat(), cv::Point(-1, -1), 3);
+        rimmed.setTo(0, core);
+    }
+    const cv::Rect hole(20, 20, 40, 40);
+    rimmed(hole).setTo(0);
+    ASSERT_EQ(cv::countNonZero(truth_labels(hole) != kLabelWall), 0);
+    cv::Mat cabinet_core;
+    cv::erode(regions == 2, cabinet_core, cv::Mat(), cv::Point(-1, -1), 3);
+    const auto share = [](const cv::Mat& labels, const cv::Mat& where, std::uint8_t label) {
+        return static_cast<double>(cv::countNonZero(where & (labels == label))) / cv::countNonZero(where);
+    };
+    cv::Mat labels(g.image_size, CV_8UC1);
+    b.builder.label(b.room, g, rimmed, cv::Mat(), cv::Mat(), labels, regions, wall_mask);
+    EXPECT_GT(share(labels, cabinet_core, kLabelClutter), 0.99);
+    EXPECT_GT(share(labels, regions == 3, kLabelWall), 0.99) << "a textured wall is not clutter";
+    EXPECT_GT(share(labels(hole), cv::Mat(hole.size(), CV_8UC1, cv::Scalar(255)), kLabelWall), 0.99);
+    // Without the regions' votes the box alone labels the cabinet's unmeasured inside: wall and floor.
+    RoomConfig off;
+    off.label_region_votes_min = 0;
+    Built without(PlanesConfig{}, off, g);
+    without.run(disparity, depth, g);
+    without.builder.label(without.room, g, rimmed, cv::Mat(), cv::Mat(), labels, regions, wall_mask);
+    EXPECT_LT(share(labels, cabinet_core, kLabelClutter), 0.01);
 }
 
 TEST(RoomOfACuboid, AFloorSeenOnlyAlongItsGroutLinesGivesUpAndTheCameraHeight) {

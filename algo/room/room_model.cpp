@@ -91,6 +91,10 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
     on_ = arena.array<std::uint8_t>(points, "room sweep point on floor or ceiling");
     plane_of_ = arena.array<std::uint8_t>(points, "room sweep point planes");
     wall_like_ = arena.array<bool>(points, "room sweep point wall-like");
+    region_on_surface_ = arena.array<std::uint32_t>(kRegionIds, "room labels: region pixels on a room surface");
+    region_clutter_ = arena.array<std::uint32_t>(kRegionIds, "room labels: region pixels in front of a room surface");
+    std::fill(region_on_surface_, region_on_surface_ + kRegionIds, 0u);
+    std::fill(region_clutter_, region_clutter_ + kRegionIds, 0u);
     columns_ = (size.width + step_ - 1) / step_;
     column_point_ = arena.array<int>(static_cast<std::size_t>(columns_), "room contact per column");
     contact_ = arena.array<int>(static_cast<std::size_t>(2 * columns_), "room contact points");
@@ -683,13 +687,22 @@ BoxRow::BoxRow(const RoomModel& room, const RectifiedGeometry& g, int y) {
 }
 
 void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm,
-                        const cv::Mat& dense_mm, const cv::Mat& confidence, cv::Mat& labels) const {
+                        const cv::Mat& dense_mm, const cv::Mat& confidence, cv::Mat& labels, const cv::Mat& regions,
+                        const cv::Mat& wall_mask) {
     const bool dense = !dense_mm.empty() && !confidence.empty();
+    const bool vote = cfg_.label_region_votes_min > 0 && regions.size() == labels.size() &&
+                      wall_mask.size() == labels.size();
+    // Pixels the box alone labels that the regions' votes may make clutter (below) carry this bit till then.
+    constexpr std::uint8_t kUnmeasured = 0x80;
+    bool marked = false;
+    int max_region = 0;
     for (int y = 0; y < labels.rows; ++y) {
         auto* out = labels.ptr<std::uint8_t>(y);
         const auto* measured = depth_mm.ptr<std::uint16_t>(y);
         const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
         const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
+        const auto* region = vote ? regions.ptr<std::uint16_t>(y) : nullptr;
+        const auto* wall_like = vote ? wall_mask.ptr<std::uint8_t>(y) : nullptr;
         const BoxRow box(room, g, y);
         for (int x = 0; x < labels.cols; ++x) {
             // The box seen from inside: the ray leaves it through the nearest surface it faces.
@@ -706,10 +719,37 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
                 if (z < z_room - tolerance) label = kLabelClutter;
                 else if (z > z_room + tolerance && room_label == kLabelWall)
                     label = kLabelBeyond;
+                if (vote && region[x] != 0) {
+                    if (label == room_label) ++region_on_surface_[region[x]];
+                    else if (label == kLabelClutter) ++region_clutter_[region[x]];
+                    max_region = std::max(max_region, static_cast<int>(region[x]));
+                }
+            } else if (vote && room_label != kLabelUnknown && region[x] != 0 && wall_like[x] == 0) {
+                label |= kUnmeasured;
+                marked = true;
             }
             out[x] = label;
         }
     }
+    if (!marked) return;
+    // Where nothing was measured the box alone would say wall (or floor); but a colour region is one
+    // surface (seed 000's segmentation), and where its measured pixels stand mostly in front of the room's
+    // surfaces and its texture is not a wall's it is an object: a plain cabinet front or table top gives
+    // depth only along its edges. (Without the texture test the rule also turns true walls to clutter where
+    // the box's wall is wrong.)
+    const auto votes_min = static_cast<std::uint32_t>(cfg_.label_region_votes_min);
+    for (int y = 0; y < labels.rows; ++y) {
+        auto* out = labels.ptr<std::uint8_t>(y);
+        const auto* region = regions.ptr<std::uint16_t>(y);
+        for (int x = 0; x < labels.cols; ++x) {
+            if ((out[x] & kUnmeasured) == 0) continue;
+            const std::uint32_t front = region_clutter_[region[x]], on = region_on_surface_[region[x]];
+            out[x] = front > on && front + on >= votes_min ? std::uint8_t{kLabelClutter}
+                                                           : static_cast<std::uint8_t>(out[x] & ~kUnmeasured);
+        }
+    }
+    std::fill(region_on_surface_, region_on_surface_ + max_region + 1, 0u);
+    std::fill(region_clutter_, region_clutter_ + max_region + 1, 0u);
 }
 
 }  // namespace roomsense::algo

@@ -38,6 +38,7 @@ struct RoomConfig {
     double wall_min_height_m = 1.5;
     double wall_min_width_m = 0.15;
     int label_dense_confidence_min = 128;
+    int label_region_votes_min = 20;
     double wall_like_min = 0;
 };
 
@@ -91,6 +92,11 @@ void describe(RoomConfig& c, V& v) {
     v("label_dense_confidence_min", c.label_dense_confidence_min, Range{.min = 0, .max = 256}, "",
       "Pixels without a measured depth are labelled by their dense depth where its confidence (0..255) is at "
       "least this, else by the room surface their ray meets (256: never the dense depth).");
+    v("label_region_votes_min", c.label_region_votes_min, Range{.min = 0, .max = 1000000}, "px",
+      "A pixel without depth that the texture stage does not call wall-like is clutter, not the room surface "
+      "its ray meets, when its colour region (seed 000's reflectance segmentation: one region, one surface) "
+      "has at least this many pixels with a depth on or in front of the room's surfaces and more of them in "
+      "front (0: the box alone decides).");
 }
 
 constexpr int kMaxRoomWalls = 4;  // one per Manhattan direction: the cuboid
@@ -180,8 +186,12 @@ public:
     // Labels every pixel (CV_8UC1 out): the first room surface along its ray, against the depth
     // `depth_mm` (CV_16UC1, 0 = none): on it, nearer (clutter) or farther (seen through an opening).
     // `dense_mm`, `confidence`: the diffused depth and its confidence (or empty): used where nothing was measured.
+    // `regions`, `wall_mask`: the colour segmentation's region ids (CV_16UC1, 0 = none) and the texture
+    // stage's wall-like mask (CV_8UC1), or empty: where nothing was measured, a pixel that is not wall-like
+    // in a region mostly in front of the room's surfaces is clutter.
     void label(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm, const cv::Mat& dense_mm,
-               const cv::Mat& confidence, cv::Mat& labels) const;
+               const cv::Mat& confidence, cv::Mat& labels, const cv::Mat& regions = cv::Mat(),
+               const cv::Mat& wall_mask = cv::Mat());
 
     // The farthest well-spanned surface facing `n` (into the room) among the measured points: its
     // distance d (n.X + d = 0), or < 0.
@@ -228,6 +238,8 @@ private:
 
     RoomConfig cfg_;
     cv::Size size_;
+    static constexpr int kRegionIds = 65536;  // the region map's whole 16-bit range
+    std::uint32_t *region_on_surface_ = nullptr, *region_clutter_ = nullptr;  // per region id, label()'s votes
     float *x_ = nullptr, *y_ = nullptr, *z_ = nullptr;
     std::uint8_t* slot_ = nullptr;
     std::uint16_t* column_ = nullptr;

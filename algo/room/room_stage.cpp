@@ -39,7 +39,8 @@ void RoomStage::run(FrameContext& frame) {
     frame.room = builder_.build(frame.planes, frame.plane_count, frame.plane_cells, frame.plane_cell_px, frame.depth_mm,
                                 frame.segmented ? frame.wall_mask : cv::Mat(), geometry_, frame.rectified_left_gray);
     builder_.label(frame.room, geometry_, frame.depth_mm, frame.diffused ? frame.depth_dense_mm : cv::Mat(),
-                   frame.diffused ? frame.depth_confidence : cv::Mat(), labels_);
+                   frame.diffused ? frame.depth_confidence : cv::Mat(), labels_,
+                   frame.segmented ? frame.regions : cv::Mat(), frame.segmented ? frame.wall_mask : cv::Mat());
     frame.labels = labels_;
     frame.room_built = true;
 }
