@@ -591,6 +591,9 @@ room:
   # A wall's points reach this high above the floor (or the image's top tenth): clutter stops lower.
   # unit: m; a number in 0..10; default: 1.5
   wall_min_height_m: 1.5
+  # The share of a wall's points that reach wall_min_height_m (or the image's top tenth): a few stray points of another surface crossing the plane do not make a cabinet's front tall (0: one point is enough).
+  # a number in 0..1; default: 0.02
+  wall_tall_share_min: 0.02
   # A wall's points and contact lines extend this far along it (5th to 95th percentile): a surface, not a vertical line such as a corner's edge, a pipe or a leg seen end-on.
   # unit: m; a number in 0..10; default: 0.15
   wall_min_width_m: 0.15

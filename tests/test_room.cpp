@@ -262,6 +262,59 @@ TEST(RoomOfACuboid, APlainCabinetMeasuredOnlyAtItsEdgesIsClutterThroughItsColour
     EXPECT_LT(share(labels, cabinet_core, kLabelClutter), 0.01);
 }
 
+// A wide cabinet, 1 m high, before a matte wall that gives no depth: the farthest plane ahead is the
+// cabinet's front. The side wall's points that cross that plane reach the ceiling, but they are a few
+// of the plane's: the cabinet does not stand tall and is no wall.
+TEST(RoomOfACuboid, ACabinetBeforeAMatteWallIsNoWallForTheFewTallPointsCrossingItsPlane) {
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {3.0, 0.9, 2.0, 1.2};
+    CuboidRoom scene(0.3, 10, 0, walls);
+    cv::Mat disparity, depth, truth_labels;
+    scene.render(g, disparity, depth, truth_labels);
+    const Surface cabinet{scene.surfaces[2].n, 2.0, kLabelClutter};
+    int tall_crossing = 0;
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 0; x < g.image_size.width; ++x) {
+            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+            const cv::Vec3d on_surface = ray * (depth.at<std::uint16_t>(y, x) * 1e-3);
+            if (std::abs(scene.forward.dot(on_surface) - 3.0) < 0.01) {  // the matte wall ahead
+                disparity.at<std::int16_t>(y, x) = 0;
+                depth.at<std::uint16_t>(y, x) = 0;
+                continue;
+            }
+            tall_crossing += std::abs(scene.forward.dot(on_surface) - 2.0) < 0.05 &&
+                             scene.up.dot(on_surface) + 0.3 > 1.5;
+            if (x >= 240) continue;
+            const double t = -cabinet.d / cabinet.n.dot(ray);
+            const double above_floor = scene.up.dot(ray * t) + 0.3;
+            if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 1.0) {
+                disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
+                depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+            }
+        }
+    ASSERT_GT(tall_crossing, 0) << "the side wall crosses the cabinet's plane in view";
+    const auto cabinet_is_a_wall = [&](const RoomModel& room) {
+        for (int i = 0; i < room.wall_count; ++i)
+            if (angle_deg(room.walls[i].plane.n, cabinet.n) < 3 && std::abs(room.walls[i].plane.d - 2.0) < 0.15)
+                return true;
+        return false;
+    };
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    ASSERT_TRUE(b.room.found);
+    EXPECT_FALSE(cabinet_is_a_wall(b.room));
+    bool side_wall = false;
+    for (int i = 0; i < b.room.wall_count; ++i)
+        side_wall |= angle_deg(b.room.walls[i].plane.n, scene.surfaces[3].n) < 3 &&
+                     std::abs(b.room.walls[i].plane.d - 0.9) < 0.05;
+    EXPECT_TRUE(side_wall);
+    RoomConfig one_point;  // the old test: a single tall point in the plane's window was enough
+    one_point.wall_tall_share_min = 0;
+    Built old(PlanesConfig{}, one_point, g);
+    old.run(disparity, depth, g);
+    EXPECT_TRUE(cabinet_is_a_wall(old.room));
+}
+
 TEST(RoomOfACuboid, AFloorSeenOnlyAlongItsGroutLinesGivesUpAndTheCameraHeight) {
     // No plane at all (a dark floor measured only along its grout lines), the camera pitched and rolled
     // away from the nominal up: up is where the low points gather, not the nominal one.

@@ -179,13 +179,17 @@ bool RoomBuilder::stands_tall(double d, double half_window, const CameraPlane& f
     // A wall rises from the floor to the ceiling; clutter (a cabinet, a sofa's back) stops lower. Its
     // points reach wall_min_height_m above the floor, or the top tenth of the image (a wall seen from
     // near, whose top is out of view).
+    // Counted as a share of the plane's points: another surface's points crossing the plane (a far wall
+    // seen past a cabinet's top) are a few.
     const float top_row = static_cast<float>(0.1 * size_.height);
+    int in_window = 0, tall = 0;
     for (int i = 0; i < points_; ++i) {
         if (std::abs(s_[i] - d) > half_window) continue;
+        ++in_window;
         const cv::Vec3d p(x_[i], y_[i], z_[i]);
-        if (floor.n.dot(p) + floor.d >= cfg_.wall_min_height_m || row_[i] <= top_row) return true;
+        tall += floor.n.dot(p) + floor.d >= cfg_.wall_min_height_m || row_[i] <= top_row;
     }
-    return false;
+    return tall > 0 && tall >= cfg_.wall_tall_share_min * in_window;
 }
 
 double RoomBuilder::extent_along(const cv::Vec3d& along, double d, double half_window, std::uint8_t skip_bits,

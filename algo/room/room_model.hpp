@@ -36,6 +36,7 @@ struct RoomConfig {
     double camera_height_max_m = 3;
     double room_height_min_m = 2.0;
     double wall_min_height_m = 1.5;
+    double wall_tall_share_min = 0.02;
     double wall_min_width_m = 0.15;
     int label_dense_confidence_min = 128;
     int label_region_votes_min = 20;
@@ -83,6 +84,9 @@ void describe(RoomConfig& c, V& v) {
       "lower only under a sloping roof): a lower level surface is a shelf's, a table's or a cabinet's.");
     v("wall_min_height_m", c.wall_min_height_m, Range{.min = 0, .max = 10}, "m",
       "A wall's points reach this high above the floor (or the image's top tenth): clutter stops lower.");
+    v("wall_tall_share_min", c.wall_tall_share_min, Range{.min = 0, .max = 1}, "",
+      "The share of a wall's points that reach wall_min_height_m (or the image's top tenth): a few stray "
+      "points of another surface crossing the plane do not make a cabinet's front tall (0: one point is enough).");
     v("wall_min_width_m", c.wall_min_width_m, Range{.min = 0, .max = 10}, "m",
       "A wall's points and contact lines extend this far along it (5th to 95th percentile): a surface, not a "
       "vertical line such as a corner's edge, a pipe or a leg seen end-on.");
