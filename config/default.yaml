@@ -606,6 +606,9 @@ room:
   # A pixel without depth that the texture stage does not call wall-like is clutter, not the room surface its ray meets, when its colour region (seed 000's reflectance segmentation: one region, one surface) has at least this many pixels with a depth on or in front of the room's surfaces and more of them in front (0: the box alone decides).
   # unit: px; an integer in 0..1000000; default: 20
   label_region_votes_min: 20
+  # A patch of colour regions the texture stage does not call wall-like (a picture, a mirror, a hanging cabinet) whose border runs at least this share along wall-like regions labelled wall is clutter: an object on the wall, a few centimetres proud of it, within the depth's tolerance (0: off).
+  # a number in 0..1; default: 0.9
+  label_on_wall_border_min: 0.9
 
 doors:
   # Cell of the grid in a wall's plane (seed 001's projection of the depth onto the wall).

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 
@@ -109,7 +110,7 @@ struct Found {
         finder.find(room, g, depth, cv::Mat(), cv::Mat(), gray, doors);
         room_labels.copyTo(labels);
         wall_mask = cv::Mat(labels.size(), CV_8UC1, cv::Scalar(255));
-        finder.label(room, g, doors, labels, wall_mask);
+        finder.label(room, g, doors, depth, labels, wall_mask);
     }
 };
 
@@ -227,6 +228,36 @@ TEST(Doors, AClosedDoorIsFoundByItsOutlineAndLabelled) {
     Found none(off, g);
     none.run(scene, g, depth, gray, room_labels(truth));
     EXPECT_EQ(none.doors.count, 0);
+}
+
+// The room's labels may call marks on a door clutter (a patch set in the wall); measured on the door's
+// plane, or not measured, they are the door; measured in front of it they stay clutter (a chair).
+TEST(Doors, ClutterOnAClosedDoorsPlaneIsTheDoorAndClutterInFrontOfItIsNot) {
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    scene.kind = WallScene::door;
+    scene.along0_m = -0.6, scene.along1_m = 0.25;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(f.doors.count, 1);
+    const cv::Rect leaf = cv::boundingRect(truth == kLabelDoor);
+    const cv::Point c(leaf.x + leaf.width / 2, leaf.y + leaf.height / 2);
+    const cv::Rect on_plane(c.x - 8, c.y - 30, 16, 12), unmeasured(c.x - 8, c.y - 10, 16, 12),
+        in_front(c.x - 8, c.y + 10, 16, 12);
+    cv::Mat labels = room_labels(truth), marked_depth = depth.clone();
+    for (const cv::Rect& r : {on_plane, unmeasured, in_front}) {
+        ASSERT_EQ(cv::countNonZero(truth(r) != kLabelDoor), 0);
+        labels(r).setTo(kLabelClutter);
+    }
+    marked_depth(unmeasured).setTo(0);
+    marked_depth(in_front) -= 500;
+    cv::Mat mask(labels.size(), CV_8UC1, cv::Scalar(255));
+    f.finder.label(scene.room(), g, f.doors, marked_depth, labels, mask);
+    EXPECT_EQ(cv::countNonZero(labels(on_plane) != kLabelDoor), 0);
+    EXPECT_EQ(cv::countNonZero(labels(unmeasured) != kLabelDoor), 0);
+    EXPECT_EQ(cv::countNonZero(labels(in_front) != kLabelClutter), 0);
 }
 
 TEST(Doors, MoreDoorsThanMaxDoorsAreCountedAsOverflow) {

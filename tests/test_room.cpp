@@ -226,8 +226,9 @@ TEST(RoomOfACuboid, APlainCabinetMeasuredOnlyAtItsEdgesIsClutterThroughItsColour
                 wall_mask.at<std::uint8_t>(y, x) = 0;
             }
         }
-    // A textured patch of the wall ahead (not wall-like, its own region) above the cabinet.
-    const cv::Rect patch(130, 10, 60, 30);
+    // A textured band of the wall ahead (not wall-like, its own region) above the cabinet, running out of
+    // view at the top (a patch set in the wall would be an object on it: a picture).
+    const cv::Rect patch(130, 0, 60, 40);
     regions(patch).setTo(3);
     wall_mask(patch).setTo(0);
     Built b(PlanesConfig{}, RoomConfig{}, g);
@@ -260,6 +261,51 @@ TEST(RoomOfACuboid, APlainCabinetMeasuredOnlyAtItsEdgesIsClutterThroughItsColour
     without.run(disparity, depth, g);
     without.builder.label(without.room, g, rimmed, cv::Mat(), cv::Mat(), labels, regions, wall_mask);
     EXPECT_LT(share(labels, cabinet_core, kLabelClutter), 0.01);
+}
+
+// A picture hangs on the wall ahead, within the depth's tolerance of it: its frame is not wall-like (the
+// texture stage), its canvas is, inside the frame. The patch is set in the wall: clutter. A plain
+// region that stands on the floor (a door's leaf) is not set in the wall and stays wall.
+TEST(RoomOfACuboid, APictureOnTheWallIsClutterAndAPlainPatchOnTheFloorIsNot) {
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {3.0, 1.5, 2.0, 1.2};
+    CuboidRoom scene(0.3, 10, 0, walls);
+    cv::Mat disparity, depth, truth_labels;
+    scene.render(g, disparity, depth, truth_labels);
+    cv::Mat regions(g.image_size, CV_16UC1, cv::Scalar(1));  // 1: the walls
+    regions.setTo(4, truth_labels == kLabelFloor);
+    cv::Mat wall_mask(g.image_size, CV_8UC1, cv::Scalar(255));
+    const cv::Rect picture(120, 30, 80, 50), canvas(126, 36, 68, 38);
+    ASSERT_EQ(cv::countNonZero(truth_labels(picture) != kLabelWall), 0);
+    regions(picture).setTo(2);
+    wall_mask(picture).setTo(0);
+    regions(canvas).setTo(3);
+    wall_mask(canvas).setTo(255);
+    // The leaf: from 60 rows down to the floor, where its region meets the floor's.
+    cv::Mat leaf = cv::Mat::zeros(g.image_size, CV_8UC1);
+    leaf(cv::Rect(230, 60, 40, g.image_size.height - 60)).setTo(255);
+    leaf &= truth_labels == kLabelWall;
+    regions.setTo(5, leaf);
+    wall_mask.setTo(0, leaf);
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    ASSERT_TRUE(b.room.found);
+    const auto share = [](const cv::Mat& labels, const cv::Mat& where, std::uint8_t label) {
+        return static_cast<double>(cv::countNonZero(where & (labels == label))) / cv::countNonZero(where);
+    };
+    cv::Mat labels(g.image_size, CV_8UC1);
+    b.builder.label(b.room, g, depth, cv::Mat(), cv::Mat(), labels, regions, wall_mask);
+    EXPECT_GT(share(labels, regions == 2, kLabelClutter), 0.99) << "the frame";
+    EXPECT_GT(share(labels, regions == 3, kLabelClutter), 0.99) << "the canvas";
+    EXPECT_GT(share(labels, leaf, kLabelWall), 0.95) << "a plain patch standing on the floor";
+    const double wall_share = share(labels, regions == 1, kLabelWall);
+    RoomConfig off;
+    off.label_on_wall_border_min = 0;
+    Built without(PlanesConfig{}, off, g);
+    without.run(disparity, depth, g);
+    without.builder.label(without.room, g, depth, cv::Mat(), cv::Mat(), labels, regions, wall_mask);
+    EXPECT_GT(share(labels, regions == 3, kLabelWall), 0.99) << "without the rule the box says wall";
+    EXPECT_NEAR(share(labels, regions == 1, kLabelWall), wall_share, 1e-9) << "the walls' own region is unchanged";
 }
 
 // A wide cabinet, 1 m high, before a matte wall that gives no depth: the farthest plane ahead is the

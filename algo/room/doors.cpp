@@ -605,9 +605,10 @@ void DoorFinder::find(const RoomModel& room, const RectifiedGeometry& g, const c
             if (frames_[k].ok) find_closed(room, g, k, gray, depth_mm, out);
 }
 
-void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const DoorList& doors, cv::Mat& labels,
-                       cv::Mat& wall_mask) const {
+void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const DoorList& doors,
+                       const cv::Mat& depth_mm, cv::Mat& labels, cv::Mat& wall_mask) const {
     const bool mask = !wall_mask.empty();
+    const bool depth = depth_mm.size() == labels.size() && depth_mm.type() == CV_16UC1;
     if (cfg_.stray_beyond_is_wall)
         for (int y = 0; y < labels.rows; ++y) {
             auto* out = labels.ptr<std::uint8_t>(y);
@@ -625,11 +626,19 @@ void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const 
             const BoxRow box(room, g, y);
             auto* out = labels.ptr<std::uint8_t>(y);
             auto* wall_like = mask ? wall_mask.ptr<std::uint8_t>(y) : nullptr;
+            const auto* measured = depth ? depth_mm.ptr<std::uint16_t>(y) : nullptr;
             for (int x = static_cast<int>(d.bbox[0]); x <= static_cast<int>(std::ceil(d.bbox[2])) && x < labels.cols; ++x) {
                 float inverse = 0;
                 const int surface = box.nearest(x, inverse);
-                if (surface < 0 || box.wall[surface] != d.wall || out[x] == kLabelClutter) continue;
+                if (surface < 0 || box.wall[surface] != d.wall) continue;
                 const double z = 1.0 / inverse;
+                // Clutter stays clutter unless nothing measured it in front of the closed door's plane (the
+                // room's labels call a patch set in a wall, or a plain patch, clutter: on a door found by
+                // its outline it is a mark of the door).
+                if (out[x] == kLabelClutter &&
+                    (d.state != DoorState::closed || measured == nullptr ||
+                     (measured[x] != 0 && std::abs(measured[x] * 1e-3 - z) > std::max(tolerance_m_, tolerance_rel_ * z))))
+                    continue;
                 const cv::Vec3d p((x - g.cx) / g.fx * z, ry * z, z);
                 const double along = f.along.dot(p), above = up.dot(p) + room.floor.plane.d;
                 if (along >= d.along0_m && along <= d.along1_m && above >= 0 && above <= d.height_m) {

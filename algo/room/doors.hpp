@@ -137,11 +137,12 @@ public:
               const cv::Mat& confidence, const cv::Mat& gray, DoorList& out);
 
     // Relabels `labels` (the room's, CV_8UC1) in place: pixels whose ray crosses an opening's rectangle
-    // and that are not in front of the wall are seen through it (4); those on a closed door are 5; with
-    // stray_beyond_is_wall, the room's other 4s are wall.
+    // and that are not in front of the wall are seen through it (4); those on a closed door are 5 (clutter
+    // too unless `depth_mm`, CV_16UC1 or empty, measured it off the door's plane: a mark on the door, not
+    // an object before it); with stray_beyond_is_wall, the room's other 4s are wall.
     // `wall_mask` (CV_8UC1, or empty): the same pixels are cleared in it (they are not wall-like).
-    void label(const RoomModel& room, const RectifiedGeometry& g, const DoorList& doors, cv::Mat& labels,
-               cv::Mat& wall_mask) const;
+    void label(const RoomModel& room, const RectifiedGeometry& g, const DoorList& doors, const cv::Mat& depth_mm,
+               cv::Mat& labels, cv::Mat& wall_mask) const;
 
     // The last find()'s grid of wall `k` (CV_8UC1, Cell values, row 0 at the floor), for people.
     enum Cell : std::uint8_t { kNotSeen = 0, kOnWall = 1, kBeyond = 2, kHidden = 3, kNoDepth = 4 };

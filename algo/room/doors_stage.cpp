@@ -69,7 +69,7 @@ void DoorsStage::run(FrameContext& frame) {
     const bool mask = frame.segmented && frame.wall_mask.size() == wall_mask_.size() && frame.wall_mask.type() == wall_mask_.type();
     cv::Mat no_mask;
     if (mask) frame.wall_mask.copyTo(wall_mask_);
-    finder_.label(frame.room, geometry_, frame.doors, labels_, mask ? wall_mask_ : no_mask);
+    finder_.label(frame.room, geometry_, frame.doors, frame.depth_mm, labels_, mask ? wall_mask_ : no_mask);
     frame.labels = labels_;
     if (mask) frame.wall_mask_doors = wall_mask_;
 }

@@ -1,5 +1,7 @@
 #include "algo/room/room_model.hpp"
 
+#include "algo/core/union_find.hpp"
+
 #include <Eigen/Dense>
 
 #include <algorithm>
@@ -91,10 +93,12 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
     on_ = arena.array<std::uint8_t>(points, "room sweep point on floor or ceiling");
     plane_of_ = arena.array<std::uint8_t>(points, "room sweep point planes");
     wall_like_ = arena.array<bool>(points, "room sweep point wall-like");
-    region_on_surface_ = arena.array<std::uint32_t>(kRegionIds, "room labels: region pixels on a room surface");
-    region_clutter_ = arena.array<std::uint32_t>(kRegionIds, "room labels: region pixels in front of a room surface");
-    std::fill(region_on_surface_, region_on_surface_ + kRegionIds, 0u);
-    std::fill(region_clutter_, region_clutter_ + kRegionIds, 0u);
+    tally_ = arena.array<RegionTally>(kRegionIds, "room labels: per colour region tallies");
+    std::fill(tally_, tally_ + kRegionIds, RegionTally{});
+    patch_ = arena.array<std::int32_t>(kRegionIds, "room labels: patches of regions");
+    on_wall_ = arena.array<std::uint8_t>(kRegionIds, "room labels: regions on a wall");
+    plain_ = arena.array<std::uint8_t>(kRegionIds, "room labels: regions not wall-like");
+    std::fill(on_wall_, on_wall_ + kRegionIds, std::uint8_t{0});
     columns_ = (size.width + step_ - 1) / step_;
     column_point_ = arena.array<int>(static_cast<std::size_t>(columns_), "room contact per column");
     contact_ = arena.array<int>(static_cast<std::size_t>(2 * columns_), "room contact points");
@@ -694,19 +698,19 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
                         const cv::Mat& dense_mm, const cv::Mat& confidence, cv::Mat& labels, const cv::Mat& regions,
                         const cv::Mat& wall_mask) {
     const bool dense = !dense_mm.empty() && !confidence.empty();
-    const bool vote = cfg_.label_region_votes_min > 0 && regions.size() == labels.size() &&
-                      wall_mask.size() == labels.size();
+    const bool by_region = (cfg_.label_region_votes_min > 0 || cfg_.label_on_wall_border_min > 0) &&
+                           regions.size() == labels.size() && wall_mask.size() == labels.size();
+    const bool vote = by_region && cfg_.label_region_votes_min > 0;
     // Pixels the box alone labels that the regions' votes may make clutter (below) carry this bit till then.
     constexpr std::uint8_t kUnmeasured = 0x80;
-    bool marked = false;
     int max_region = 0;
     for (int y = 0; y < labels.rows; ++y) {
         auto* out = labels.ptr<std::uint8_t>(y);
         const auto* measured = depth_mm.ptr<std::uint16_t>(y);
         const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
         const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
-        const auto* region = vote ? regions.ptr<std::uint16_t>(y) : nullptr;
-        const auto* wall_like = vote ? wall_mask.ptr<std::uint8_t>(y) : nullptr;
+        const auto* region = by_region ? regions.ptr<std::uint16_t>(y) : nullptr;
+        const auto* wall_like = by_region ? wall_mask.ptr<std::uint8_t>(y) : nullptr;
         const BoxRow box(room, g, y);
         for (int x = 0; x < labels.cols; ++x) {
             // The box seen from inside: the ray leaves it through the nearest surface it faces.
@@ -724,18 +728,20 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
                 else if (z > z_room + tolerance && room_label == kLabelWall)
                     label = kLabelBeyond;
                 if (vote && region[x] != 0) {
-                    if (label == room_label) ++region_on_surface_[region[x]];
-                    else if (label == kLabelClutter) ++region_clutter_[region[x]];
+                    RegionTally& t = tally_[region[x]];
+                    t.on_surface += label == room_label;
+                    t.in_front += label == kLabelClutter;
                     max_region = std::max(max_region, static_cast<int>(region[x]));
                 }
-            } else if (vote && room_label != kLabelUnknown && region[x] != 0 && wall_like[x] == 0) {
+            } else if (vote && region[x] != 0 && room_label != kLabelUnknown && wall_like[x] == 0) {
                 label |= kUnmeasured;
-                marked = true;
             }
             out[x] = label;
         }
     }
-    if (!marked) return;
+    if (!by_region) return;
+    if (cfg_.label_on_wall_border_min > 0)
+        max_region = std::max(max_region, find_objects_on_walls(labels, regions, wall_mask));
     // Where nothing was measured the box alone would say wall (or floor); but a colour region is one
     // surface (seed 000's segmentation), and where its measured pixels stand mostly in front of the room's
     // surfaces and its texture is not a wall's it is an object: a plain cabinet front or table top gives
@@ -746,14 +752,106 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
         auto* out = labels.ptr<std::uint8_t>(y);
         const auto* region = regions.ptr<std::uint16_t>(y);
         for (int x = 0; x < labels.cols; ++x) {
-            if ((out[x] & kUnmeasured) == 0) continue;
-            const std::uint32_t front = region_clutter_[region[x]], on = region_on_surface_[region[x]];
-            out[x] = front > on && front + on >= votes_min ? std::uint8_t{kLabelClutter}
-                                                           : static_cast<std::uint8_t>(out[x] & ~kUnmeasured);
+            const std::uint8_t marked = out[x];
+            if (marked == kLabelWall) {
+                if (on_wall_[region[x]] != 0) out[x] = kLabelClutter;
+            } else if ((marked & kUnmeasured) != 0) {
+                const std::uint8_t label = marked & ~kUnmeasured;
+                const RegionTally& t = tally_[region[x]];
+                out[x] = (label == kLabelWall && on_wall_[region[x]] != 0) ||
+                                 (t.in_front > t.on_surface && t.in_front + t.on_surface >= votes_min)
+                             ? std::uint8_t{kLabelClutter}
+                             : label;
+            }
         }
     }
-    std::fill(region_on_surface_, region_on_surface_ + max_region + 1, 0u);
-    std::fill(region_clutter_, region_clutter_ + max_region + 1, 0u);
+    std::fill(tally_, tally_ + max_region + 1, RegionTally{});
+    std::fill(on_wall_, on_wall_ + max_region + 1, std::uint8_t{0});
+}
+
+int RoomBuilder::find_objects_on_walls(const cv::Mat& labels, const cv::Mat& regions, const cv::Mat& wall_mask) {
+    // A picture, a mirror or a hanging cabinet stands a few centimetres proud of its wall, within the
+    // depth's tolerance: the box says wall. But the texture stage finds it is not a wall's surface (seed
+    // 000: wall-like regions by texture), and the colour regions that are not wall-like and touch one
+    // another form a patch set in the wall: its border runs along wall-like regions labelled wall. A door
+    // or a cabinet standing on the floor borders the floor; a tiled wall that is not wall-like borders the
+    // floor and the ceiling, or the image's edge. A region wholly inside such a patch (a picture's
+    // canvas, wall-like itself, within its frame: that share of its border on the patch) is on the wall with it.
+    const int W = labels.cols, H = labels.rows;
+    int max_region = 0;
+    for (int y = 0; y < H; ++y) {  // each region's pixels and wall-like pixels, by runs of one id
+        const auto* region = regions.ptr<std::uint16_t>(y);
+        const auto* wall_like = wall_mask.ptr<std::uint8_t>(y);
+        for (int x0 = 0; x0 < W;) {
+            const std::uint16_t r = region[x0];
+            int x1 = x0, like = 0;
+            for (; x1 < W && region[x1] == r; ++x1) like += wall_like[x1] != 0;
+            tally_[r].pixels += static_cast<std::uint32_t>(x1 - x0);
+            tally_[r].wall_like += static_cast<std::uint32_t>(like);
+            max_region = std::max(max_region, static_cast<int>(r));
+            x0 = x1;
+        }
+    }
+    for (int r = 0; r <= max_region; ++r) {
+        patch_[r] = r;
+        plain_[r] = r != 0 && 2 * tally_[r].wall_like < tally_[r].pixels;
+    }
+    constexpr std::uint8_t kUnmeasured = 0x80;
+    // Pixels p (region r, label lp) and q (region s, label lq), 4-neighbours in different regions.
+    const auto pair = [&](int r, std::uint8_t lp, int s, std::uint8_t lq) {
+        const bool r_plain = plain_[r] != 0, s_plain = plain_[s] != 0;
+        const auto side = [&](int patch, int other, std::uint8_t other_label) {  // a patch's border meets a pixel
+            RegionTally& t = tally_[patch];
+            ++t.border;
+            t.border_on_wall += other != 0 && (other_label & ~kUnmeasured) == kLabelWall;
+            RegionTally& o = tally_[other];  // the other's border meets a patch
+            ++o.border;
+            ++o.border_on_wall;
+            o.enclosing = static_cast<std::uint32_t>(patch);
+        };
+        if (r_plain && s_plain) unite(patch_, r, s);
+        else if (r_plain) side(r, s, lq);
+        else if (s_plain) side(s, r, lp);
+        else ++tally_[r].border, ++tally_[s].border;
+    };
+    for (int y = 0; y < H; ++y) {
+        const auto* label = labels.ptr<std::uint8_t>(y);
+        const auto* region = regions.ptr<std::uint16_t>(y);
+        for (int x = 0; x + 1 < W; ++x)
+            if (region[x + 1] != region[x]) pair(region[x], label[x], region[x + 1], label[x + 1]);
+        if (y + 1 < H) {
+            const auto* label_below = labels.ptr<std::uint8_t>(y + 1);
+            const auto* below = regions.ptr<std::uint16_t>(y + 1);
+            for (int x = 0; x < W; ++x)
+                if (below[x] != region[x]) pair(region[x], label[x], below[x], label_below[x]);
+        }
+        // The image's edge is no wall: a patch cut by it is not known to be set in one.
+        ++tally_[region[0]].border;
+        ++tally_[region[W - 1]].border;
+        if (y == 0 || y + 1 == H)
+            for (int x = 0; x < W; ++x) ++tally_[region[x]].border;
+    }
+    // Each patch's figures at its root (the smallest id: parent <= id), then its verdict for every member.
+    for (int r = 1; r <= max_region; ++r) {
+        if (plain_[r] == 0) continue;
+        const int root = find_root(patch_, r);
+        if (root == r) continue;
+        tally_[root].border += tally_[r].border;
+        tally_[root].border_on_wall += tally_[r].border_on_wall;
+        tally_[root].pixels += tally_[r].pixels;
+    }
+    const auto pixels_min = static_cast<std::uint32_t>(std::max(1, cfg_.label_region_votes_min));
+    const double share = cfg_.label_on_wall_border_min;
+    for (int r = 1; r <= max_region; ++r) {
+        if (plain_[r] == 0) continue;
+        const RegionTally& t = tally_[find_root(patch_, r)];
+        on_wall_[r] = t.pixels >= pixels_min && t.border > 0 && t.border_on_wall >= share * t.border;
+    }
+    for (int r = 1; r <= max_region; ++r) {
+        const RegionTally& t = tally_[r];
+        if (plain_[r] == 0 && t.border > 0 && t.border_on_wall >= share * t.border) on_wall_[r] = on_wall_[t.enclosing];
+    }
+    return max_region;
 }
 
 }  // namespace roomsense::algo

@@ -40,6 +40,7 @@ struct RoomConfig {
     double wall_min_width_m = 0.15;
     int label_dense_confidence_min = 128;
     int label_region_votes_min = 20;
+    double label_on_wall_border_min = 0.9;
     double wall_like_min = 0;
 };
 
@@ -101,6 +102,10 @@ void describe(RoomConfig& c, V& v) {
       "its ray meets, when its colour region (seed 000's reflectance segmentation: one region, one surface) "
       "has at least this many pixels with a depth on or in front of the room's surfaces and more of them in "
       "front (0: the box alone decides).");
+    v("label_on_wall_border_min", c.label_on_wall_border_min, Range{.min = 0, .max = 1}, "",
+      "A patch of colour regions the texture stage does not call wall-like (a picture, a mirror, a hanging "
+      "cabinet) whose border runs at least this share along wall-like regions labelled wall is clutter: an "
+      "object on the wall, a few centimetres proud of it, within the depth's tolerance (0: off).");
 }
 
 constexpr int kMaxRoomWalls = 4;  // one per Manhattan direction: the cuboid
@@ -192,7 +197,8 @@ public:
     // `dense_mm`, `confidence`: the diffused depth and its confidence (or empty): used where nothing was measured.
     // `regions`, `wall_mask`: the colour segmentation's region ids (CV_16UC1, 0 = none) and the texture
     // stage's wall-like mask (CV_8UC1), or empty: where nothing was measured, a pixel that is not wall-like
-    // in a region mostly in front of the room's surfaces is clutter.
+    // in a region mostly in front of the room's surfaces is clutter; and a patch of regions that are not
+    // wall-like, set in a wall, is clutter (an object on it).
     void label(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm, const cv::Mat& dense_mm,
                const cv::Mat& confidence, cv::Mat& labels, const cv::Mat& regions = cv::Mat(),
                const cv::Mat& wall_mask = cv::Mat());
@@ -242,8 +248,22 @@ private:
 
     RoomConfig cfg_;
     cv::Size size_;
-    static constexpr int kRegionIds = 65536;  // the region map's whole 16-bit range
-    std::uint32_t *region_on_surface_ = nullptr, *region_clutter_ = nullptr;  // per region id, label()'s votes
+    // label()'s per colour region figures (pixels), over the region map's whole 16-bit range of ids.
+    static constexpr int kRegionIds = 65536;
+    struct RegionTally {
+        std::uint32_t on_surface, in_front;  // measured pixels on the box's surface, in front of it
+        std::uint32_t pixels, wall_like;
+        // Of a patch's border: all, and along wall-like regions labelled wall. Of a wall-like region's
+        // border: all, and along patches (the last one met in enclosing).
+        std::uint32_t border, border_on_wall, enclosing;
+    };
+    RegionTally* tally_ = nullptr;
+    std::int32_t* patch_ = nullptr;    // union-find over region ids: the patches of regions that are not wall-like
+    std::uint8_t* on_wall_ = nullptr;  // per region id: its patch is an object on a wall
+    std::uint8_t* plain_ = nullptr;    // per region id: mostly not wall-like
+    // The object-on-a-wall rule of label(): marks on_wall_ for the regions, from labels' first pass;
+    // returns the largest region id it tallied.
+    int find_objects_on_walls(const cv::Mat& labels, const cv::Mat& regions, const cv::Mat& wall_mask);
     float *x_ = nullptr, *y_ = nullptr, *z_ = nullptr;
     std::uint8_t* slot_ = nullptr;
     std::uint16_t* column_ = nullptr;
