@@ -2,6 +2,7 @@
 """The roomsense command line end to end, as integrators, test engineers and CI call it."""
 import argparse
 import json
+import math
 import os
 import re
 import shlex
@@ -409,6 +410,23 @@ class Simulate(unittest.TestCase):
             line = one_line_error(self, roomsense("replay", out))
             self.assertIn("data.csv:14", line)
             self.assertIn("y [m]", line)
+
+    def test_a_low_camera_in_a_corridor_finds_its_floor_where_furniture_tilts_the_walls_up(self):
+        # Seed 13's corridor: a camera 0.25 m up, the floor measured along its planks' edges, the walls'
+        # planes tilted by what stands at them. Up from the walls leaves the floor's points spread; the
+        # low points give the floor and the camera's height and pitch.
+        with tempfile.TemporaryDirectory() as d:
+            out = os.path.join(d, "room")
+            r = roomsense("simulate", "--seed", "13", "--kind", "corridor", "--out", out)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            with open(os.path.join(out, "scene.json")) as f:
+                camera = json.load(f)["camera"]
+            r = roomsense("replay", out, "--json", "-")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            room = json.loads(r.stdout.splitlines()[0])["room"]
+            self.assertIsNotNone(room["floor"])
+            self.assertAlmostEqual(room["camera"]["height_m"], camera["height_m"], delta=0.05)
+            self.assertAlmostEqual(math.degrees(room["camera"]["pitch_rad"]), camera["pitch_deg"], delta=2.0)
 
     def test_bad_kind_is_one_line(self):
         line = one_line_error(self, roomsense("simulate", "--kind", "garage", "--out", "/tmp/x"))

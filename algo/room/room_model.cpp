@@ -448,8 +448,18 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
         int directions = 0;
         cv::Vec3d only_normal;
         room.up = up_from_walls(planes, plane_count, min_cells, nominal_up, cfg_.floor_tilt_max_deg, directions, only_normal);
-        const cv::Vec3d level = directions < 2 ? level_up(room.up, planes, directions == 1 ? &only_normal : nullptr) : room.up;
-        const Sweep f = sweep(level, 0, nullptr, 0, nullptr, planes);
+        cv::Vec3d level = directions < 2 ? level_up(room.up, planes, directions == 1 ? &only_normal : nullptr) : room.up;
+        Sweep f = sweep(level, 0, nullptr, 0, nullptr, planes);
+        // The walls' up is only as good as the walls: furniture's faces taken for them tilt it, and then
+        // the floor's points spread below any level surface. Where the walls chose up and no floor stands
+        // on it, the low points choose within the camera's tilt range, as where no wall is seen.
+        if (directions > 0 && !(f.d > 0 && f.d <= cfg_.camera_height_max_m && share_beyond(f.d, 0) <= cfg_.beyond_share_max)) {
+            const cv::Vec3d free_level = level_up(nominal_up, planes, nullptr);
+            const Sweep free_floor = sweep(free_level, 0, nullptr, 0, nullptr, planes);
+            if (free_floor.d > 0 && free_floor.d <= cfg_.camera_height_max_m &&
+                share_beyond(free_floor.d, 0) <= cfg_.beyond_share_max)
+                level = free_level, f = free_floor;
+        }
         // Nothing is below a floor but outliers: a surface with more below it is a bed's or a table's top,
         // level all the same: up is its normal. Without any, up stays the walls', unmeasured.
         if (f.d > 0 && f.d <= cfg_.camera_height_max_m) {
