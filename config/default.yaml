@@ -594,6 +594,9 @@ room:
   # The share of a wall's points that reach wall_min_height_m (or the image's top tenth): a few stray points of another surface crossing the plane do not make a cabinet's front tall (0: one point is enough).
   # a number in 0..1; default: 0.02
   wall_tall_share_min: 0.02
+  # A matte wall measured only at its foot stands tall where a wall-like surface (the texture stage's) without depth runs from the image's top tenth down to within this height (a skirting) of its contact with the floor (0: only measured points count).
+  # unit: m; a number in 0..1; default: 0.15
+  wall_foot_max_m: 0.15
   # A wall's points and contact lines extend this far along it (5th to 95th percentile): a surface, not a vertical line such as a corner's edge, a pipe or a leg seen end-on.
   # unit: m; a number in 0..10; default: 0.15
   wall_min_width_m: 0.15

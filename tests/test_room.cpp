@@ -384,6 +384,52 @@ TEST(RoomOfACuboid, AFloorSeenOnlyAlongItsGroutLinesGivesUpAndTheCameraHeight) {
     expect_finite(room);
 }
 
+// Matte walls give no depth; only the floor is measured, up to the walls' feet. The texture stage calls
+// the walls wall-like from the image's top down to their feet: they stand tall there, and the contact
+// line places them. Without that, no wall stands tall.
+TEST(RoomOfACuboid, MatteWallsMeasuredOnlyAtTheirFeetAreFoundUnderAWallLikeSurface) {
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {3.0, 1.5, 2.0, 1.2};
+    CuboidRoom scene(0.3, 10, 0, walls);
+    cv::Mat disparity, depth, truth_labels;
+    scene.render(g, disparity, depth, truth_labels);
+    const cv::Mat on_walls = truth_labels == kLabelWall;
+    depth.setTo(0, on_walls);
+    disparity.setTo(0, on_walls);
+    cv::Mat wall_mask = on_walls.clone();
+    Arena arena(64u << 20, "test");
+    PlaneSegmentation planes(PlanesConfig{}, g, g.image_size, arena);
+    planes.run(disparity, cv::Mat(), cv::Mat());
+    const auto build = [&](const RoomConfig& rc) {
+        Arena a(16u << 20, "test");
+        RoomBuilder builder(rc, g.image_size, a);
+        return builder.build(planes.planes(), planes.plane_count(), planes.cell_planes(), planes.cell_px(), depth,
+                             wall_mask, g);
+    };
+    const RoomModel room = build(RoomConfig{});
+    ASSERT_TRUE(room.has_floor);
+    int found = 0;
+    for (const int k : {2, 3, 5}) {  // ahead, right, left: in view
+        const Surface& truth = scene.surfaces[k];
+        for (int i = 0; i < room.wall_count; ++i)
+            found += angle_deg(room.walls[i].plane.n, truth.n) < 2 && std::abs(room.walls[i].plane.d - truth.d) < 0.1;
+    }
+    EXPECT_GE(found, 2);
+    for (int i = 0; i < room.wall_count; ++i) {
+        bool true_wall = false;
+        for (int k = 2; k < 6; ++k)
+            true_wall |= angle_deg(room.walls[i].plane.n, scene.surfaces[k].n) < 2 &&
+                         std::abs(room.walls[i].plane.d - scene.surfaces[k].d) < 0.1;
+        EXPECT_TRUE(true_wall) << "wall " << i << " at " << room.walls[i].plane.d;
+    }
+    RoomConfig measured_only;
+    measured_only.wall_foot_max_m = 0;
+    EXPECT_EQ(build(measured_only).wall_count, 0);
+    // Where the texture stage calls nothing wall-like, the feet alone make no wall.
+    wall_mask.setTo(0);
+    EXPECT_EQ(build(RoomConfig{}).wall_count, 0) << "no wall-like surface above the feet";
+}
+
 TEST(RoomOfACuboid, AVerticalPoleIsNoWall) {
     // A pillar's face 10 cm wide to the right, from floor to ceiling, before a matte wall ahead (no depth
     // of its own), where the right wall is out of view: it faces the right wall's direction and stands

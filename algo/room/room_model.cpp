@@ -69,6 +69,7 @@ cv::Vec3d up_from_walls(const Plane* planes, int plane_count, double min_cells, 
 // points are sampled every few rows.
 constexpr float kEdgeRows = 12;
 constexpr int kContactWeight = 4;       // a contact point stands for a short line of its surface
+constexpr int kMinFeet = 5;             // contact points that make a line of a wall's foot, not a point
 constexpr int kSweepPoints = 35000;     // measured points the sweeps look at, about
 constexpr int kHeadingPoints = 3000;    // the measured points that decide the heading, at most
 constexpr int kMinHeadingPoints = 50;   // fewer: no heading, no walls
@@ -105,6 +106,7 @@ RoomBuilder::RoomBuilder(const RoomConfig& cfg, cv::Size size, Arena& arena) : c
     floor_contact_ = arena.array<int>(static_cast<std::size_t>(columns_), "room floor contact per column");
     view_top_ = arena.array<float>(static_cast<std::size_t>(columns_), "room view top per column");
     view_bottom_ = arena.array<float>(static_cast<std::size_t>(columns_), "room view bottom per column");
+    wall_like_to_ = arena.array<float>(static_cast<std::size_t>(columns_), "room wall-like run per column");
     const auto heading = static_cast<std::size_t>(kHeadingPoints + 2 * columns_);
     heading_h1_ = arena.array<float>(heading, "room heading points e1");
     heading_h2_ = arena.array<float>(heading, "room heading points e2");
@@ -155,6 +157,23 @@ void RoomBuilder::gather(const cv::Mat& depth_mm, const RectifiedGeometry& g, co
         view_top_[c] = static_cast<float>(top);
         view_bottom_[c] = static_cast<float>(bottom);
     }
+    // Per sampled column, how far down from the image's top tenth a wall-like surface without depth runs
+    // (holes of a few rows, texture's or the matcher's noise, do not end it): a matte wall measured only
+    // at its foot is that tall. A surface measured above (the wall behind a bed's side) ends the run.
+    fy_ = g.fy;
+    constexpr int kHoleRows = 8;
+    for (int c = 0; c < columns_; ++c) {
+        wall_like_to_[c] = -1;
+        if (wall_mask.empty()) continue;
+        const int x = c * step_;
+        int y = std::max(static_cast<int>(view_top_[c]), static_cast<int>(0.1 * wall_mask.rows)), last = -1, hole = 0;
+        for (; y < wall_mask.rows && hole <= kHoleRows; ++y) {
+            if (wall_mask.at<std::uint8_t>(y, x) != 0 && depth_mm.at<std::uint16_t>(y, x) == 0) last = y, hole = 0;
+            else if (last >= 0) ++hole;
+            else break;
+        }
+        wall_like_to_[c] = static_cast<float>(last);
+    }
 }
 
 void RoomBuilder::mark_on(const CameraPlane& plane, std::uint8_t bit) {
@@ -179,7 +198,8 @@ bool RoomBuilder::looks_like_wall(double d, double half_window) const {
     return in_window > 0 && wall_like >= cfg_.wall_like_min * in_window;
 }
 
-bool RoomBuilder::stands_tall(double d, double half_window, const CameraPlane& floor) const {
+bool RoomBuilder::stands_tall(double d, double half_window, const CameraPlane& floor, const int* contacts,
+                              int contact_count) const {
     // A wall rises from the floor to the ceiling; clutter (a cabinet, a sofa's back) stops lower. Its
     // points reach wall_min_height_m above the floor, or the top tenth of the image (a wall seen from
     // near, whose top is out of view).
@@ -193,7 +213,20 @@ bool RoomBuilder::stands_tall(double d, double half_window, const CameraPlane& f
         const cv::Vec3d p(x_[i], y_[i], z_[i]);
         tall += floor.n.dot(p) + floor.d >= cfg_.wall_min_height_m || row_[i] <= top_row;
     }
-    return tall > 0 && tall >= cfg_.wall_tall_share_min * in_window;
+    if (tall > 0 && tall >= cfg_.wall_tall_share_min * in_window) return true;
+    // Or its foot: the contact points (the floor's last measured point in a column) in the window, most
+    // of them under a wall-like surface without depth that runs from the top tenth down to the foot. A
+    // few contacts of another wall's foot crossing the plane are not most.
+    int feet = 0, under_wall = 0;
+    for (int e = 0; cfg_.wall_foot_max_m > 0 && e < contact_count; ++e) {
+        const int i = contacts[e];
+        if (std::abs(s_[i] - d) > half_window) continue;
+        ++feet;
+        const double foot_rows = fy_ * cfg_.wall_foot_max_m / std::max(0.1f, z_[i]);
+        const float run_to = wall_like_to_[column_[i]];
+        under_wall += run_to >= 0 && run_to >= row_[i] - foot_rows;
+    }
+    return under_wall >= kMinFeet && 2 * under_wall > feet;
 }
 
 double RoomBuilder::extent_along(const cv::Vec3d& along, double d, double half_window, std::uint8_t skip_bits,
@@ -370,7 +403,7 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits
         if (window_counts[b] < cfg_.sweep_prominence * std::max(window_counts[std::max(0, b - away)],
                                                       window_counts[std::min(kBins - 1, b + away)]))
             continue;
-        if (floor != nullptr && (!stands_tall(d, half, *floor) || !looks_like_wall(d, half))) continue;
+        if (floor != nullptr && (!stands_tall(d, half, *floor, extra, extra_count) || !looks_like_wall(d, half))) continue;
         if (planes != nullptr && mostly_on_slanted_planes(n, d, half, planes)) continue;
         if (along != nullptr && extent_along(*along, d, half, skip_bits, extra, extra_count) < cfg_.wall_min_width_m)
             continue;

@@ -37,6 +37,7 @@ struct RoomConfig {
     double room_height_min_m = 2.0;
     double wall_min_height_m = 1.5;
     double wall_tall_share_min = 0.02;
+    double wall_foot_max_m = 0.15;
     double wall_min_width_m = 0.15;
     int label_dense_confidence_min = 128;
     int label_region_votes_min = 20;
@@ -88,6 +89,10 @@ void describe(RoomConfig& c, V& v) {
     v("wall_tall_share_min", c.wall_tall_share_min, Range{.min = 0, .max = 1}, "",
       "The share of a wall's points that reach wall_min_height_m (or the image's top tenth): a few stray "
       "points of another surface crossing the plane do not make a cabinet's front tall (0: one point is enough).");
+    v("wall_foot_max_m", c.wall_foot_max_m, Range{.min = 0, .max = 1}, "m",
+      "A matte wall measured only at its foot stands tall where a wall-like surface (the texture stage's) "
+      "without depth runs from the image's top tenth down to within this height (a skirting) of its contact "
+      "with the floor (0: only measured points count).");
     v("wall_min_width_m", c.wall_min_width_m, Range{.min = 0, .max = 10}, "m",
       "A wall's points and contact lines extend this far along it (5th to 95th percentile): a surface, not a "
       "vertical line such as a corner's edge, a pipe or a leg seen end-on.");
@@ -230,7 +235,7 @@ private:
     // at d: farther than its window and the labels' tolerance at their own depth.
     double share_beyond(double d, std::uint8_t skip_bits) const;
     bool looks_like_wall(double d, double half_window) const;
-    bool stands_tall(double d, double half_window, const CameraPlane& floor) const;
+    bool stands_tall(double d, double half_window, const CameraPlane& floor, const int* contacts, int contact_count) const;
     // Up where no plane measured it: within floor_tilt_max_deg of `base_up` (and perpendicular to
     // `wall_normal` when given), the direction along which the measured points below the camera gather
     // into the fewest heights (the floor, tops, grout lines).
@@ -269,6 +274,8 @@ private:
     std::uint16_t* column_ = nullptr;
     float* row_ = nullptr;
     float *view_top_ = nullptr, *view_bottom_ = nullptr;  // per sampled column, the view's first and last rows
+    float* wall_like_to_ = nullptr;  // per sampled column, the last row of the unmeasured wall-like run from the top tenth (-1: none)
+    double fy_ = 1;
     double* s_ = nullptr;          // the points' distances along the current sweep's direction
     std::uint8_t* on_ = nullptr;   // kOnFloor | kOnCeiling per point
     int max_plane_id_ = 0;         // the largest plane id among the points
