@@ -68,6 +68,7 @@ cv::Vec3d up_from_walls(const Plane* planes, int plane_count, double min_cells, 
 // view ends: the block matcher leaves half its window (up to 10 rows) without depth there, and the
 // points are sampled every few rows.
 constexpr float kEdgeRows = 12;
+constexpr int kRunsPerRow = 32;        // a row's runs of one box surface (the box has 6; rounding adds a few)
 constexpr int kContactWeight = 4;       // a contact point stands for a short line of its surface
 constexpr int kMinFeet = 5;             // contact points that make a line of a wall's foot, not a point
 constexpr int kSweepPoints = 35000;     // measured points the sweeps look at, about
@@ -737,6 +738,50 @@ BoxRow::BoxRow(const RoomModel& room, const RectifiedGeometry& g, int y) {
     for (int k = 0; k < room.wall_count; ++k) add(room.walls[k].plane, kLabelWall, k);
 }
 
+int BoxRow::runs(int width, int max_runs, int* start, int* surface) const {
+    float unused = 0;
+    int n = 0;
+    // One run per pixel where the crossings and nearest() disagree, a run per interval elsewhere.
+    const auto push = [&](int x0, int s) {
+        if (n > 0 && surface[n - 1] == s) return true;
+        if (n == max_runs) return false;
+        start[n] = x0, surface[n++] = s;
+        return true;
+    };
+    int x = 0;
+    int current = nearest(0, unused);
+    while (x < width) {
+        // Where the current line (or zero: no surface) is first overtaken after x.
+        double next = width;
+        int next_surface = current;
+        const double b = current < 0 ? 0.0 : base[current], k = current < 0 ? 0.0 : step[current];
+        for (int t = -1; t < count; ++t) {
+            if (t == current) continue;
+            const double bt = t < 0 ? 0.0 : base[t], kt = t < 0 ? 0.0 : step[t];
+            if (kt <= k) continue;  // never overtakes to the right
+            const double at = (b - bt) / (kt - k);
+            if (at > x && at < next) next = at, next_surface = t;
+        }
+        const int end = std::min(width, static_cast<int>(std::ceil(next)));  // the run is x .. end-1
+        // The interval holds its surface between two pixels where nearest() says so (one interval per
+        // surface); pixels at its ends where rounding decides otherwise are their own.
+        int lo = x, hi = end - 1;
+        while (lo <= hi && nearest(lo, unused) != current) {
+            if (!push(lo, nearest(lo, unused))) return 0;
+            ++lo;
+        }
+        int tail = hi;
+        while (tail >= lo && nearest(tail, unused) != current) --tail;
+        if (lo <= tail && !push(lo, current)) return 0;
+        for (int p = tail + 1; p <= hi; ++p)
+            if (!push(p, nearest(p, unused))) return 0;
+        x = end;
+        current = end < width ? nearest(end, unused) : next_surface;
+    }
+    if (n < max_runs + 1) start[n] = width;
+    return n;
+}
+
 void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm,
                         const cv::Mat& dense_mm, const cv::Mat& confidence, cv::Mat& labels, const cv::Mat& regions,
                         const cv::Mat& wall_mask) {
@@ -755,10 +800,18 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
         const auto* region = by_region ? regions.ptr<std::uint16_t>(y) : nullptr;
         const auto* wall_like = by_region ? wall_mask.ptr<std::uint8_t>(y) : nullptr;
         const BoxRow box(room, g, y);
-        for (int x = 0; x < labels.cols; ++x) {
-            // The box seen from inside: the ray leaves it through the nearest surface it faces.
+        // The box seen from inside: the ray leaves it through the nearest surface it faces; along a row,
+        // in runs of one surface (nearest() per pixel where the row needs more runs than it holds).
+        int run_start[kRunsPerRow + 1], run_surface[kRunsPerRow];
+        const int runs = box.runs(labels.cols, kRunsPerRow, run_start, run_surface);
+        for (int r = 0, x = 0; x < labels.cols; ++r) {
+            const int run_end = runs > 0 ? run_start[r + 1] : labels.cols;
+            const int run_s = runs > 0 ? run_surface[r] : -2;
+            for (; x < run_end; ++x) {
             float inverse = 0;
-            const int s = box.nearest(x, inverse);
+            int s = run_s;
+            if (s >= 0) inverse = box.base[s] + box.step[s] * static_cast<float>(x);
+            else if (s == -2) s = box.nearest(x, inverse);
             const std::uint8_t room_label = s < 0 ? std::uint8_t{kLabelUnknown} : box.label[s];
             std::uint8_t label = room_label;
             // The measured depth, else the dense one where the diffusion earned trust; else the box says.
@@ -780,6 +833,7 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
                 label |= kUnmeasured;
             }
             out[x] = label;
+            }
         }
     }
     if (!by_region) return;

@@ -171,6 +171,12 @@ struct BoxRow {
         }
         return out;
     }
+    // The row's pixels 0..width-1 as runs of one nearest surface: run r covers start[r] .. start[r+1]-1
+    // (start[count] = width) and its surface is surface[r] (-1: none), as nearest() gives it pixel by
+    // pixel. The nearest surface's 1/Z is the largest of lines in x, so each surface holds one interval:
+    // its ends from the lines' crossings, each checked with nearest() (where one is off by rounding, the
+    // pixels between are runs of their own). Returns the count, or 0 where more than max_runs are needed.
+    int runs(int width, int max_runs, int* start, int* surface) const;
 };
 
 // A pixel's depth for the labels (mm, 0 = none): the measured one, else the diffused one where its
