@@ -631,6 +631,44 @@ TEST(RoomOfACuboid, ATableStandingAskewDoesNotTurnTheRoom) {
     expect_finite(b.room);
 }
 
+// A row's runs of one surface are what nearest() says pixel by pixel, in rooms turned and rolled every way.
+TEST(RoomBoxRow, RunsOfOneSurfaceAreTheNearestSurfacePixelByPixel) {
+    const RectifiedGeometry g = geometry();
+    cv::RNG rng(3);
+    int rows = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+        RoomModel room;
+        const double pitch = rng.uniform(-30.0, 30.0) * kPi / 180, roll = rng.uniform(-20.0, 20.0) * kPi / 180;
+        const cv::Vec3d up(std::sin(roll), -std::cos(roll) * std::cos(pitch), std::cos(roll) * std::sin(pitch));
+        room.has_floor = trial % 5 != 0;
+        room.floor.plane = CameraPlane{up, rng.uniform(0.1, 1.5)};
+        room.has_ceiling = trial % 3 != 0;
+        room.ceiling.plane = CameraPlane{-up, rng.uniform(0.5, 2.5)};
+        const cv::Vec3d side = cv::normalize(up.cross(cv::Vec3d(0, 0, 1)));
+        const cv::Vec3d ahead = side.cross(up);
+        const double yaw = rng.uniform(0.0, 2 * kPi);
+        room.wall_count = trial % 4 + 1;
+        for (int k = 0; k < room.wall_count; ++k) {
+            const double a = yaw + k * kPi / 2;
+            room.walls[k].plane = CameraPlane{-(std::cos(a) * ahead + std::sin(a) * side), rng.uniform(0.2, 6.0)};
+        }
+        for (int y = 0; y < g.image_size.height; y += 7, ++rows) {
+            const BoxRow box(room, g, y);
+            int start[33], surface[32];
+            const int n = box.runs(g.image_size.width, 32, start, surface);
+            ASSERT_GT(n, 0);
+            ASSERT_EQ(start[0], 0);
+            ASSERT_EQ(start[n], g.image_size.width);
+            for (int r = 0; r < n; ++r)
+                for (int x = start[r]; x < start[r + 1]; ++x) {
+                    float inverse = 0;
+                    ASSERT_EQ(surface[r], box.nearest(x, inverse)) << "trial " << trial << " row " << y << " x " << x;
+                }
+        }
+    }
+    EXPECT_GT(rows, 1000);
+}
+
 TEST(RoomBadInput, NoValidDepthGivesNoRoomAndUnknownLabels) {
     const RectifiedGeometry g = geometry();
     Built b(PlanesConfig{}, RoomConfig{}, g);
