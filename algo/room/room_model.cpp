@@ -808,31 +808,31 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
             const int run_end = runs > 0 ? run_start[r + 1] : labels.cols;
             const int run_s = runs > 0 ? run_surface[r] : -2;
             for (; x < run_end; ++x) {
-            float inverse = 0;
-            int s = run_s;
-            if (s >= 0) inverse = box.base[s] + box.step[s] * static_cast<float>(x);
-            else if (s == -2) s = box.nearest(x, inverse);
-            const std::uint8_t room_label = s < 0 ? std::uint8_t{kLabelUnknown} : box.label[s];
-            std::uint8_t label = room_label;
-            // The measured depth, else the dense one where the diffusion earned trust; else the box says.
-            const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, cfg_.label_dense_confidence_min);
-            if (room_label != kLabelUnknown && depth != 0) {  // the division only where a depth is compared
-                const double z_room = 1.0 / inverse;
-                const double z = depth * 1e-3;
-                const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_room);
-                if (z < z_room - tolerance) label = kLabelClutter;
-                else if (z > z_room + tolerance && room_label == kLabelWall)
-                    label = kLabelBeyond;
-                if (vote && region[x] != 0) {
-                    RegionTally& t = tally_[region[x]];
-                    t.on_surface += label == room_label;
-                    t.in_front += label == kLabelClutter;
-                    max_region = std::max(max_region, static_cast<int>(region[x]));
+                float inverse = 0;
+                int s = run_s;
+                if (s >= 0) inverse = box.base[s] + box.step[s] * static_cast<float>(x);
+                else if (s == -2) s = box.nearest(x, inverse);
+                const std::uint8_t room_label = s < 0 ? std::uint8_t{kLabelUnknown} : box.label[s];
+                std::uint8_t label = room_label;
+                // The measured depth, else the dense one where the diffusion earned trust; else the box says.
+                const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, cfg_.label_dense_confidence_min);
+                if (room_label != kLabelUnknown && depth != 0) {  // the division only where a depth is compared
+                    const double z_room = 1.0 / inverse;
+                    const double z = depth * 1e-3;
+                    const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_room);
+                    if (z < z_room - tolerance) label = kLabelClutter;
+                    else if (z > z_room + tolerance && room_label == kLabelWall)
+                        label = kLabelBeyond;
+                    if (vote && region[x] != 0) {
+                        RegionTally& t = tally_[region[x]];
+                        t.on_surface += label == room_label;
+                        t.in_front += label == kLabelClutter;
+                        max_region = std::max(max_region, static_cast<int>(region[x]));
+                    }
+                } else if (vote && region[x] != 0 && room_label != kLabelUnknown && wall_like[x] == 0) {
+                    label |= kUnmeasured;
                 }
-            } else if (vote && region[x] != 0 && room_label != kLabelUnknown && wall_like[x] == 0) {
-                label |= kUnmeasured;
-            }
-            out[x] = label;
+                out[x] = label;
             }
         }
     }
