@@ -130,6 +130,18 @@ cv::Mat room_labels(const cv::Mat& truth) {
     return out;
 }
 
+// A closed door 0.85 m wide in the wall, rendered.
+struct ClosedDoor {
+    RectifiedGeometry g = geometry();
+    WallScene scene;
+    cv::Mat depth, gray, truth;
+    ClosedDoor() {
+        scene.kind = WallScene::door;
+        scene.along0_m = -0.6, scene.along1_m = 0.25;
+        scene.render(g, depth, gray, truth);
+    }
+};
+
 }  // namespace
 
 TEST(Doors, AnOpenDoorwayWhoseHeadIsOutOfViewIsADoorwaysUsualHeight) {
@@ -203,12 +215,10 @@ TEST(Doors, AWideOpeningIsAnOpenBoundary) {
 }
 
 TEST(Doors, AClosedDoorIsFoundByItsOutlineAndLabelled) {
-    const RectifiedGeometry g = geometry();
-    WallScene scene;
-    scene.kind = WallScene::door;
-    scene.along0_m = -0.6, scene.along1_m = 0.25;
-    cv::Mat depth, gray, truth;
-    scene.render(g, depth, gray, truth);
+    const ClosedDoor rendered;
+    const RectifiedGeometry& g = rendered.g;
+    const WallScene& scene = rendered.scene;
+    const cv::Mat &depth = rendered.depth, &gray = rendered.gray, &truth = rendered.truth;
     Found f(DoorsConfig{}, g);
     f.run(scene, g, depth, gray, room_labels(truth));
     ASSERT_EQ(f.doors.count, 1);
@@ -233,12 +243,10 @@ TEST(Doors, AClosedDoorIsFoundByItsOutlineAndLabelled) {
 // The room's labels may call marks on a door clutter (a patch set in the wall); measured on the door's
 // plane, or not measured, they are the door; measured in front of it they stay clutter (a chair).
 TEST(Doors, ClutterOnAClosedDoorsPlaneIsTheDoorAndClutterInFrontOfItIsNot) {
-    const RectifiedGeometry g = geometry();
-    WallScene scene;
-    scene.kind = WallScene::door;
-    scene.along0_m = -0.6, scene.along1_m = 0.25;
-    cv::Mat depth, gray, truth;
-    scene.render(g, depth, gray, truth);
+    const ClosedDoor rendered;
+    const RectifiedGeometry& g = rendered.g;
+    const WallScene& scene = rendered.scene;
+    const cv::Mat &depth = rendered.depth, &gray = rendered.gray, &truth = rendered.truth;
     Found f(DoorsConfig{}, g);
     f.run(scene, g, depth, gray, room_labels(truth));
     ASSERT_EQ(f.doors.count, 1);

@@ -111,6 +111,11 @@ RoomModel room_from_depth(const RoomConfig& rc, const RectifiedGeometry& g, cons
     return builder.build(nullptr, 0, cv::Mat(), 16, depth_mm, cv::Mat(), g);
 }
 
+// The share of the pixels `where` (a mask) that `labels` gives `label`.
+double share(const cv::Mat& labels, const cv::Mat& where, std::uint8_t label) {
+    return static_cast<double>(cv::countNonZero(where & (labels == label))) / cv::countNonZero(where);
+}
+
 void expect_finite(const RoomModel& room) {
     EXPECT_TRUE(std::isfinite(room.floor.plane.d) && std::isfinite(room.ceiling.plane.d));
     for (int i = 0; i < room.wall_count; ++i) {
@@ -246,9 +251,6 @@ TEST(RoomOfACuboid, APlainCabinetMeasuredOnlyAtItsEdgesIsClutterThroughItsColour
     ASSERT_EQ(cv::countNonZero(truth_labels(hole) != kLabelWall), 0);
     cv::Mat cabinet_core;
     cv::erode(regions == 2, cabinet_core, cv::Mat(), cv::Point(-1, -1), 3);
-    const auto share = [](const cv::Mat& labels, const cv::Mat& where, std::uint8_t label) {
-        return static_cast<double>(cv::countNonZero(where & (labels == label))) / cv::countNonZero(where);
-    };
     cv::Mat labels(g.image_size, CV_8UC1);
     b.builder.label(b.room, g, rimmed, cv::Mat(), cv::Mat(), labels, regions, wall_mask);
     EXPECT_GT(share(labels, cabinet_core, kLabelClutter), 0.99);
@@ -290,9 +292,6 @@ TEST(RoomOfACuboid, APictureOnTheWallIsClutterAndAPlainPatchOnTheFloorIsNot) {
     Built b(PlanesConfig{}, RoomConfig{}, g);
     b.run(disparity, depth, g);
     ASSERT_TRUE(b.room.found);
-    const auto share = [](const cv::Mat& labels, const cv::Mat& where, std::uint8_t label) {
-        return static_cast<double>(cv::countNonZero(where & (labels == label))) / cv::countNonZero(where);
-    };
     cv::Mat labels(g.image_size, CV_8UC1);
     b.builder.label(b.room, g, depth, cv::Mat(), cv::Mat(), labels, regions, wall_mask);
     EXPECT_GT(share(labels, regions == 2, kLabelClutter), 0.99) << "the frame";

@@ -69,6 +69,7 @@ cv::Vec3d up_from_walls(const Plane* planes, int plane_count, double min_cells, 
 // points are sampled every few rows.
 constexpr float kEdgeRows = 12;
 constexpr int kRunsPerRow = 32;        // a row's runs of one box surface (the box has 6; rounding adds a few)
+constexpr std::uint8_t kUnmeasured = 0x80;  // label()'s mark, till its second pass, of pixels the box alone labels
 constexpr int kContactWeight = 4;       // a contact point stands for a short line of its surface
 constexpr int kMinFeet = 5;             // contact points that make a line of a wall's foot, not a point
 constexpr int kSweepPoints = 35000;     // measured points the sweeps look at, about
@@ -789,9 +790,8 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
     const bool by_region = (cfg_.label_region_votes_min > 0 || cfg_.label_on_wall_border_min > 0) &&
                            regions.size() == labels.size() && wall_mask.size() == labels.size();
     const bool vote = by_region && cfg_.label_region_votes_min > 0;
-    // Pixels the box alone labels that the regions' votes may make clutter (below) carry this bit till then.
-    constexpr std::uint8_t kUnmeasured = 0x80;
     int max_region = 0;
+    bool marked = false;
     for (int y = 0; y < labels.rows; ++y) {
         auto* out = labels.ptr<std::uint8_t>(y);
         const auto* measured = depth_mm.ptr<std::uint16_t>(y);
@@ -831,29 +831,33 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
                     }
                 } else if (vote && region[x] != 0 && room_label != kLabelUnknown && wall_like[x] == 0) {
                     label |= kUnmeasured;
+                    marked = true;
                 }
                 out[x] = label;
             }
         }
     }
     if (!by_region) return;
-    if (cfg_.label_on_wall_border_min > 0)
+    bool on_a_wall = false;
+    if (cfg_.label_on_wall_border_min > 0) {
         max_region = std::max(max_region, find_objects_on_walls(labels, regions, wall_mask));
+        on_a_wall = std::find(on_wall_, on_wall_ + max_region + 1, std::uint8_t{1}) != on_wall_ + max_region + 1;
+    }
     // Where nothing was measured the box alone would say wall (or floor); but a colour region is one
     // surface (seed 000's segmentation), and where its measured pixels stand mostly in front of the room's
     // surfaces and its texture is not a wall's it is an object: a plain cabinet front or table top gives
     // depth only along its edges. (Without the texture test the rule also turns true walls to clutter where
     // the box's wall is wrong.)
     const auto votes_min = static_cast<std::uint32_t>(cfg_.label_region_votes_min);
-    for (int y = 0; y < labels.rows; ++y) {
+    for (int y = 0; (marked || on_a_wall) && y < labels.rows; ++y) {
         auto* out = labels.ptr<std::uint8_t>(y);
         const auto* region = regions.ptr<std::uint16_t>(y);
         for (int x = 0; x < labels.cols; ++x) {
-            const std::uint8_t marked = out[x];
-            if (marked == kLabelWall) {
+            const std::uint8_t first = out[x];
+            if (first == kLabelWall) {
                 if (on_wall_[region[x]] != 0) out[x] = kLabelClutter;
-            } else if ((marked & kUnmeasured) != 0) {
-                const std::uint8_t label = marked & ~kUnmeasured;
+            } else if ((first & kUnmeasured) != 0) {
+                const std::uint8_t label = first & ~kUnmeasured;
                 const RegionTally& t = tally_[region[x]];
                 out[x] = (label == kLabelWall && on_wall_[region[x]] != 0) ||
                                  (t.in_front > t.on_surface && t.in_front + t.on_surface >= votes_min)
@@ -893,7 +897,6 @@ int RoomBuilder::find_objects_on_walls(const cv::Mat& labels, const cv::Mat& reg
         patch_[r] = r;
         plain_[r] = r != 0 && 2 * tally_[r].wall_like < tally_[r].pixels;
     }
-    constexpr std::uint8_t kUnmeasured = 0x80;
     // Pixels p (region r, label lp) and q (region s, label lq), 4-neighbours in different regions.
     const auto pair = [&](int r, std::uint8_t lp, int s, std::uint8_t lq) {
         const bool r_plain = plain_[r] != 0, s_plain = plain_[s] != 0;
