@@ -677,6 +677,9 @@ doors:
   # Least share of a closed door's cells with depth that lie on the wall's plane (not clutter in front).
   # a number in 0..1; default: 0.5
   on_wall_share_min: 0.5
+  # A closed door's frame (its architrave, around the leaf on the jambs and the head) is labelled door with the leaf (label 5 is leaf and frame); door casings are about 6-9 cm. The door's width stays its leaf's.
+  # unit: m; a number in 0..0.5; default: 0.07
+  frame_width_m: 0.07
   # Pixels the room stage saw beyond a wall (label 4) outside every opening found are labelled wall: a wall placed a little in front of its plane, or stereo noise, more often than an opening missed.
   # true or false; default: true
   stray_beyond_is_wall: true

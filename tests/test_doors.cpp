@@ -240,6 +240,49 @@ TEST(Doors, AClosedDoorIsFoundByItsOutlineAndLabelled) {
     EXPECT_EQ(none.doors.count, 0);
 }
 
+// Label 5 is a closed door's leaf and frame: the band of frame_width_m around the leaf found (its jambs
+// and head) is labelled door, the wall beyond it is not; with no frame only the leaf is.
+TEST(Doors, AClosedDoorsFrameAroundItsLeafIsLabelledWithIt) {
+    const ClosedDoor rendered;
+    const RectifiedGeometry& g = rendered.g;
+    const WallScene& scene = rendered.scene;
+    const cv::Mat &depth = rendered.depth, &gray = rendered.gray, &truth = rendered.truth;
+    auto band_shares = [&](double frame_m, double& in_band, double& past_band) {
+        DoorsConfig cfg;
+        cfg.frame_width_m = frame_m;
+        Found f(cfg, g);
+        f.run(scene, g, depth, gray, room_labels(truth));
+        ASSERT_EQ(f.doors.count, 1);
+        const Door& d = f.doors.doors[0];
+        const double frame = DoorsConfig{}.frame_width_m, margin = 0.015;  // the default's band, less a pixel's margin
+        int band = 0, band_door = 0, past = 0, past_door = 0;
+        for (int y = 0; y < truth.rows; ++y)
+            for (int x = 0; x < truth.cols; ++x) {
+                if (truth.at<std::uint8_t>(y, x) != kLabelWall) continue;
+                const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+                const cv::Vec3d p = ray * (scene.wall_m / scene.forward().dot(ray));
+                const double along = p[0], above = scene.up().dot(p) + scene.height_m;
+                const bool within = along > d.along0_m - frame + margin && along < d.along1_m + frame - margin &&
+                                    above < d.height_m + frame - margin;
+                const bool leaf = along > d.along0_m - margin && along < d.along1_m + margin && above < d.height_m + margin;
+                const bool beyond = along < d.along0_m - frame - 3 * margin || along > d.along1_m + frame + 3 * margin ||
+                                    above > d.height_m + frame + 3 * margin;
+                const bool door = f.labels.at<std::uint8_t>(y, x) == kLabelDoor;
+                if (within && !leaf) ++band, band_door += door;
+                if (beyond) ++past, past_door += door;
+            }
+        ASSERT_GT(band, 100);
+        in_band = static_cast<double>(band_door) / band;
+        past_band = static_cast<double>(past_door) / past;
+    };
+    double in_band = 0, past_band = 1;
+    band_shares(DoorsConfig{}.frame_width_m, in_band, past_band);
+    EXPECT_GT(in_band, 0.95);
+    EXPECT_LT(past_band, 0.005);
+    band_shares(0, in_band, past_band);
+    EXPECT_LT(in_band, 0.05);
+}
+
 // The room's labels may call marks on a door clutter (a patch set in the wall); measured on the door's
 // plane, or not measured, they are the door; measured in front of it they stay clutter (a chair).
 TEST(Doors, ClutterOnAClosedDoorsPlaneIsTheDoorAndClutterInFrontOfItIsNot) {

@@ -616,10 +616,19 @@ void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const 
                 if (out[x] == kLabelBeyond) out[x] = kLabelWall;
         }
     for (int i = 0; i < doors.count; ++i) {
-        const Door& d = doors.doors[i];
-        const WallFrame& f = frames_[d.wall];
+        const WallFrame& f = frames_[doors.doors[i].wall];
         if (!f.ok) continue;
-        const std::uint8_t inside = d.state == DoorState::closed ? kLabelDoor : kLabelBeyond;
+        // What is labelled: an opening's rectangle; a closed door's leaf with its frame around it.
+        Door d = doors.doors[i];
+        const bool closed = d.state == DoorState::closed;
+        if (closed && cfg_.frame_width_m > 0) {
+            const double frame = cfg_.frame_width_m;
+            d.along0_m -= frame, d.along1_m += frame, d.height_m += frame;
+            d.corners[0] = point_at(f, d.along0_m, 0), d.corners[1] = point_at(f, d.along1_m, 0);
+            d.corners[2] = point_at(f, d.along1_m, d.height_m), d.corners[3] = point_at(f, d.along0_m, d.height_m);
+            if (!set_image_box(d, g)) continue;
+        }
+        const std::uint8_t inside = closed ? kLabelDoor : kLabelBeyond;
         const cv::Vec3d& up = room.floor.plane.n;
         for (int y = static_cast<int>(d.bbox[1]); y <= static_cast<int>(std::ceil(d.bbox[3])) && y < labels.rows; ++y) {
             const double ry = (y - g.cy) / g.fy;

@@ -48,6 +48,7 @@ struct DoorsConfig {
     double edge_min = 12;
     double outline_support_min = 0.55;
     double on_wall_share_min = 0.5;
+    double frame_width_m = 0.07;
     bool stray_beyond_is_wall = true;
 };
 
@@ -93,6 +94,9 @@ void describe(DoorsConfig& c, V& v) {
       "Least share of each side of a door outline (jambs and head) covered by voting edges.");
     v("on_wall_share_min", c.on_wall_share_min, Range{.min = 0, .max = 1}, "",
       "Least share of a closed door's cells with depth that lie on the wall's plane (not clutter in front).");
+    v("frame_width_m", c.frame_width_m, Range{.min = 0, .max = 0.5}, "m",
+      "A closed door's frame (its architrave, around the leaf on the jambs and the head) is labelled door with "
+      "the leaf (label 5 is leaf and frame); door casings are about 6-9 cm. The door's width stays its leaf's.");
     v("stray_beyond_is_wall", c.stray_beyond_is_wall,
       "Pixels the room stage saw beyond a wall (label 4) outside every opening found are labelled wall: a wall "
       "placed a little in front of its plane, or stereo noise, more often than an opening missed.");
@@ -137,7 +141,8 @@ public:
               const cv::Mat& confidence, const cv::Mat& gray, DoorList& out);
 
     // Relabels `labels` (the room's, CV_8UC1) in place: pixels whose ray crosses an opening's rectangle
-    // and that are not in front of the wall are seen through it (4); those on a closed door are 5 (clutter
+    // and that are not in front of the wall are seen through it (4); those on a closed door and its frame
+    // (frame_width_m around the leaf) are 5 (clutter
     // too unless `depth_mm`, CV_16UC1 or empty, measured it off the door's plane: a mark on the door, not
     // an object before it); with stray_beyond_is_wall, the room's other 4s are wall.
     // `wall_mask` (CV_8UC1, or empty): the same pixels are cleared in it (they are not wall-like).
