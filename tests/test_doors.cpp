@@ -201,6 +201,37 @@ TEST(Doors, AnOpenDoorwayIsFoundWithItsWidthAndItsPixelsSeenThrough) {
     EXPECT_EQ(cv::countNonZero(k.labels(stray) != kLabelBeyond), 0);
 }
 
+// Just inside an opening's right jamb the right camera sees only the wall, and the left-right check
+// leaves the space beyond there without depth: a band on the wall's plane up to the baseline wide. It
+// belongs to the opening; the same band inside the left jamb (where nothing hides it) does not.
+TEST(Doors, TheBandWithoutDepthInsideTheRightJambBelongsToTheOpening) {
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    auto edges_with_band = [&](bool right_side, double& along0, double& along1) {
+        cv::Mat banded = depth.clone();
+        for (int y = 0; y < depth.rows; ++y)
+            for (int x = 0; x < depth.cols; ++x) {
+                if (truth.at<std::uint8_t>(y, x) != kLabelBeyond) continue;
+                const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+                const double along = (ray * (scene.wall_m / scene.forward().dot(ray)))[0];
+                const bool band = right_side ? along > scene.along1_m - g.baseline_m : along < scene.along0_m + g.baseline_m;
+                if (band) banded.at<std::uint16_t>(y, x) = 0;
+            }
+        Found f(DoorsConfig{}, g);
+        f.run(scene, g, banded, gray, room_labels(truth));
+        ASSERT_EQ(f.doors.count, 1);
+        along0 = f.doors.doors[0].along0_m, along1 = f.doors.doors[0].along1_m;
+    };
+    double along0 = 0, along1 = 0;
+    edges_with_band(true, along0, along1);
+    EXPECT_NEAR(along1, scene.along1_m, 0.03);
+    EXPECT_NEAR(along0, scene.along0_m, 0.03);
+    edges_with_band(false, along0, along1);  // no rule takes the left band: the left jamb moves in
+    EXPECT_GT(along0, scene.along0_m + 0.03);
+}
+
 TEST(Doors, AWideOpeningIsAnOpenBoundary) {
     const RectifiedGeometry g = geometry();
     WallScene scene;

@@ -11,6 +11,8 @@ constexpr double kTrimShare = 0.15;   // an opening's edge column or top row see
 constexpr double kFloorLineShare = 0.25;  // of an opening column's lowest cells with depth, those beyond
 constexpr double kThresholdM = 0.15;      // ... above this: the floor just past a threshold is within the wall's tolerance
 constexpr int kSideCells = 1;         // columns an opening's side may take beyond its open columns
+constexpr double kBandWallShare = 0.1;        // a column of the occlusion band inside a jamb: at most this share on the wall
+constexpr double kBandUnmeasuredShare = 0.5;  // ... and at least this share without depth or beyond
 constexpr int kFrameCells = 3;        // a jamb's wall is this near the opening's side
 constexpr double kFrameShare = 0.25;  // ... in at least this share of its rows
 constexpr float kInverseDepthMin = 1e-3f;  // 1/m: a wall farther than 1 km is none (its grid cell would overflow)
@@ -301,7 +303,20 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
         const bool head = c.top < rows_ && above_wall > above_unseen;
         if (sides < 2 && !(sides == 1 && head)) continue;
         candidates_[taken++] = c;  // kept in front: the later ones are checked against it
-        const double width_m = (c.c1 - c.c0 + 1) * cfg_.cell_m;
+        // The right camera does not see the space beyond just inside the opening's right jamb (the wall
+        // on that side hides it: along the wall is to the image's right), so the left-right check leaves
+        // a band there without depth, on the wall's plane at most the baseline wide. The opening takes
+        // those columns while they show no wall.
+        int right = c.c1;
+        const int band = static_cast<int>(std::ceil(g.baseline_m / cfg_.cell_m - 1e-9));
+        for (int n = 0; n < band && right + 1 < cols_; ++n) {
+            const int col = right + 1;
+            const int on = on_sum_[col * stride + c.top];
+            const int unmeasured = none_sum_[col * stride + c.top] + beyond_sum_[col * stride + c.top];
+            if (on > kBandWallShare * c.top || unmeasured < kBandUnmeasuredShare * c.top) break;
+            right = col;
+        }
+        const double width_m = (right - c.c0 + 1) * cfg_.cell_m;
         const bool door = width_m <= cfg_.door_width_max_m ||
                           (width_m < cfg_.boundary_width_min_m &&
                            width_m - cfg_.door_width_max_m < cfg_.boundary_width_min_m - width_m);
@@ -318,7 +333,7 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
             }
             height_m = std::max(std::min(top_m, seen_rows * cfg_.cell_m), cfg_.door_height_nominal_m);
         }
-        add(g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(c.c1 + 1), height_m, top_seen,
+        add(g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(right + 1), height_m, top_seen,
             share * (top_seen ? 1.0 : 0.8), out);
     }
 }
