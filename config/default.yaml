@@ -680,6 +680,9 @@ doors:
   # A closed door's frame (its architrave, around the leaf on the jambs and the head) is labelled door with the leaf (label 5 is leaf and frame); door casings are about 6-9 cm. The door's width stays its leaf's.
   # unit: m; a number in 0..0.5; default: 0.07
   frame_width_m: 0.07
+  # An opening leads somewhere: the farthest of what is seen through it (the 90th percentile of its pixels' distance behind the wall's plane) lies farther than a wall is thick. Shallower is a niche, a gap between cabinets, or a wall placed in front of the true one.
+  # unit: m; a number in 0..10; default: 0.3
+  seen_through_min_m: 0.3
   # Pixels the room stage saw beyond a wall (label 4) outside every opening found are labelled wall: a wall placed a little in front of its plane, or stereo noise, more often than an opening missed.
   # true or false; default: true
   stray_beyond_is_wall: true

@@ -36,6 +36,7 @@ struct WallScene {
     double along0_m = -0.45, along1_m = 0.45, top_m = 2.05;
     enum Kind { opening, door, panel } kind = opening;
     double recess_m = 0.02, proud_m = 0.5;
+    double beyond_m = 2;  // an opening: how far behind the wall the ray meets something
     bool gap_only = false;  // a door: leaf and wall alike but for the one-pixel dark gap around the leaf
     bool depth = true;
 
@@ -75,7 +76,7 @@ struct WallScene {
                     const cv::Vec3d p = ray * to_wall;
                     const double along = right.dot(p), above = u.dot(p) + height_m;
                     const bool inside = along > along0_m && along < along1_m && above < top_m;
-                    if (inside && kind == opening) t = (wall_m + 2) / -n.dot(ray), label = kLabelBeyond, grey = 60;
+                    if (inside && kind == opening) t = (wall_m + beyond_m) / -n.dot(ray), label = kLabelBeyond, grey = 60;
                     if (inside && kind == door) t = (wall_m + recess_m) / -n.dot(ray), label = kLabelDoor, grey = gap_only ? 150 : 210;
                     const double half_px = 0.5 * to_wall / g.fx;  // half a pixel on the wall
                     const bool on_gap = above < top_m + half_px && along > along0_m - half_px && along < along1_m + half_px &&
@@ -230,6 +231,28 @@ TEST(Doors, TheBandWithoutDepthInsideTheRightJambBelongsToTheOpening) {
     EXPECT_NEAR(along0, scene.along0_m, 0.03);
     edges_with_band(false, along0, along1);  // no rule takes the left band: the left jamb moves in
     EXPECT_GT(along0, scene.along0_m + 0.03);
+}
+
+// An opening leads somewhere: a door-sized recess whose back is 20 cm behind the wall's face (a niche, a
+// gap between cabinets against the wall) is no doorway; 2 m deep it is one.
+TEST(Doors, ANicheShallowerThanAWallIsThickIsNoOpening) {
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    scene.beyond_m = 0.2;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    EXPECT_EQ(f.doors.count, 0);
+    DoorsConfig any_depth;
+    any_depth.seen_through_min_m = 0;
+    Found all(any_depth, g);
+    all.run(scene, g, depth, gray, room_labels(truth));
+    EXPECT_EQ(all.doors.count, 1);
+    scene.beyond_m = 2;
+    scene.render(g, depth, gray, truth);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    EXPECT_EQ(f.doors.count, 1);
 }
 
 TEST(Doors, AWideOpeningIsAnOpenBoundary) {

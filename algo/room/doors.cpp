@@ -23,6 +23,10 @@ constexpr double kArchitraveMaxM = 0.15;  // a door's architrave and lining are 
 constexpr double kNestedScoreShare = 0.85;
 constexpr double kDepthShareMin = 0.1;  // of a closed door's cells, those with depth
 constexpr int kRecessBins = 201;      // 1 mm bins from -100 to +100 mm behind the wall's plane
+constexpr double kSeenBinM = 0.01;     // seen_through_m()'s bins, up to kSeenBins of them (farther: the last)
+constexpr int kSeenBins = 1000;
+constexpr double kSeenQuantile = 0.9;
+constexpr int kSeenSamplesMin = 20;    // fewer measured pixels seen through: the depth does not say
 
 }  // namespace
 
@@ -44,6 +48,7 @@ DoorFinder::DoorFinder(const DoorsConfig& cfg, const RoomConfig& room_cfg, cv::S
     on_sum_ = arena.array<int>(sums, "door grid sums");
     none_sum_ = arena.array<int>(sums, "door grid sums");
     candidates_ = arena.array<Candidate>(kMaxCandidates, "opening candidates");
+    seen_through_bins_ = arena.array<int>(kSeenBins, "opening depth histogram");
     ortho_cols_ = std::max(3, static_cast<int>(std::ceil(cfg.wall_length_max_m / cfg.ortho_cell_m)) + 1);
     ortho_rows_ = std::max(3, static_cast<int>(std::ceil((cfg.closed_height_max_m + 0.3) / cfg.ortho_cell_m)) + 1);
     const cv::Size ortho(ortho_cols_, ortho_rows_);
@@ -199,7 +204,8 @@ bool set_image_box(Door& d, const RectifiedGeometry& g) {
 // below it mostly see beyond the wall form spans, and each span is a rectangle scored by its cells
 // seen beyond less its cells on the wall (hidden cells and those without depth count neither way).
 // The best-scoring rectangles that do not overlap are the openings.
-void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g, int k, DoorList& out) {
+void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g, int k, const cv::Mat& depth_mm,
+                               const cv::Mat& dense_mm, const cv::Mat& confidence, DoorList& out) {
     const cv::Mat& s = state_[k];
     // Per column, running counts from the floor up: cells beyond, on the wall, without depth.
     const int stride = rows_ + 1;
@@ -302,7 +308,7 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
         const int sides = framed(c.c0 - 1, -1) + framed(c.c1 + 1, 1);
         const bool head = c.top < rows_ && above_wall > above_unseen;
         if (sides < 2 && !(sides == 1 && head)) continue;
-        candidates_[taken++] = c;  // kept in front: the later ones are checked against it
+        candidates_[taken++] = c;  // kept in front: the later ones are checked against it (also if too shallow)
         // The right camera does not see the space beyond just inside the opening's right jamb (the wall
         // on that side hides it: along the wall is to the image's right), so the left-right check leaves
         // a band there without depth, on the wall's plane at most the baseline wide. The opening takes
@@ -333,9 +339,58 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
             }
             height_m = std::max(std::min(top_m, seen_rows * cfg_.cell_m), cfg_.door_height_nominal_m);
         }
-        add(g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(right + 1), height_m, top_seen,
-            share * (top_seen ? 1.0 : 0.8), out);
+        if (!add(g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(right + 1), height_m,
+                 top_seen, share * (top_seen ? 1.0 : 0.8), out))
+            continue;
+        const double seen_m = seen_through_m(room, g, out.doors[out.count - 1], depth_mm, dense_mm, confidence);
+        if (seen_m >= 0 && seen_m < cfg_.seen_through_min_m) --out.count;  // a niche, not a way through
     }
+}
+
+// How far behind the wall's plane what is seen through an opening lies: a quantile of the distance of the
+// pixels inside its rectangle whose depth (measured, or trusted dense) is beyond the wall; -1 when too
+// few are.
+double DoorFinder::seen_through_m(const RoomModel& room, const RectifiedGeometry& g, const Door& d,
+                                  const cv::Mat& depth_mm, const cv::Mat& dense_mm, const cv::Mat& confidence) const {
+    const WallFrame& f = frames_[d.wall];
+    if (!f.ok || depth_mm.size() != size_) return -1;
+    const bool dense = !dense_mm.empty() && !confidence.empty();
+    const CameraPlane& wall = room.walls[d.wall].plane;
+    const cv::Vec3d& up = room.floor.plane.n;
+    std::fill_n(seen_through_bins_, kSeenBins, 0);
+    int samples = 0;
+    const int y0 = static_cast<int>(d.bbox[1]), y1 = std::min(size_.height - 1, static_cast<int>(std::ceil(d.bbox[3])));
+    const int x0 = static_cast<int>(d.bbox[0]), x1 = std::min(size_.width - 1, static_cast<int>(std::ceil(d.bbox[2])));
+    for (int y = y0; y <= y1; ++y) {
+        const double ry = (y - g.cy) / g.fy;
+        const BoxRow box(room, g, y);
+        const auto* measured = depth_mm.ptr<std::uint16_t>(y);
+        const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
+        const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
+        for (int x = x0; x <= x1; ++x) {
+            float inverse = 0;
+            const int surface = box.nearest(x, inverse);
+            if (surface < 0 || box.wall[surface] != d.wall || inverse < kInverseDepthMin) continue;
+            const double z_wall = 1.0 / inverse;
+            const cv::Vec3d ray((x - g.cx) / g.fx, ry, 1);
+            const cv::Vec3d on_wall = ray * z_wall;
+            const double along = f.along.dot(on_wall), above = up.dot(on_wall) + room.floor.plane.d;
+            if (along < d.along0_m || along > d.along1_m || above < 0 || above > d.height_m) continue;
+            const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, dense_confidence_min_);
+            if (depth == 0) continue;
+            const double z = depth * 1e-3;
+            if (z <= z_wall + std::max(tolerance_m_, tolerance_rel_ * z_wall)) continue;
+            const double behind = -(wall.n.dot(ray * z) + wall.d);
+            ++seen_through_bins_[std::clamp(static_cast<int>(behind / kSeenBinM), 0, kSeenBins - 1)];
+            ++samples;
+        }
+    }
+    if (samples < kSeenSamplesMin) return -1;
+    const int rank = static_cast<int>(kSeenQuantile * (samples - 1));
+    int seen = 0;
+    for (int b = 0; b < kSeenBins; ++b)
+        if ((seen += seen_through_bins_[b]) > rank) return (b + 0.5) * kSeenBinM;
+    return (kSeenBins - 0.5) * kSeenBinM;
 }
 
 // Seed 003: a generalized Hough transform for the door outline in the wall's ortho-image. The edge
@@ -614,7 +669,7 @@ void DoorFinder::find(const RoomModel& room, const RectifiedGeometry& g, const c
     if (!room.found || !room.has_floor || room.wall_count == 0 || depth_mm.size() != size_) return;
     fill_grids(room, g, depth_mm, dense_mm, confidence);
     for (int k = 0; k < room.wall_count; ++k)
-        if (frames_[k].ok) find_openings(room, g, k, out);
+        if (frames_[k].ok) find_openings(room, g, k, depth_mm, dense_mm, confidence, out);
     if (cfg_.closed_doors && !gray.empty())
         for (int k = 0; k < room.wall_count; ++k)
             if (frames_[k].ok) find_closed(room, g, k, gray, depth_mm, out);

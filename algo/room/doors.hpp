@@ -49,6 +49,7 @@ struct DoorsConfig {
     double outline_support_min = 0.55;
     double on_wall_share_min = 0.5;
     double frame_width_m = 0.07;
+    double seen_through_min_m = 0.3;
     bool stray_beyond_is_wall = true;
 };
 
@@ -97,6 +98,10 @@ void describe(DoorsConfig& c, V& v) {
     v("frame_width_m", c.frame_width_m, Range{.min = 0, .max = 0.5}, "m",
       "A closed door's frame (its architrave, around the leaf on the jambs and the head) is labelled door with "
       "the leaf (label 5 is leaf and frame); door casings are about 6-9 cm. The door's width stays its leaf's.");
+    v("seen_through_min_m", c.seen_through_min_m, Range{.min = 0, .max = 10}, "m",
+      "An opening leads somewhere: the farthest of what is seen through it (the 90th percentile of its pixels' "
+      "distance behind the wall's plane) lies farther than a wall is thick. Shallower is a niche, a gap between "
+      "cabinets, or a wall placed in front of the true one.");
     v("stray_beyond_is_wall", c.stray_beyond_is_wall,
       "Pixels the room stage saw beyond a wall (label 4) outside every opening found are labelled wall: a wall "
       "placed a little in front of its plane, or stereo noise, more often than an opening missed.");
@@ -165,7 +170,10 @@ private:
     cv::Vec3d point_at(const WallFrame& f, double along_m, double height_m) const;
     void fill_grids(const RoomModel& room, const RectifiedGeometry& g, const cv::Mat& depth_mm, const cv::Mat& dense_mm,
                     const cv::Mat& confidence);
-    void find_openings(const RoomModel& room, const RectifiedGeometry& g, int k, DoorList& out);
+    void find_openings(const RoomModel& room, const RectifiedGeometry& g, int k, const cv::Mat& depth_mm,
+                       const cv::Mat& dense_mm, const cv::Mat& confidence, DoorList& out);
+    double seen_through_m(const RoomModel& room, const RectifiedGeometry& g, const Door& d, const cv::Mat& depth_mm,
+                          const cv::Mat& dense_mm, const cv::Mat& confidence) const;
     void find_closed(const RoomModel& room, const RectifiedGeometry& g, int k, const cv::Mat& gray,
                      const cv::Mat& depth_mm, DoorList& out);
     bool add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double top_m, bool top_seen,
@@ -181,6 +189,7 @@ private:
     cv::Mat counts_[kMaxRoomWalls];  // CV_16UC4: on, beyond, hidden, no depth per cell
     cv::Mat state_[kMaxRoomWalls];   // CV_8UC1 Cell
     int *beyond_sum_ = nullptr, *on_sum_ = nullptr, *none_sum_ = nullptr;  // per column, from the floor up
+    int* seen_through_bins_ = nullptr;  // seen_through_m()'s histogram
     struct Candidate {
         int c0, c1, top, score, beyond, evidence;
     };
