@@ -677,6 +677,9 @@ doors:
   # Least share of a closed door's cells with depth that lie on the wall's plane (not clutter in front).
   # a number in 0..1; default: 0.5
   on_wall_share_min: 0.5
+  # Where no floor is found (a door seen from near, the floor out of view), look for closed doors by their jambs and head alone: heights are then taken from a floor just below the view, the door's head must be seen, and the door is door_height_nominal_m high below it.
+  # true or false; default: true
+  closed_without_floor: true
   # A closed door's frame (its architrave, around the leaf on the jambs and the head) is labelled door with the leaf (label 5 is leaf and frame); door casings are about 6-9 cm. The door's width stays its leaf's.
   # unit: m; a number in 0..0.5; default: 0.07
   frame_width_m: 0.07

@@ -337,6 +337,42 @@ TEST(Doors, AClosedDoorsFrameAroundItsLeafIsLabelledWithIt) {
     EXPECT_LT(in_band, 0.05);
 }
 
+// A closed door seen with no floor found (the floor out of view, or unmeasured): its jambs and head
+// place it, door_height_nominal_m below the head; without the head it could be anywhere up the wall.
+TEST(Doors, AClosedDoorIsFoundByItsJambsAndHeadWhereNoFloorIsFound) {
+    const ClosedDoor rendered;
+    const RectifiedGeometry& g = rendered.g;
+    const WallScene& scene = rendered.scene;
+    RoomModel room = scene.room();
+    room.has_floor = false;  // up from the walls, as the room stage gives it without a floor
+    auto found = [&](const DoorsConfig& cfg, DoorList& doors) {
+        Arena arena{64u << 20, "test"};
+        DoorFinder finder(cfg, RoomConfig{}, g.image_size, arena);
+        finder.find(room, g, rendered.depth, cv::Mat(), cv::Mat(), rendered.gray, doors);
+        cv::Mat labels = room_labels(rendered.truth), mask(labels.size(), CV_8UC1, cv::Scalar(255));
+        finder.label(room, g, doors, rendered.depth, labels, mask);
+        const cv::Mat leaf = rendered.truth == kLabelDoor;
+        return static_cast<double>(cv::countNonZero(leaf & (labels == kLabelDoor))) / cv::countNonZero(leaf);
+    };
+    DoorList doors;
+    const double labelled = found(DoorsConfig{}, doors);
+    ASSERT_EQ(doors.count, 1);
+    const Door& d = doors.doors[0];
+    EXPECT_EQ(d.state, DoorState::closed);
+    EXPECT_NEAR(d.width_m, 0.85, 0.06);
+    // The truth's centre: half its 2.05 m up from the floor, in the middle of its width.
+    const cv::Vec3d centre = -scene.wall_m * room.walls[0].plane.n + (1.025 - scene.height_m) * scene.up() +
+                             cv::Vec3d(0.5 * (scene.along0_m + scene.along1_m), 0, 0);
+    EXPECT_LT(cv::norm(d.centre - centre), 0.15) << d.centre << " " << centre;
+    EXPECT_GT(labelled, 0.85);
+    expect_finite(doors);
+    DoorsConfig off;
+    off.closed_without_floor = false;
+    DoorList none;
+    found(off, none);
+    EXPECT_EQ(none.count, 0);
+}
+
 // The room's labels may call marks on a door clutter (a patch set in the wall); measured on the door's
 // plane, or not measured, they are the door; measured in front of it they stay clutter (a chair).
 TEST(Doors, ClutterOnAClosedDoorsPlaneIsTheDoorAndClutterInFrontOfItIsNot) {

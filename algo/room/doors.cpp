@@ -66,8 +66,8 @@ DoorFinder::DoorFinder(const DoorsConfig& cfg, const RoomConfig& room_cfg, cv::S
 
 DoorFinder::WallFrame DoorFinder::frame_of(const RoomModel& room, int k) const {
     WallFrame f;
-    if (!room.has_floor || k < 0 || k >= room.wall_count) return f;
-    const cv::Vec3d& up = room.floor.plane.n;
+    if (!(room.has_floor || floorless_) || k < 0 || k >= room.wall_count) return f;
+    const cv::Vec3d& up = floor_of(room).n;
     f.n = room.walls[k].plane.n;
     f.along = up.cross(f.n);  // to the right of someone in the room facing the wall
     const double norm = cv::norm(f.along);
@@ -75,7 +75,7 @@ DoorFinder::WallFrame DoorFinder::frame_of(const RoomModel& room, int k) const {
     f.along /= norm;
     f.rise = f.n.cross(f.along);
     f.origin = -room.walls[k].plane.d * f.n;
-    f.height_at_origin = up.dot(f.origin) + room.floor.plane.d;
+    f.height_at_origin = up.dot(f.origin) + floor_of(room).d;
     f.height_per_along = up.dot(f.along);
     f.height_per_rise = up.dot(f.rise);
     f.ok = f.height_per_rise > 0.5;
@@ -96,8 +96,8 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
     const bool dense = !dense_mm.empty() && !confidence.empty();
     const int step = size_.width >= 480 ? 2 : 1;  // a cell at 5 m is still a few samples at 640 px
     const double inv_cell = 1.0 / cfg_.cell_m;
-    const cv::Vec3d& up = room.floor.plane.n;
-    const float floor_d_cells = static_cast<float>(room.floor.plane.d * inv_cell);
+    const cv::Vec3d& up = floor_of(room).n;
+    const float floor_d_cells = static_cast<float>(floor_of(room).d * inv_cell);
     const float tolerance_m = static_cast<float>(tolerance_m_), tolerance_rel = static_cast<float>(tolerance_rel_);
     for (int y = 0; y < size_.height; y += step) {
         const double ry = (y - g.cy) / g.fy;
@@ -153,8 +153,8 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
     }
 }
 
-bool DoorFinder::add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double top_m, bool top_seen,
-                     double confidence, DoorList& out) const {
+bool DoorFinder::add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double bottom_m, double top_m,
+                     bool top_seen, double confidence, DoorList& out) const {
     if (out.count >= cfg_.max_doors || out.count >= static_cast<int>(std::size(out.doors))) {
         ++out.overflow;
         return false;
@@ -166,11 +166,11 @@ bool DoorFinder::add(const RectifiedGeometry& g, int k, DoorState state, double 
     d.wall = k;
     d.along0_m = a0, d.along1_m = a1;
     d.width_m = a1 - a0;
-    d.height_m = top_m;
+    d.height_m = top_m - bottom_m;
     d.top_seen = top_seen;
     d.confidence = std::clamp(confidence, 0.0, 1.0);
-    d.corners[0] = point_at(f, a0, 0);
-    d.corners[1] = point_at(f, a1, 0);
+    d.corners[0] = point_at(f, a0, bottom_m);
+    d.corners[1] = point_at(f, a1, bottom_m);
     d.corners[2] = point_at(f, a1, top_m);
     d.corners[3] = point_at(f, a0, top_m);
     d.centre = 0.25 * (d.corners[0] + d.corners[1] + d.corners[2] + d.corners[3]);
@@ -339,7 +339,7 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
             }
             height_m = std::max(std::min(top_m, seen_rows * cfg_.cell_m), cfg_.door_height_nominal_m);
         }
-        if (!add(g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(right + 1), height_m,
+        if (!add(g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(right + 1), 0, height_m,
                  top_seen, share * (top_seen ? 1.0 : 0.8), out))
             continue;
         const double seen_m = seen_through_m(room, g, out.doors[out.count - 1], depth_mm, dense_mm, confidence);
@@ -356,7 +356,8 @@ double DoorFinder::seen_through_m(const RoomModel& room, const RectifiedGeometry
     if (!f.ok || depth_mm.size() != size_) return -1;
     const bool dense = !dense_mm.empty() && !confidence.empty();
     const CameraPlane& wall = room.walls[d.wall].plane;
-    const cv::Vec3d& up = room.floor.plane.n;
+    const CameraPlane& floor = floor_of(room);
+    const cv::Vec3d& up = floor.n;
     std::fill_n(seen_through_bins_, kSeenBins, 0);
     int samples = 0;
     const int y0 = static_cast<int>(d.bbox[1]), y1 = std::min(size_.height - 1, static_cast<int>(std::ceil(d.bbox[3])));
@@ -374,7 +375,7 @@ double DoorFinder::seen_through_m(const RoomModel& room, const RectifiedGeometry
             const double z_wall = 1.0 / inverse;
             const cv::Vec3d ray((x - g.cx) / g.fx, ry, 1);
             const cv::Vec3d on_wall = ray * z_wall;
-            const double along = f.along.dot(on_wall), above = up.dot(on_wall) + room.floor.plane.d;
+            const double along = f.along.dot(on_wall), above = up.dot(on_wall) + floor.d;
             if (along < d.along0_m || along > d.along1_m || above < 0 || above > d.height_m) continue;
             const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, dense_confidence_min_);
             if (depth == 0) continue;
@@ -522,8 +523,11 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
     const int skirting = static_cast<int>(std::ceil(0.15 / oc));  // skirting and clutter at the foot: not asked
     const int w_min = static_cast<int>(std::lround(cfg_.closed_width_min_m / oc));
     const int w_max = static_cast<int>(std::lround(cfg_.closed_width_max_m / oc));
-    const int h_min = static_cast<int>(std::lround(cfg_.closed_height_min_m / oc));
-    const int h_max = std::min(floor_row - 1, static_cast<int>(std::lround(cfg_.closed_height_max_m / oc)));
+    // Without a floor, heights are above a floor just below the view: the head is at most the model's
+    // highest above it, and as low as the jambs' least seen length.
+    const bool floorless = floorless_;
+    const int h_min = static_cast<int>(std::lround((floorless ? kJambSeenMinM : cfg_.closed_height_min_m) / oc));
+    const int h_max = floorless ? floor_row - 1 : std::min(floor_row - 1, static_cast<int>(std::lround(cfg_.closed_height_max_m / oc)));
     const double support_min = cfg_.outline_support_min;
     struct Outline {
         int i0, i1, h;
@@ -549,6 +553,7 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
         const auto* srow = sampled_horizontal_.ptr<std::int32_t>(head_row);
         const int head_sampled = srow[i1 + 1] - srow[i0];
         head_seen = head_sampled * 2 > i1 - i0 + 1;
+        if (!head_seen && floorless) return -1.0;  // nothing else places the door
         if (!head_seen) {
             if (h != h_min || head_sampled * 10 > i1 - i0 + 1) return -1.0;  // half seen: neither way
             return 0.9 * (left + right) / 2;
@@ -628,7 +633,9 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
             inside_opening |= out.doors[d].wall == k && out.doors[d].state != DoorState::closed &&
                               d0 < out.doors[d].along1_m && out.doors[d].along0_m < d1;
         if (inside_opening) continue;
-        if (!add(g, k, DoorState::closed, d0, d1, door_top, o.head_seen, o.score, out)) continue;
+        // Without a floor the head places the door: door_height_nominal_m below it.
+        const double door_bottom = floorless_ ? door_top - cfg_.door_height_nominal_m : 0.0;
+        if (!add(g, k, DoorState::closed, d0, d1, door_bottom, door_top, o.head_seen, o.score, out)) continue;
         // The depth's word: the median depth behind the wall's plane inside the outline (a leaf is recessed).
         Door& door = out.doors[out.count - 1];
         int histogram[kRecessBins] = {};
@@ -643,8 +650,8 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
                 const double zm = z[x] * 1e-3;
                 const cv::Vec3d p((x - g.cx) / g.fx * zm, (y - g.cy) / g.fy * zm, zm);
                 const double along = f.along.dot(p);
-                const double above = room.floor.plane.n.dot(p) + room.floor.plane.d;
-                if (along < d0 + 0.1 || along > d1 - 0.1 || above < 0.2 || above > door_top - 0.1) continue;
+                const double above = floor_of(room).n.dot(p) + floor_of(room).d;
+                if (along < d0 + 0.1 || along > d1 - 0.1 || above < door_bottom + 0.2 || above > door_top - 0.1) continue;
                 const int mm = static_cast<int>(std::lround(-(wall.n.dot(p) + wall.d) * 1000));  // > 0: behind
                 if (mm < -100 || mm > 100) continue;
                 ++histogram[mm + 100];
@@ -666,17 +673,54 @@ void DoorFinder::find(const RoomModel& room, const RectifiedGeometry& g, const c
     out.overflow = 0;
     out.candidates = 0;
     for (int k = 0; k < kMaxRoomWalls; ++k) state_[k] = kNotSeen;
-    if (!room.found || !room.has_floor || room.wall_count == 0 || depth_mm.size() != size_) return;
+    floorless_ = false;
+    if (!room.found || room.wall_count == 0 || depth_mm.size() != size_) return;
+    if (!room.has_floor) {
+        // Openings stand on the floor line; closed doors can be placed by their heads.
+        if (!cfg_.closed_doors || !cfg_.closed_without_floor || gray.empty() || !provisional_floor(room, g)) return;
+        floorless_ = true;
+    }
     fill_grids(room, g, depth_mm, dense_mm, confidence);
-    for (int k = 0; k < room.wall_count; ++k)
-        if (frames_[k].ok) find_openings(room, g, k, depth_mm, dense_mm, confidence, out);
+    if (!floorless_)
+        for (int k = 0; k < room.wall_count; ++k)
+            if (frames_[k].ok) find_openings(room, g, k, depth_mm, dense_mm, confidence, out);
     if (cfg_.closed_doors && !gray.empty())
         for (int k = 0; k < room.wall_count; ++k)
             if (frames_[k].ok) find_closed(room, g, k, gray, depth_mm, out);
 }
 
+bool DoorFinder::provisional_floor(const RoomModel& room, const RectifiedGeometry& g) {
+    // The floor is below the view: put it just below the lowest wall point the view's border shows, or,
+    // where the walls' view is taller than the closed-door search covers (closed_height_max_m + 0.3 m),
+    // that far below its highest point (the head of a door in view is then in the search).
+    constexpr double kBelowViewM = 0.02;
+    const cv::Vec3d up = room.up / std::max(1e-9, cv::norm(room.up));
+    double lowest = 1e9, highest = -1e9;
+    auto look = [&](const BoxRow& box, int x, int y) {
+        float inverse = 0;
+        const int surface = box.nearest(x, inverse);
+        if (surface < 0 || box.wall[surface] < 0 || inverse < kInverseDepthMin) return;
+        const double z = 1.0 / inverse;
+        const double h = up.dot(cv::Vec3d((x - g.cx) / g.fx * z, (y - g.cy) / g.fy * z, z));
+        lowest = std::min(lowest, h), highest = std::max(highest, h);
+    };
+    for (int y = 0; y < size_.height; ++y) {
+        const BoxRow box(room, g, y);
+        look(box, 0, y);
+        look(box, size_.width - 1, y);
+        if (y == 0 || y == size_.height - 1)
+            for (int x = 1; x + 1 < size_.width; ++x) look(box, x, y);
+    }
+    const double covered_m = (ortho_rows_ - 1) * cfg_.ortho_cell_m - kBelowViewM;
+    const double d = -std::max(lowest - kBelowViewM, highest - covered_m);
+    if (!(lowest < 1e8) || !(d > 0)) return false;  // no wall, or a view that does not go below the camera
+    datum_ = CameraPlane{up, d};
+    return true;
+}
+
 void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const DoorList& doors,
                        const cv::Mat& depth_mm, cv::Mat& labels, cv::Mat& wall_mask) const {
+    const CameraPlane& floor = floor_of(room);  // (without a floor or a datum no door was found)
     const bool mask = !wall_mask.empty();
     const bool depth = depth_mm.size() == labels.size() && depth_mm.type() == CV_16UC1;
     if (cfg_.stray_beyond_is_wall)
@@ -691,15 +735,18 @@ void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const 
         // What is labelled: an opening's rectangle; a closed door's leaf with its frame around it.
         Door d = doors.doors[i];
         const bool closed = d.state == DoorState::closed;
+        // Its foot: on the floor, but for a door placed by its head where no floor was found.
+        const double bottom = floor.n.dot(d.corners[0]) + floor.d;
         if (closed && cfg_.frame_width_m > 0) {
             const double frame = cfg_.frame_width_m;
             d.along0_m -= frame, d.along1_m += frame, d.height_m += frame;
-            d.corners[0] = point_at(f, d.along0_m, 0), d.corners[1] = point_at(f, d.along1_m, 0);
-            d.corners[2] = point_at(f, d.along1_m, d.height_m), d.corners[3] = point_at(f, d.along0_m, d.height_m);
+            d.corners[0] = point_at(f, d.along0_m, bottom), d.corners[1] = point_at(f, d.along1_m, bottom);
+            d.corners[2] = point_at(f, d.along1_m, bottom + d.height_m);
+            d.corners[3] = point_at(f, d.along0_m, bottom + d.height_m);
             if (!set_image_box(d, g)) continue;
         }
         const std::uint8_t inside = closed ? kLabelDoor : kLabelBeyond;
-        const cv::Vec3d& up = room.floor.plane.n;
+        const cv::Vec3d& up = floor.n;
         for (int y = static_cast<int>(d.bbox[1]); y <= static_cast<int>(std::ceil(d.bbox[3])) && y < labels.rows; ++y) {
             const double ry = (y - g.cy) / g.fy;
             const BoxRow box(room, g, y);
@@ -719,8 +766,8 @@ void DoorFinder::label(const RoomModel& room, const RectifiedGeometry& g, const 
                      (measured[x] != 0 && std::abs(measured[x] * 1e-3 - z) > std::max(tolerance_m_, tolerance_rel_ * z))))
                     continue;
                 const cv::Vec3d p((x - g.cx) / g.fx * z, ry * z, z);
-                const double along = f.along.dot(p), above = up.dot(p) + room.floor.plane.d;
-                if (along >= d.along0_m && along <= d.along1_m && above >= 0 && above <= d.height_m) {
+                const double along = f.along.dot(p), above = up.dot(p) + floor.d;
+                if (along >= d.along0_m && along <= d.along1_m && above >= bottom && above <= bottom + d.height_m) {
                     out[x] = inside;
                     if (mask) wall_like[x] = 0;
                 }

@@ -48,6 +48,7 @@ struct DoorsConfig {
     double edge_min = 12;
     double outline_support_min = 0.55;
     double on_wall_share_min = 0.5;
+    bool closed_without_floor = true;
     double frame_width_m = 0.07;
     double seen_through_min_m = 0.3;
     bool stray_beyond_is_wall = true;
@@ -95,6 +96,10 @@ void describe(DoorsConfig& c, V& v) {
       "Least share of each side of a door outline (jambs and head) covered by voting edges.");
     v("on_wall_share_min", c.on_wall_share_min, Range{.min = 0, .max = 1}, "",
       "Least share of a closed door's cells with depth that lie on the wall's plane (not clutter in front).");
+    v("closed_without_floor", c.closed_without_floor,
+      "Where no floor is found (a door seen from near, the floor out of view), look for closed doors by their jambs "
+      "and head alone: heights are then taken from a floor just below the view, the door's head must be seen, and "
+      "the door is door_height_nominal_m high below it.");
     v("frame_width_m", c.frame_width_m, Range{.min = 0, .max = 0.5}, "m",
       "A closed door's frame (its architrave, around the leaf on the jambs and the head) is labelled door with "
       "the leaf (label 5 is leaf and frame); door casings are about 6-9 cm. The door's width stays its leaf's.");
@@ -176,11 +181,18 @@ private:
                           const cv::Mat& dense_mm, const cv::Mat& confidence) const;
     void find_closed(const RoomModel& room, const RectifiedGeometry& g, int k, const cv::Mat& gray,
                      const cv::Mat& depth_mm, DoorList& out);
-    bool add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double top_m, bool top_seen,
+    bool add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double bottom_m, double top_m, bool top_seen,
              double confidence, DoorList& out) const;
     double along_m(int column) const { return (column - cols_ / 2) * cfg_.cell_m; }
 
+    // Heights are above this plane: the room's floor, or where it has none, a floor just below the view
+    // (closed_without_floor; a datum only, it hides nothing).
+    const CameraPlane& floor_of(const RoomModel& room) const { return room.has_floor ? room.floor.plane : datum_; }
+    bool provisional_floor(const RoomModel& room, const RectifiedGeometry& g);
+
     DoorsConfig cfg_;
+    CameraPlane datum_;
+    bool floorless_ = false;  // the last find() looked for doors above datum_
     double tolerance_m_, tolerance_rel_;
     int dense_confidence_min_;
     cv::Size size_;

@@ -293,6 +293,8 @@ void RoomMap::merge(const RoomModel& room, const DoorList& doors, std::uint64_t 
         const cv::Vec3d t = axis(j + 1);
         double a0 = t.dot(R * fd.corners[0] + p), a1 = t.dot(R * fd.corners[1] + p);
         if (a0 > a1) std::swap(a0, a1);
+        // Its foot: the floor where the frame has one, else where the doors stage placed it (below its head).
+        const double bottom = room.has_floor ? 0.0 : kUp.dot(R * fd.corners[0] + p);
         const int state = fd.state == DoorState::open ? 0 : fd.state == DoorState::closed ? 1 : 2;
         int match = -1;
         for (int h = 0; h < door_count_; ++h) {
@@ -310,6 +312,7 @@ void RoomMap::merge(const RoomModel& room, const DoorList& doors, std::uint64_t 
             MapDoor& d = doors_[door_count_++];
             d = MapDoor{};
             d.direction = j, d.offset_m = offset, d.along0_m = a0, d.along1_m = a1, d.height_m = fd.height_m;
+            d.bottom_m = bottom;
             d.votes[state] = 1;
             d.confidence = fd.confidence;
             d.frames = 1;
@@ -322,6 +325,7 @@ void RoomMap::merge(const RoomModel& room, const DoorList& doors, std::uint64_t 
         d.offset_m = (d.offset_m * w + offset) / (w + 1);
         d.along0_m = (d.along0_m * w + a0) / (w + 1);
         d.along1_m = (d.along1_m * w + a1) / (w + 1);
+        d.bottom_m = (d.bottom_m * w + bottom) / (w + 1);
         // The head: where it was seen, its mean. An unseen head gives only a lower bound (what the view
         // took in of the height, less as the camera comes nearer): the largest one, until a frame sees it.
         if (fd.top_seen && d.top_seen) d.height_m = (d.height_m * w + fd.height_m) / (w + 1);
@@ -408,7 +412,7 @@ void RoomMap::write_fused(const RoomModel& room, const RectifiedGeometry& g, Roo
         d.top_seen = md.top_seen;
         d.confidence = md.confidence;
         d.along0_m = md.along0_m, d.along1_m = md.along1_m;
-        const cv::Vec3d base = -walls_[h].offset_m * axis(md.direction), t = axis(md.direction + 1);
+        const cv::Vec3d base = -walls_[h].offset_m * axis(md.direction) + md.bottom_m * kUp, t = axis(md.direction + 1);
         const cv::Vec3d corner_map[4] = {base + md.along0_m * t, base + md.along1_m * t,
                                          base + md.along1_m * t + md.height_m * kUp,
                                          base + md.along0_m * t + md.height_m * kUp};

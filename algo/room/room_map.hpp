@@ -162,6 +162,7 @@ private:
         int direction = 0;
         double offset_m = 0;     // its wall's offset when seen
         double along0_m = 0, along1_m = 0, height_m = 0;  // along a_(j+1), from the floor
+        double bottom_m = 0;     // its foot's height: 0 on the floor; a door seen with no floor, where it was placed
         int votes[3] = {};       // frames it was seen open, closed, boundary
         double confidence = 0;
         int frames = 0;
