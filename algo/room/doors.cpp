@@ -15,6 +15,7 @@ constexpr double kBandWallShare = 0.1;        // a column of the occlusion band 
 constexpr double kBandUnmeasuredShare = 0.5;  // ... and at least this share without depth or beyond
 constexpr int kFrameCells = 3;        // a jamb's wall is this near the opening's side
 constexpr double kFrameShare = 0.25;  // ... in at least this share of its rows
+constexpr int kRunsPerRow = 32;            // a row's runs of one box surface (BoxRow::runs)
 constexpr float kInverseDepthMin = 1e-3f;  // 1/m: a wall farther than 1 km is none (its grid cell would overflow)
 constexpr int kFootprintMax = 12;        // image pixels looked at per ortho pixel and direction
 constexpr int kFootprintReuse = 16;      // ortho pixels along a row that share one footprint
@@ -115,9 +116,22 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
         const auto* measured = depth_mm.ptr<std::uint16_t>(y);
         const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
         const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
-        for (int x = 0; x < size_.width; x += step) {
+        // The row in runs of one box surface (BoxRow::runs): the floor's and the ceiling's are skipped
+        // whole; a wall's 1/Z is its line's value, as nearest() gives it.
+        int run_start[kRunsPerRow + 1], run_surface[kRunsPerRow];
+        const int runs = box.runs(size_.width, kRunsPerRow, run_start, run_surface);
+        for (int r = 0, x = 0; x < size_.width; ++r) {
+            const int run_end = runs > 0 ? run_start[r + 1] : size_.width;
+            const int run_s = runs > 0 ? run_surface[r] : -2;  // -2: no runs, nearest() pixel by pixel
+            if (run_s == -1 || (run_s >= 0 && box.wall[run_s] < 0)) {
+                x += (run_end - x + step - 1) / step * step;  // the next sampled pixel at or after the run's end
+                continue;
+            }
+            for (; x < run_end; x += step) {
             float inverse = 0;
-            const int surface = box.nearest(x, inverse);
+            int surface = run_s;
+            if (surface >= 0) inverse = box.base[surface] + box.step[surface] * static_cast<float>(x);
+            else surface = box.nearest(x, inverse);
             const int k = surface < 0 ? -1 : box.wall[surface];
             if (k < 0 || !frames_[k].ok || inverse < kInverseDepthMin) continue;  // nothing, or a wall km away
             const float z_wall = 1.0f / inverse, xf = static_cast<float>(x);
@@ -133,6 +147,7 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
             }
             auto& c = counts_[k].at<cv::Vec<std::uint16_t, 4>>(row, column)[slot];
             if (c < 65535) ++c;
+            }
         }
     }
     for (int k = 0; k < room.wall_count && k < kMaxRoomWalls; ++k) {
