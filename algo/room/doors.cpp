@@ -478,12 +478,29 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
         return best;
     };
     const float u_max = static_cast<float>(gray.cols - 2), v_max = static_cast<float>(gray.rows - 2);
+    const int floor_row = height - 1;
+    const int skirting = static_cast<int>(std::ceil(0.15 / oc));  // skirting and clutter at the foot: not asked
+    // Without a floor, heights are above a floor just below the view: the head is at most the model's
+    // highest above it, and as low as the jambs' least seen length.
+    const bool floorless = floorless_;
+    const int h_min = static_cast<int>(std::lround((floorless ? kJambSeenMinM : cfg_.closed_height_min_m) / oc));
+    const int h_max = floorless ? floor_row - 1 : std::min(floor_row - 1, static_cast<int>(std::lround(cfg_.closed_height_max_m / oc)));
+    // The outlines read the rows from the highest head down to the skirting: the others are not sampled.
+    const int first_row = floor_row - h_max, last_row = floor_row - skirting;  // [first_row, last_row)
     project_row(0, pos_u, pos_v);
     for (int j = 0; j < height; ++j) {
         project_row(j + 1, next_u, next_v);
         auto* o = ortho_.ptr<std::uint8_t>(j);
         auto* gx = grad_x_.ptr<std::int16_t>(j);
         auto* gy = grad_y_.ptr<std::int16_t>(j);
+        if (j < first_row || j >= last_row) {
+            std::fill_n(o, width, std::uint8_t{0});
+            std::fill_n(gx, width, std::int16_t{0});
+            std::fill_n(gy, width, std::int16_t{0});
+            std::swap(pos_u, next_u);
+            std::swap(pos_v, next_v);
+            continue;
+        }
         const int grid_row = static_cast<int>(std::floor((top_m - j * oc) * inv_cell));
         Footprint across_jamb, across_head;
         int footprint_age = kFootprintReuse;
@@ -534,15 +551,8 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
             srow[i + 1] = srow[i] + (o[i] != 0 ? 1 : 0);
         }
     }
-    const int floor_row = height - 1;
-    const int skirting = static_cast<int>(std::ceil(0.15 / oc));  // skirting and clutter at the foot: not asked
     const int w_min = static_cast<int>(std::lround(cfg_.closed_width_min_m / oc));
     const int w_max = static_cast<int>(std::lround(cfg_.closed_width_max_m / oc));
-    // Without a floor, heights are above a floor just below the view: the head is at most the model's
-    // highest above it, and as low as the jambs' least seen length.
-    const bool floorless = floorless_;
-    const int h_min = static_cast<int>(std::lround((floorless ? kJambSeenMinM : cfg_.closed_height_min_m) / oc));
-    const int h_max = floorless ? floor_row - 1 : std::min(floor_row - 1, static_cast<int>(std::lround(cfg_.closed_height_max_m / oc)));
     const double support_min = cfg_.outline_support_min;
     struct Outline {
         int i0, i1, h;
