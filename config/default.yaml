@@ -558,6 +558,9 @@ room:
   # Least share of the image a plane's cells cover for it to be a floor, ceiling or wall.
   # a number in 0..1; default: 0.01
   min_support_fraction: 0.01
+  # Where the walls' up found no floor and the ceiling then measured up, the floor is swept for again along the ceiling's up; steep planes' points refuse it only at the view's bottom edge (a wall seen from near), not where furniture stands on a far strip of floor.
+  # true or false; default: true
+  floor_from_ceiling: true
   # A pixel is on a room surface when its depth is within this (or label_tolerance_rel of the depth, the larger) of the surface's; nearer is clutter, farther is seen through an opening.
   # unit: m; a number in 0..5; default: 0.05
   label_tolerance_m: 0.05

@@ -274,6 +274,25 @@ class Replay(unittest.TestCase):
                 self.assertEqual(png_size(os.path.join(frame, "overlay.png")), (200, 150))
                 self.assertEqual(png_size(os.path.join(frame, "topview.png")), (480, 480))
 
+    def test_a_far_strip_of_floor_between_furniture_is_placed_by_the_ceilings_up(self):
+        need_data(self)
+        # d001: a hall seen past a sofa and a cabinet, its floor 7 % of the view in a strip 2-3.5 m off,
+        # its ceiling's creases in view. The walls' up leaves the floor's few points spread; the ceiling's
+        # gathers them, and the furniture standing on the floor does not make it a wall's foot.
+        room = os.path.join(ARGS.data, "dev", "d001")
+        with open(os.path.join(room, "scene.json")) as f:
+            camera = json.load(f)["camera"]
+        r = roomsense("replay", room, "--json", "-")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        found = json.loads(r.stdout.splitlines()[0])["room"]
+        self.assertIsNotNone(found["floor"])
+        self.assertIsNotNone(found["ceiling"])
+        self.assertAlmostEqual(found["camera"]["height_m"], camera["height_m"], delta=0.05)
+        self.assertAlmostEqual(math.degrees(found["camera"]["pitch_rad"]), camera["pitch_deg"], delta=2.0)
+        r = roomsense("replay", room, "--json", "-", "--set", "room.floor_from_ceiling=false")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIsNone(json.loads(r.stdout.splitlines()[0])["room"]["floor"])
+
     def test_doors_of_a_rendered_room_are_in_the_json_the_labels_and_the_dumps(self):
         need_data(self)
         # d006: an open doorway 0.77 m wide straight ahead; d000: a closed door 0.70 m wide.

@@ -267,13 +267,17 @@ void RoomBuilder::slanted_planes(const cv::Vec3d& n, const Plane* planes, bool s
 bool RoomBuilder::mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const {
     // A floor (or ceiling) is not made of a wall's points: the lowest points of a wall seen from near
     // gather at one height too. Most of a horizontal surface's points are on no plane or a level one.
+    // For a floor (n up: the camera's -y), a steep plane's points count only at the view's bottom edge,
+    // where the wall runs on out of view: furniture standing on a floor seen in a far strip between it
+    // has its lowest points on the floor, inside the view, and they are many beside the floor's own.
     bool slanted_plane[256];
     slanted_planes(n, planes, slanted_plane);
+    const bool floor_side = n[1] < 0 && slanted_at_edge_only_;
     int in_window = 0, slanted = 0;
     for (int i = 0; i < points_; ++i) {
         if (std::abs(s_[i] - d) > half_window) continue;
         ++in_window;
-        slanted += slanted_plane[plane_of_[i]];
+        slanted += slanted_plane[plane_of_[i]] && (!floor_side || row_[i] > view_bottom_[column_[i]] - kEdgeRows);
     }
     return 2 * slanted > in_window;
 }
@@ -537,7 +541,23 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
             (!room.has_floor || room.floor.plane.d + c.d >= cfg_.room_height_min_m)) {
             room.has_ceiling = true;
             room.ceiling = RoomSurface{CameraPlane{down, c.d}, -1, c.points, span_confidence(c.span, cfg_.min_span)};
-            if (!room.up_measured) room.up = -down, room.up_measured = true;
+            if (!room.up_measured) {
+                room.up = -down, room.up_measured = true;
+                // The ceiling's up places a floor the walls' could not: a floor seen far off in a strip
+                // between furniture gathers its few points along the true up, and the furniture standing
+                // on it is no wall's foot seen from near (that runs on out of the view's bottom edge).
+                if (cfg_.floor_from_ceiling) {
+                    slanted_at_edge_only_ = true;
+                    const Sweep f = sweep(room.up, 0, nullptr, 0, nullptr, planes);
+                    slanted_at_edge_only_ = false;
+                    if (f.d > 0 && f.d <= cfg_.camera_height_max_m && share_beyond(f.d, 0) <= cfg_.beyond_share_max &&
+                        f.d + c.d >= cfg_.room_height_min_m) {
+                        room.has_floor = true;
+                        room.floor =
+                            RoomSurface{CameraPlane{room.up, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
+                    }
+                }
+            }
         }
     }
     const cv::Vec3d up = room.up;

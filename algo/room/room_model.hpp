@@ -25,6 +25,7 @@ struct RoomConfig {
     double horizontal_tol_deg = 12;
     double manhattan_tol_deg = 12;
     double min_support_fraction = 0.01;
+    bool floor_from_ceiling = true;
     double label_tolerance_m = 0.05;
     double label_tolerance_rel = 0.04;
     double sweep_window_m = 0.04;
@@ -58,6 +59,10 @@ void describe(RoomConfig& c, V& v) {
       "A wall's normal is within this of one of the Manhattan frame's four horizontal directions.");
     v("min_support_fraction", c.min_support_fraction, Range{.min = 0, .max = 1}, "",
       "Least share of the image a plane's cells cover for it to be a floor, ceiling or wall.");
+    v("floor_from_ceiling", c.floor_from_ceiling,
+      "Where the walls' up found no floor and the ceiling then measured up, the floor is swept for again along "
+      "the ceiling's up; steep planes' points refuse it only at the view's bottom edge (a wall seen from near), "
+      "not where furniture stands on a far strip of floor.");
     v("label_tolerance_m", c.label_tolerance_m, Range{.min = 0, .max = 5}, "m",
       "A pixel is on a room surface when its depth is within this (or label_tolerance_rel of the depth, "
       "the larger) of the surface's; nearer is clutter, farther is seen through an opening.");
@@ -242,6 +247,7 @@ private:
     double share_beyond(double d, std::uint8_t skip_bits) const;
     bool looks_like_wall(double d, double half_window) const;
     bool stands_tall(double d, double half_window, const CameraPlane& floor, const int* contacts, int contact_count) const;
+    bool slanted_at_edge_only_ = false;  // mostly_on_slanted_planes(): a floor's steep points count only at the view's bottom edge
     // Up where no plane measured it: within floor_tilt_max_deg of `base_up` (and perpendicular to
     // `wall_normal` when given), the direction along which the measured points below the camera gather
     // into the fewest heights (the floor, tops, grout lines).
