@@ -567,6 +567,9 @@ room:
   # The tolerance of label_tolerance_m relative to the depth (stereo depth error grows with depth).
   # a number in 0..1; default: 0.04
   label_tolerance_rel: 0.04
+  # The labels' tolerance is also at least this much disparity at the pixel's depth, Z^2 dd / (f B): stereo's depth error grows with the square of the depth, faster than label_tolerance_rel allows far off.
+  # unit: px; a number in 0..16; default: 0.5
+  label_tolerance_px: 0.5
   # Half-width of the window in which measured points count for a surface at one distance (the sweep).
   # unit: m; a number in 0.005..1; default: 0.04
   sweep_window_m: 0.04

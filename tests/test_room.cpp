@@ -307,6 +307,41 @@ TEST(RoomOfACuboid, APictureOnTheWallIsClutterAndAPlainPatchOnTheFloorIsNot) {
     EXPECT_NEAR(share(labels, regions == 1, kLabelWall), wall_share, 1e-9) << "the walls' own region is unchanged";
 }
 
+// Stereo's depth error grows with the square of the depth: on a far wall, a patch whose disparity is
+// off by 0.4 px lies in front of the wall by more than 4 % of its depth, and is still the wall.
+TEST(RoomOfACuboid, AFarWallsDepthNoiseOfAFewTenthsOfAPixelIsStillTheWall) {
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {5.0, 1.5, 2.0, 1.2};
+    CuboidRoom scene(0.3, 10, 0, walls);
+    cv::Mat disparity, depth, truth_labels;
+    scene.render(g, disparity, depth, truth_labels);
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    ASSERT_TRUE(b.room.found);
+    // A patch of the far wall, 5 m ahead (4.5 m and more along the ray).
+    cv::Mat in_patch = cv::Mat::zeros(g.image_size, CV_8UC1);
+    in_patch(cv::Rect(100, 20, 120, 80)).setTo(255);
+    in_patch &= (truth_labels == kLabelWall) & (depth >= 4500);
+    ASSERT_GT(cv::countNonZero(in_patch), 1000);
+    cv::Mat noisy = depth.clone();
+    const double fb = g.fx * g.baseline_m;
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 0; x < g.image_size.width; ++x) {
+            if (in_patch.at<std::uint8_t>(y, x) == 0) continue;
+            auto& z = noisy.at<std::uint16_t>(y, x);
+            z = static_cast<std::uint16_t>(std::lround(1000 * fb / (fb / (z * 1e-3) + 0.4)));
+        }
+    cv::Mat labels(g.image_size, CV_8UC1);
+    b.builder.label(b.room, g, noisy, cv::Mat(), cv::Mat(), labels, cv::Mat(), cv::Mat());
+    EXPECT_GT(share(labels, in_patch, kLabelWall), 0.99);
+    RoomConfig linear;
+    linear.label_tolerance_px = 0;
+    Built without(PlanesConfig{}, linear, g);
+    without.run(disparity, depth, g);
+    without.builder.label(without.room, g, noisy, cv::Mat(), cv::Mat(), labels, cv::Mat(), cv::Mat());
+    EXPECT_GT(share(labels, in_patch, kLabelClutter), 0.99) << "with the linear tolerance alone it is clutter";
+}
+
 // A wide cabinet, 1 m high, before a matte wall that gives no depth: the farthest plane ahead is the
 // cabinet's front. The side wall's points that cross that plane reach the ceiling, but they are a few
 // of the plane's: the cabinet does not stand tall and is no wall.

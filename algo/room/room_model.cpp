@@ -810,6 +810,9 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
     const bool by_region = (cfg_.label_region_votes_min > 0 || cfg_.label_on_wall_border_min > 0) &&
                            regions.size() == labels.size() && wall_mask.size() == labels.size();
     const bool vote = by_region && cfg_.label_region_votes_min > 0;
+    // Stereo's depth error grows with the square of the depth: label_tolerance_px of disparity is
+    // z^2 dd / (f B) of depth.
+    const double tolerance_per_z2 = g.fx * g.baseline_m > 0 ? cfg_.label_tolerance_px / (g.fx * g.baseline_m) : 0.0;
     int max_region = 0;
     bool marked = false;
     for (int y = 0; y < labels.rows; ++y) {
@@ -839,7 +842,8 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
                 if (room_label != kLabelUnknown && depth != 0) {  // the division only where a depth is compared
                     const double z_room = 1.0 / inverse;
                     const double z = depth * 1e-3;
-                    const double tolerance = std::max(cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_room);
+                    const double tolerance =
+                        std::max({cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_room, tolerance_per_z2 * z_room * z_room});
                     if (z < z_room - tolerance) label = kLabelClutter;
                     else if (z > z_room + tolerance && room_label == kLabelWall)
                         label = kLabelBeyond;

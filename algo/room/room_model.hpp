@@ -28,6 +28,7 @@ struct RoomConfig {
     bool floor_from_ceiling = true;
     double label_tolerance_m = 0.05;
     double label_tolerance_rel = 0.04;
+    double label_tolerance_px = 0.5;
     double sweep_window_m = 0.04;
     double sweep_window_rel = 0.02;
     double sweep_prominence = 0;
@@ -68,6 +69,9 @@ void describe(RoomConfig& c, V& v) {
       "the larger) of the surface's; nearer is clutter, farther is seen through an opening.");
     v("label_tolerance_rel", c.label_tolerance_rel, Range{.min = 0, .max = 1}, "",
       "The tolerance of label_tolerance_m relative to the depth (stereo depth error grows with depth).");
+    v("label_tolerance_px", c.label_tolerance_px, Range{.min = 0, .max = 16}, "px",
+      "The labels' tolerance is also at least this much disparity at the pixel's depth, Z^2 dd / (f B): stereo's "
+      "depth error grows with the square of the depth, faster than label_tolerance_rel allows far off.");
     v("sweep_window_m", c.sweep_window_m, Range{.min = 0.005, .max = 1}, "m",
       "Half-width of the window in which measured points count for a surface at one distance (the sweep).");
     v("sweep_window_rel", c.sweep_window_rel, Range{.min = 0, .max = 0.5}, "",
