@@ -307,6 +307,46 @@ TEST(RoomMap, ADoorsHeightIsItsLargestLowerBoundUntilItsHeadIsSeen) {
     EXPECT_NEAR(fused_height(), 2.05, 1e-9) << "a seen head is not lowered by a view that misses it";
 }
 
+// A closed door keeps what the frames measured of it: its recess (their mean, by samples), and where the
+// frames had no floor, its foot where the doors stage placed it (not on a floor the map does not know).
+TEST(RoomMap, AClosedDoorKeepsItsRecessAndWithoutAFloorItsFoot) {
+    Sequence run;
+    Camera cam;
+    cam.heading_rad = kPi / 2;
+    OdometryPose odo{true, 0, 0, 0};
+    const double foot_m = -0.3;  // below the camera's floor height: where a floorless frame placed it
+    const auto door = [&](double recess_m, int samples, double bottom_m) {
+        DoorList doors;
+        Door& d = doors.doors[doors.count++];
+        d.state = DoorState::closed;
+        d.wall = 0;
+        const cv::Vec3d bl(1.6, kDepth, bottom_m), br(2.4, kDepth, bottom_m), up(0, 0, 2.1);
+        d.corners[0] = cam.to_camera(bl - cam.position);
+        d.corners[1] = cam.to_camera(br - cam.position);
+        d.corners[2] = cam.to_camera(br + up - cam.position);
+        d.corners[3] = cam.to_camera(bl + up - cam.position);
+        d.width_m = 0.8, d.height_m = 2.1, d.top_seen = true, d.confidence = 0.8;
+        d.recess_m = recess_m, d.recess_samples = samples;
+        return doors;
+    };
+    run.step(frame_room(cam, 60), door(0.02, 100, 0), odo);
+    run.step(frame_room(cam, 60), door(0.01, 300, 0), odo);
+    run.step(frame_room(cam, 60), door(0.5, 0, 0), odo);  // no samples: says nothing
+    ASSERT_EQ(run.fused_doors.count, 1);
+    EXPECT_EQ(run.fused_doors.doors[0].recess_samples, 400);
+    EXPECT_NEAR(run.fused_doors.doors[0].recess_m, 0.0125, 1e-9);
+    // With a floor the foot is on it; without, where the frame put it.
+    const cv::Vec3d foot_on_floor = cam.to_camera(cv::Vec3d(1.6, kDepth, 0) - cam.position);
+    EXPECT_LT(cv::norm(run.fused_doors.doors[0].corners[0] - foot_on_floor), 1e-6);
+    Sequence floorless;
+    RoomModel room = frame_room(cam, 60);
+    room.has_floor = false;
+    floorless.step(room, door(0.02, 100, foot_m), odo);
+    ASSERT_EQ(floorless.fused_doors.count, 1);
+    const cv::Vec3d foot = cam.to_camera(cv::Vec3d(1.6, kDepth, foot_m) - cam.position);
+    EXPECT_LT(cv::norm(floorless.fused_doors.doors[0].corners[0] - foot), 1e-6) << floorless.fused_doors.doors[0].corners[0];
+}
+
 TEST(RoomMap, ManyWallsAndDoorsFillTheMapAndAreCountedNeverOverrun) {
     Sequence run;
     Camera cam;

@@ -313,6 +313,7 @@ void RoomMap::merge(const RoomModel& room, const DoorList& doors, std::uint64_t 
             d = MapDoor{};
             d.direction = j, d.offset_m = offset, d.along0_m = a0, d.along1_m = a1, d.height_m = fd.height_m;
             d.bottom_m = bottom;
+            d.recess_m = fd.recess_m, d.recess_samples = fd.recess_samples;
             d.votes[state] = 1;
             d.confidence = fd.confidence;
             d.frames = 1;
@@ -326,6 +327,11 @@ void RoomMap::merge(const RoomModel& room, const DoorList& doors, std::uint64_t 
         d.along0_m = (d.along0_m * w + a0) / (w + 1);
         d.along1_m = (d.along1_m * w + a1) / (w + 1);
         d.bottom_m = (d.bottom_m * w + bottom) / (w + 1);
+        if (fd.recess_samples > 0) {
+            const double total = static_cast<double>(d.recess_samples) + fd.recess_samples;
+            d.recess_m = (d.recess_m * d.recess_samples + fd.recess_m * fd.recess_samples) / total;
+            d.recess_samples = static_cast<int>(std::min(total, 1e9));
+        }
         // The head: where it was seen, its mean. An unseen head gives only a lower bound (what the view
         // took in of the height, less as the camera comes nearer): the largest one, until a frame sees it.
         if (fd.top_seen && d.top_seen) d.height_m = (d.height_m * w + fd.height_m) / (w + 1);
@@ -412,6 +418,7 @@ void RoomMap::write_fused(const RoomModel& room, const RectifiedGeometry& g, Roo
         d.top_seen = md.top_seen;
         d.confidence = md.confidence;
         d.along0_m = md.along0_m, d.along1_m = md.along1_m;
+        d.recess_m = md.recess_m, d.recess_samples = md.recess_samples;
         const cv::Vec3d base = -walls_[h].offset_m * axis(md.direction) + md.bottom_m * kUp, t = axis(md.direction + 1);
         const cv::Vec3d corner_map[4] = {base + md.along0_m * t, base + md.along1_m * t,
                                          base + md.along1_m * t + md.height_m * kUp,

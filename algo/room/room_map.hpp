@@ -163,6 +163,8 @@ private:
         double offset_m = 0;     // its wall's offset when seen
         double along0_m = 0, along1_m = 0, height_m = 0;  // along a_(j+1), from the floor
         double bottom_m = 0;     // its foot's height: 0 on the floor; a door seen with no floor, where it was placed
+        double recess_m = 0;     // closed: the frames' recesses, weighted by their samples
+        int recess_samples = 0;
         int votes[3] = {};       // frames it was seen open, closed, boundary
         double confidence = 0;
         int frames = 0;
