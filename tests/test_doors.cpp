@@ -76,7 +76,8 @@ struct WallScene {
                     const cv::Vec3d p = ray * to_wall;
                     const double along = right.dot(p), above = u.dot(p) + height_m;
                     const bool inside = along > along0_m && along < along1_m && above < top_m;
-                    if (inside && kind == opening) t = (wall_m + beyond_m) / -n.dot(ray), label = kLabelBeyond, grey = 60;
+                    if (inside && kind == opening)
+                        t = (wall_m + beyond_m) / -n.dot(ray), label = kLabelBeyond, grey = 60;
                     if (inside && kind == door) t = (wall_m + recess_m) / -n.dot(ray), label = kLabelDoor, grey = gap_only ? 150 : 210;
                     const double half_px = 0.5 * to_wall / g.fx;  // half a pixel on the wall
                     const bool on_gap = above < top_m + half_px && along > along0_m - half_px && along < along1_m + half_px &&
@@ -217,7 +218,8 @@ TEST(Doors, TheBandWithoutDepthInsideTheRightJambBelongsToTheOpening) {
                 if (truth.at<std::uint8_t>(y, x) != kLabelBeyond) continue;
                 const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
                 const double along = (ray * (scene.wall_m / scene.forward().dot(ray)))[0];
-                const bool band = right_side ? along > scene.along1_m - g.baseline_m : along < scene.along0_m + g.baseline_m;
+                const bool band = right_side ? along > scene.along1_m - g.baseline_m
+                                             : along < scene.along0_m + g.baseline_m;
                 if (band) banded.at<std::uint16_t>(y, x) = 0;
             }
         Found f(DoorsConfig{}, g);
@@ -318,8 +320,10 @@ TEST(Doors, AClosedDoorsFrameAroundItsLeafIsLabelledWithIt) {
                 const double along = p[0], above = scene.up().dot(p) + scene.height_m;
                 const bool within = along > d.along0_m - frame + margin && along < d.along1_m + frame - margin &&
                                     above < d.height_m + frame - margin;
-                const bool leaf = along > d.along0_m - margin && along < d.along1_m + margin && above < d.height_m + margin;
-                const bool beyond = along < d.along0_m - frame - 3 * margin || along > d.along1_m + frame + 3 * margin ||
+                const bool leaf =
+                    along > d.along0_m - margin && along < d.along1_m + margin && above < d.height_m + margin;
+                const bool beyond = along < d.along0_m - frame - 3 * margin ||
+                                    along > d.along1_m + frame + 3 * margin ||
                                     above > d.height_m + frame + 3 * margin;
                 const bool door = f.labels.at<std::uint8_t>(y, x) == kLabelDoor;
                 if (within && !leaf) ++band, band_door += door;

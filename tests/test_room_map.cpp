@@ -344,7 +344,8 @@ TEST(RoomMap, AClosedDoorKeepsItsRecessAndWithoutAFloorItsFoot) {
     floorless.step(room, door(0.02, 100, foot_m), odo);
     ASSERT_EQ(floorless.fused_doors.count, 1);
     const cv::Vec3d foot = cam.to_camera(cv::Vec3d(1.6, kDepth, foot_m) - cam.position);
-    EXPECT_LT(cv::norm(floorless.fused_doors.doors[0].corners[0] - foot), 1e-6) << floorless.fused_doors.doors[0].corners[0];
+    const cv::Vec3d fused_foot = floorless.fused_doors.doors[0].corners[0];
+    EXPECT_LT(cv::norm(fused_foot - foot), 1e-6) << fused_foot;
 }
 
 TEST(RoomMap, ManyWallsAndDoorsFillTheMapAndAreCountedNeverOverrun) {

@@ -11,7 +11,7 @@ constexpr double kTrimShare = 0.15;   // an opening's edge column or top row see
 constexpr double kFloorLineShare = 0.25;  // of an opening column's lowest cells with depth, those beyond
 constexpr double kThresholdM = 0.15;      // ... above this: the floor just past a threshold is within the wall's tolerance
 constexpr int kSideCells = 1;         // columns an opening's side may take beyond its open columns
-constexpr double kBandWallShare = 0.1;        // a column of the occlusion band inside a jamb: at most this share on the wall
+constexpr double kBandWallShare = 0.1;        // an occlusion band's column inside a jamb: at most this on the wall
 constexpr double kBandUnmeasuredShare = 0.5;  // ... and at least this share without depth or beyond
 constexpr int kFrameCells = 3;        // a jamb's wall is this near the opening's side
 constexpr double kFrameShare = 0.25;  // ... in at least this share of its rows
@@ -128,25 +128,25 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
                 continue;
             }
             for (; x < run_end; x += step) {
-            float inverse = 0;
-            int surface = run_s;
-            if (surface >= 0) inverse = box.base[surface] + box.step[surface] * static_cast<float>(x);
-            else surface = box.nearest(x, inverse);
-            const int k = surface < 0 ? -1 : box.wall[surface];
-            if (k < 0 || !frames_[k].ok || inverse < kInverseDepthMin) continue;  // nothing, or a wall km away
-            const float z_wall = 1.0f / inverse, xf = static_cast<float>(x);
-            const int column = static_cast<int>(std::floor(z_wall * (along0[k] + along_step[k] * xf))) + cols_ / 2;
-            const int row = static_cast<int>(std::floor(z_wall * (up0 + up_step * xf) + floor_d_cells));
-            if (column < 0 || column >= cols_ || row < 0 || row >= rows_) continue;
-            const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, dense_confidence_min_);
-            int slot = 3;  // no depth
-            if (depth != 0) {
-                const float z = static_cast<float>(depth) * 1e-3f;
-                const float tolerance = std::max(tolerance_m, tolerance_rel * z_wall);
-                slot = z < z_wall - tolerance ? 2 : z > z_wall + tolerance ? 1 : 0;
-            }
-            auto& c = counts_[k].at<cv::Vec<std::uint16_t, 4>>(row, column)[slot];
-            if (c < 65535) ++c;
+                float inverse = 0;
+                int surface = run_s;
+                if (surface >= 0) inverse = box.base[surface] + box.step[surface] * static_cast<float>(x);
+                else surface = box.nearest(x, inverse);
+                const int k = surface < 0 ? -1 : box.wall[surface];
+                if (k < 0 || !frames_[k].ok || inverse < kInverseDepthMin) continue;  // nothing, or a wall km away
+                const float z_wall = 1.0f / inverse, xf = static_cast<float>(x);
+                const int column = static_cast<int>(std::floor(z_wall * (along0[k] + along_step[k] * xf))) + cols_ / 2;
+                const int row = static_cast<int>(std::floor(z_wall * (up0 + up_step * xf) + floor_d_cells));
+                if (column < 0 || column >= cols_ || row < 0 || row >= rows_) continue;
+                const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, dense_confidence_min_);
+                int slot = 3;  // no depth
+                if (depth != 0) {
+                    const float z = static_cast<float>(depth) * 1e-3f;
+                    const float tolerance = std::max(tolerance_m, tolerance_rel * z_wall);
+                    slot = z < z_wall - tolerance ? 2 : z > z_wall + tolerance ? 1 : 0;
+                }
+                auto& c = counts_[k].at<cv::Vec<std::uint16_t, 4>>(row, column)[slot];
+                if (c < 65535) ++c;
             }
         }
     }
@@ -168,8 +168,8 @@ void DoorFinder::fill_grids(const RoomModel& room, const RectifiedGeometry& g, c
     }
 }
 
-bool DoorFinder::add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double bottom_m, double top_m,
-                     bool top_seen, double confidence, DoorList& out) const {
+bool DoorFinder::add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double bottom_m,
+                     double top_m, bool top_seen, double confidence, DoorList& out) const {
     if (out.count >= cfg_.max_doors || out.count >= static_cast<int>(std::size(out.doors))) {
         ++out.overflow;
         return false;
@@ -484,7 +484,9 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
     // highest above it, and as low as the jambs' least seen length.
     const bool floorless = floorless_;
     const int h_min = static_cast<int>(std::lround((floorless ? kJambSeenMinM : cfg_.closed_height_min_m) / oc));
-    const int h_max = floorless ? floor_row - 1 : std::min(floor_row - 1, static_cast<int>(std::lround(cfg_.closed_height_max_m / oc)));
+    const int h_max =
+        floorless ? floor_row - 1
+                  : std::min(floor_row - 1, static_cast<int>(std::lround(cfg_.closed_height_max_m / oc)));
     // The outlines read the rows from the highest head down to the skirting: the others are not sampled.
     const int first_row = floor_row - h_max, last_row = floor_row - skirting;  // [first_row, last_row)
     project_row(0, pos_u, pos_v);
@@ -676,7 +678,8 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
                 const cv::Vec3d p((x - g.cx) / g.fx * zm, (y - g.cy) / g.fy * zm, zm);
                 const double along = f.along.dot(p);
                 const double above = floor_of(room).n.dot(p) + floor_of(room).d;
-                if (along < d0 + 0.1 || along > d1 - 0.1 || above < door_bottom + 0.2 || above > door_top - 0.1) continue;
+                if (along < d0 + 0.1 || along > d1 - 0.1 || above < door_bottom + 0.2 || above > door_top - 0.1)
+                    continue;
                 const int mm = static_cast<int>(std::lround(-(wall.n.dot(p) + wall.d) * 1000));  // > 0: behind
                 if (mm < -100 || mm > 100) continue;
                 ++histogram[mm + 100];

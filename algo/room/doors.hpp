@@ -181,8 +181,8 @@ private:
                           const cv::Mat& dense_mm, const cv::Mat& confidence) const;
     void find_closed(const RoomModel& room, const RectifiedGeometry& g, int k, const cv::Mat& gray,
                      const cv::Mat& depth_mm, DoorList& out);
-    bool add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double bottom_m, double top_m, bool top_seen,
-             double confidence, DoorList& out) const;
+    bool add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double bottom_m, double top_m,
+             bool top_seen, double confidence, DoorList& out) const;
     double along_m(int column) const { return (column - cols_ / 2) * cfg_.cell_m; }
 
     // Heights are above this plane: the room's floor, or where it has none, a floor just below the view

@@ -553,8 +553,8 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
                     if (f.d > 0 && f.d <= cfg_.camera_height_max_m && share_beyond(f.d, 0) <= cfg_.beyond_share_max &&
                         f.d + c.d >= cfg_.room_height_min_m) {
                         room.has_floor = true;
-                        room.floor =
-                            RoomSurface{CameraPlane{room.up, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
+                        room.floor = RoomSurface{CameraPlane{room.up, f.d}, -1, f.points,
+                                                 span_confidence(f.span, cfg_.min_span)};
                     }
                 }
             }
@@ -842,8 +842,9 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
                 if (room_label != kLabelUnknown && depth != 0) {  // the division only where a depth is compared
                     const double z_room = 1.0 / inverse;
                     const double z = depth * 1e-3;
+                    const double stereo_error = tolerance_per_z2 * z_room * z_room;
                     const double tolerance =
-                        std::max({cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_room, tolerance_per_z2 * z_room * z_room});
+                        std::max({cfg_.label_tolerance_m, cfg_.label_tolerance_rel * z_room, stereo_error});
                     if (z < z_room - tolerance) label = kLabelClutter;
                     else if (z > z_room + tolerance && room_label == kLabelWall)
                         label = kLabelBeyond;

@@ -251,7 +251,7 @@ private:
     double share_beyond(double d, std::uint8_t skip_bits) const;
     bool looks_like_wall(double d, double half_window) const;
     bool stands_tall(double d, double half_window, const CameraPlane& floor, const int* contacts, int contact_count) const;
-    bool slanted_at_edge_only_ = false;  // mostly_on_slanted_planes(): a floor's steep points count only at the view's bottom edge
+    bool slanted_at_edge_only_ = false;  // mostly_on_slanted_planes(): a floor's steep points only at the view's edge
     // Up where no plane measured it: within floor_tilt_max_deg of `base_up` (and perpendicular to
     // `wall_normal` when given), the direction along which the measured points below the camera gather
     // into the fewest heights (the floor, tops, grout lines).
