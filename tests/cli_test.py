@@ -97,6 +97,18 @@ def need_data(test):
         test.skipTest("shared data not found")
 
 
+def assert_floor_places_the_camera(case, capture, camera):
+    """Replays CAPTURE's first frame; its room has a floor, and the camera's height above it and its pitch
+    are within 5 cm and 2 degrees of CAMERA's (a scene.json's "camera"). Returns the JSON's room."""
+    r = roomsense("replay", capture, "--json", "-")
+    case.assertEqual(r.returncode, 0, r.stderr)
+    room = json.loads(r.stdout.splitlines()[0])["room"]
+    case.assertIsNotNone(room["floor"])
+    case.assertAlmostEqual(room["camera"]["height_m"], camera["height_m"], delta=0.05)
+    case.assertAlmostEqual(math.degrees(room["camera"]["pitch_rad"]), camera["pitch_deg"], delta=2.0)
+    return room
+
+
 def one_line_error(test, result):
     test.assertEqual(result.returncode, 2, result.stderr)
     lines = result.stderr.strip().splitlines()
@@ -282,13 +294,8 @@ class Replay(unittest.TestCase):
         room = os.path.join(ARGS.data, "dev", "d001")
         with open(os.path.join(room, "scene.json")) as f:
             camera = json.load(f)["camera"]
-        r = roomsense("replay", room, "--json", "-")
-        self.assertEqual(r.returncode, 0, r.stderr)
-        found = json.loads(r.stdout.splitlines()[0])["room"]
-        self.assertIsNotNone(found["floor"])
+        found = assert_floor_places_the_camera(self, room, camera)
         self.assertIsNotNone(found["ceiling"])
-        self.assertAlmostEqual(found["camera"]["height_m"], camera["height_m"], delta=0.05)
-        self.assertAlmostEqual(math.degrees(found["camera"]["pitch_rad"]), camera["pitch_deg"], delta=2.0)
         r = roomsense("replay", room, "--json", "-", "--set", "room.floor_from_ceiling=false")
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertIsNone(json.loads(r.stdout.splitlines()[0])["room"]["floor"])
@@ -440,12 +447,7 @@ class Simulate(unittest.TestCase):
             self.assertEqual(r.returncode, 0, r.stderr)
             with open(os.path.join(out, "scene.json")) as f:
                 camera = json.load(f)["camera"]
-            r = roomsense("replay", out, "--json", "-")
-            self.assertEqual(r.returncode, 0, r.stderr)
-            room = json.loads(r.stdout.splitlines()[0])["room"]
-            self.assertIsNotNone(room["floor"])
-            self.assertAlmostEqual(room["camera"]["height_m"], camera["height_m"], delta=0.05)
-            self.assertAlmostEqual(math.degrees(room["camera"]["pitch_rad"]), camera["pitch_deg"], delta=2.0)
+            assert_floor_places_the_camera(self, out, camera)
 
     def test_bad_kind_is_one_line(self):
         line = one_line_error(self, roomsense("simulate", "--kind", "garage", "--out", "/tmp/x"))

@@ -267,17 +267,17 @@ void RoomBuilder::slanted_planes(const cv::Vec3d& n, const Plane* planes, bool s
 bool RoomBuilder::mostly_on_slanted_planes(const cv::Vec3d& n, double d, double half_window, const Plane* planes) const {
     // A floor (or ceiling) is not made of a wall's points: the lowest points of a wall seen from near
     // gather at one height too. Most of a horizontal surface's points are on no plane or a level one.
-    // For a floor (n up: the camera's -y), a steep plane's points count only at the view's bottom edge,
-    // where the wall runs on out of view: furniture standing on a floor seen in a far strip between it
-    // has its lowest points on the floor, inside the view, and they are many beside the floor's own.
+    // In the floor's sweep along a measured up (slanted_at_edge_only_), a steep plane's points count only
+    // at the view's bottom edge, where the wall runs on out of view: furniture standing on a floor seen
+    // in a far strip between it has its lowest points on the floor, inside the view, many beside its own.
     bool slanted_plane[256];
     slanted_planes(n, planes, slanted_plane);
-    const bool floor_side = n[1] < 0 && slanted_at_edge_only_;
     int in_window = 0, slanted = 0;
     for (int i = 0; i < points_; ++i) {
         if (std::abs(s_[i] - d) > half_window) continue;
         ++in_window;
-        slanted += slanted_plane[plane_of_[i]] && (!floor_side || row_[i] > view_bottom_[column_[i]] - kEdgeRows);
+        const bool at_edge = row_[i] > view_bottom_[column_[i]] - kEdgeRows;
+        slanted += slanted_plane[plane_of_[i]] && (!slanted_at_edge_only_ || at_edge);
     }
     return 2 * slanted > in_window;
 }
@@ -481,6 +481,15 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     // Floor where no plane gave it (a floor seen only along its tiles' grout lines, at its skirting): the
     // farthest well-spanned surface along up. Where no floor or ceiling plane measured up, up is the
     // direction in the camera's tilt range along which the points below the camera gather best.
+    // A swept floor: a level surface no farther below than a camera stands, with (nearly) nothing below it.
+    const auto level_below = [&](const Sweep& f) { return f.d > 0 && f.d <= cfg_.camera_height_max_m; };
+    const auto floor_at = [&](const Sweep& f) {
+        return level_below(f) && share_beyond(f.d, 0) <= cfg_.beyond_share_max;
+    };
+    const auto take_floor = [&](const cv::Vec3d& n, const Sweep& f) {
+        room.has_floor = true;
+        room.floor = RoomSurface{CameraPlane{n, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
+    };
     if (!room.up_measured) {
         // Up from the walls where two directions of them fix it; else (one direction leaves the tilt about
         // its normal free, none both tilts) where the low points gather best within the camera's tilt range.
@@ -492,29 +501,21 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
         // The walls' up is only as good as the walls: furniture's faces taken for them tilt it, and then
         // the floor's points spread below any level surface. Where the walls chose up and no floor stands
         // on it, the low points choose within the camera's tilt range, as where no wall is seen.
-        if (directions > 0 && !(f.d > 0 && f.d <= cfg_.camera_height_max_m && share_beyond(f.d, 0) <= cfg_.beyond_share_max)) {
+        if (directions > 0 && !floor_at(f)) {
             const cv::Vec3d free_level = level_up(nominal_up, planes, nullptr);
             const Sweep free_floor = sweep(free_level, 0, nullptr, 0, nullptr, planes);
-            if (free_floor.d > 0 && free_floor.d <= cfg_.camera_height_max_m &&
-                share_beyond(free_floor.d, 0) <= cfg_.beyond_share_max)
-                level = free_level, f = free_floor;
+            if (floor_at(free_floor)) level = free_level, f = free_floor;
         }
         // Nothing is below a floor but outliers: a surface with more below it is a bed's or a table's top,
         // level all the same: up is its normal. Without any, up stays the walls', unmeasured.
-        if (f.d > 0 && f.d <= cfg_.camera_height_max_m) {
+        if (level_below(f)) {
             room.up = level;
             room.up_measured = true;
-            if (share_beyond(f.d, 0) <= cfg_.beyond_share_max) {
-                room.has_floor = true;
-                room.floor = RoomSurface{CameraPlane{level, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
-            }
+            if (floor_at(f)) take_floor(level, f);
         }
     } else if (!room.has_floor) {
         const Sweep f = sweep(room.up, 0, nullptr, 0, nullptr, planes);
-        if (f.d > 0 && f.d <= cfg_.camera_height_max_m && share_beyond(f.d, 0) <= cfg_.beyond_share_max) {
-            room.has_floor = true;
-            room.floor = RoomSurface{CameraPlane{room.up, f.d}, -1, f.points, span_confidence(f.span, cfg_.min_span)};
-        }
+        if (floor_at(f)) take_floor(room.up, f);
     }
     // Ceiling where no plane gave it (seen only at its creases): the farthest well-spanned surface down.
     // Where nothing measured up, down is searched for as up was, among the points above the camera.
@@ -550,12 +551,7 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
                     slanted_at_edge_only_ = true;
                     const Sweep f = sweep(room.up, 0, nullptr, 0, nullptr, planes);
                     slanted_at_edge_only_ = false;
-                    if (f.d > 0 && f.d <= cfg_.camera_height_max_m && share_beyond(f.d, 0) <= cfg_.beyond_share_max &&
-                        f.d + c.d >= cfg_.room_height_min_m) {
-                        room.has_floor = true;
-                        room.floor = RoomSurface{CameraPlane{room.up, f.d}, -1, f.points,
-                                                 span_confidence(f.span, cfg_.min_span)};
-                    }
+                    if (floor_at(f) && f.d + c.d >= cfg_.room_height_min_m) take_floor(room.up, f);
                 }
             }
         }
