@@ -242,12 +242,17 @@ void describe(LinkConfig& c, V& v) {
 
 struct MemoryConfig {
     int arena_mb = 128;
+    int scratch_fill = -1;
 };
 template <class V>
 void describe(MemoryConfig& c, V& v) {
     v("arena_mb", c.arena_mb, Range{.min = 1, .max = 4096}, "MiB",
       "The most memory the pipeline's stages may take their buffers from at start-up (too little fails "
       "start-up, naming the stage); what they do not take is given back, so the arena is what they claim.");
+    v("scratch_fill", c.scratch_fill, Range{.min = -1, .max = 255}, "",
+      "A check for tests, off (-1) on a board: before every stage, and after the last, the stages' shared "
+      "scratch memory is filled with this byte, so a stage that reads scratch it did not write in the same "
+      "run (or a later reader of it) changes the output. Costs a fill of the scratch per stage.");
 }
 
 // The frame budget's degradation (app/frame_budget.hpp).

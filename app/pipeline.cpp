@@ -26,7 +26,8 @@ algo::StereoRig to_rig(const hal::StereoCalibration& c) {
 
 Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::Size frame_size, int left_type,
                    int right_type)
-    : arena_(static_cast<std::size_t>(cfg.memory.arena_mb) << 20, "memory.arena_mb") {
+    : arena_(static_cast<std::size_t>(cfg.memory.arena_mb) << 20, "memory.arena_mb"),
+      scratch_fill_(cfg.memory.scratch_fill) {
     setup_.frame_size = frame_size;
     setup_.left_type = left_type;
     setup_.right_type = right_type;
@@ -34,7 +35,12 @@ Pipeline::Pipeline(const Config& cfg, const hal::StereoCalibration& calib, cv::S
     const auto table = stage_table();
     for (std::size_t i = 0; i < table.size(); ++i) {
         const StageEntry& e = table[i];
-        if (e.make != nullptr && (e.enabled == nullptr || e.enabled(cfg))) stages_[i] = e.make(cfg, setup_, arena_);
+        if (e.make == nullptr || (e.enabled != nullptr && !e.enabled(cfg))) continue;
+        // Each stage's scratch (what only its run() reads) starts at the shared region's start: the
+        // region is as large as the largest stage's, not their sum.
+        arena_.begin_scratch();
+        stages_[i] = e.make(cfg, setup_, arena_);
+        arena_.end_scratch();
     }
     arena_.trim();  // the arena is what the stages claimed, no more (docs/design.md, memory)
     hal::StereoFrame blank;
@@ -77,10 +83,13 @@ const FrameContext& Pipeline::process(const hal::StereoFrame& frame, Telemetry& 
         ran_[i] = false;
         if (!stages_[i] || (table[i].shed != nullptr && table[i].shed(degradation))) continue;
         ran_[i] = true;
+        if (scratch_fill_ >= 0) arena_.fill_scratch(static_cast<std::uint8_t>(scratch_fill_));
         const std::int64_t start_ns = hal::monotonic_ns();
         stages_[i]->run(frame_);
         telemetry.record(i, hal::monotonic_ns() - start_ns);
     }
+    // What is read after the frame (fields, images, facts) must not be scratch either.
+    if (scratch_fill_ >= 0) arena_.fill_scratch(static_cast<std::uint8_t>(scratch_fill_));
     return frame_;
 }
 

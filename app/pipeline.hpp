@@ -50,6 +50,7 @@ public:
 
 private:
     algo::Arena arena_;
+    int scratch_fill_ = -1;  // memory.scratch_fill
     algo::StageSetup setup_;
     std::array<std::unique_ptr<algo::Stage>, kMaxStages> stages_;  // by table index; empty: a loop phase or disabled
     std::array<bool, kMaxStages> ran_{};                             // on the last frame

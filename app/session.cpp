@@ -167,9 +167,13 @@ std::string memory_report(const algo::Arena& arena) {
     std::stable_sort(order.begin(), order.end(), [](auto* a, auto* b) { return a->bytes > b->bytes; });
     std::string text = "roomsense: memory: largest claims:";
     for (std::size_t i = 0; i < order.size() && i < 8; ++i)
-        text += hal::format_text("%s %s %.1f MiB", i == 0 ? "" : ",", order[i]->what,
-                                 static_cast<double>(order[i]->bytes) / (1 << 20));
-    return text + "\n";
+        text += hal::format_text("%s %s%s %.1f MiB", i == 0 ? "" : ",", order[i]->what,
+                                 order[i]->scratch ? " (scratch)" : "", static_cast<double>(order[i]->bytes) / (1 << 20));
+    text += "\n";
+    if (arena.scratch_bytes() > 0)
+        text += hal::format_text("roomsense: memory: scratch shared by the stages %.1f MiB (the largest stage's)\n",
+                                 static_cast<double>(arena.scratch_bytes()) / (1 << 20));
+    return text;
 }
 
 void use_one_thread() { cv::setNumThreads(0); }

@@ -826,6 +826,9 @@ memory:
   # The most memory the pipeline's stages may take their buffers from at start-up (too little fails start-up, naming the stage); what they do not take is given back, so the arena is what they claim.
   # unit: MiB; an integer in 1..4096; default: 128
   arena_mb: 128
+  # A check for tests, off (-1) on a board: before every stage, and after the last, the stages' shared scratch memory is filled with this byte, so a stage that reads scratch it did not write in the same run (or a later reader of it) changes the output. Costs a fill of the scratch per stage.
+  # an integer in -1..255; default: -1
+  scratch_fill: -1
 
 realtime:
   # At start-up, touch every arena page the stages took and run one blank pair through the stages, so that the first frame costs what a later one does.

@@ -437,6 +437,43 @@ class Simulate(unittest.TestCase):
             self.assertIn("data.csv:14", line)
             self.assertIn("y [m]", line)
 
+    def test_no_stage_reads_scratch_it_did_not_write(self):
+        # The stages share one scratch region (each stage's is dead once its run returns). Filled with a
+        # byte before every stage and after the last, it must change nothing: not the JSON, the labels or
+        # the dumps, over a drive whose room is fused from frame to frame (and a rendered room with a door).
+        clock = ("timing_ms", "t_ns", "skew_ns", "work_ms", "deadline_miss", "heap_allocs")
+
+        def outputs(capture, d, tag, *extra):
+            dump, labels = os.path.join(d, tag + "_dump"), os.path.join(d, tag + "_labels")
+            r = roomsense("replay", capture, "--json", "-", "--labels", labels, "--dump", dump,
+                          "--set", "budget_ms=10000", *extra)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            frames = [{k: v for k, v in json.loads(l).items() if k not in clock} for l in r.stdout.splitlines()]
+            files = {}
+            for top in (labels, dump):
+                for root, _, names in os.walk(top):
+                    for n in names:
+                        with open(os.path.join(root, n), "rb") as f:
+                            files[os.path.relpath(os.path.join(root, n), top)] = f.read()
+            return frames, files
+
+        with tempfile.TemporaryDirectory() as d:
+            drive = os.path.join(d, "drive")
+            r = roomsense("simulate", "--seed", "34", "--kind", "hall", "--frames", "3", "--out", drive,
+                          "--set", "sim.width=320", "--set", "sim.height=240")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            captures = [drive]
+            if os.path.isdir(os.path.join(ARGS.data, "dev", "d006")):
+                captures.append(os.path.join(ARGS.data, "dev", "d006"))
+            for i, capture in enumerate(captures):
+                plain = outputs(capture, d, "plain%d" % i)
+                self.assertTrue(plain[0] and plain[1])
+                for byte in (0, 255):
+                    filled = outputs(capture, d, "fill%d_%d" % (i, byte), "--set", "memory.scratch_fill=%d" % byte)
+                    self.assertEqual(filled[0], plain[0], "JSON of %s with the scratch filled with %d" % (capture, byte))
+                    changed = [n for n in plain[1] if filled[1].get(n) != plain[1][n]]
+                    self.assertEqual(changed, [], "files of %s with the scratch filled with %d" % (capture, byte))
+
     def test_a_low_camera_in_a_corridor_finds_its_floor_where_furniture_tilts_the_walls_up(self):
         # Seed 13's corridor: a camera 0.25 m up, the floor measured along its planks' edges, the walls'
         # planes tilted by what stands at them. Up from the walls leaves the floor's points spread; the

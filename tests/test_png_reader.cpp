@@ -192,3 +192,54 @@ TEST(Arena, ClaimsAreSummedByNameAndTrimKeepsOnlyThem) {
     EXPECT_EQ(arena.capacity_bytes(), pages) << "the used bytes rounded up to a page";
     EXPECT_THROW(arena.array<std::uint8_t>(8192, "d"), roomsense::algo::ArenaExhausted);
 }
+
+TEST(Arena, StagesShareOneScratchRegionAsLargeAsTheLargestStages) {
+    roomsense::algo::Arena arena(std::size_t{4} << 20, "memory.arena_mb");
+    auto* own = arena.array<float>(1000, "own");
+    arena.begin_scratch();
+    auto* first = arena.scratch_array<float>(100000, "first stage");
+    auto* first_more = arena.scratch_array<float>(1000, "first stage");
+    arena.end_scratch();
+    arena.begin_scratch();
+    auto* second = arena.scratch_array<std::uint8_t>(1000, "second stage");
+    arena.end_scratch();
+    EXPECT_EQ(static_cast<void*>(first), static_cast<void*>(second)) << "each stage's scratch starts the region";
+    EXPECT_NE(static_cast<void*>(first_more), static_cast<void*>(first));
+    EXPECT_GE(arena.scratch_bytes(), 101000 * sizeof(float));
+    EXPECT_LT(arena.scratch_bytes(), 101000 * sizeof(float) + 64) << "the largest stage's, not the sum";
+    EXPECT_EQ(arena.used_bytes(), 1000 * sizeof(float) + arena.scratch_bytes());
+    // The stages' own claims never overlap the scratch.
+    auto* own_bytes = reinterpret_cast<std::byte*>(own);
+    auto* scratch_bytes = reinterpret_cast<std::byte*>(first);
+    EXPECT_TRUE(own_bytes + 1000 * sizeof(float) <= scratch_bytes ||
+                scratch_bytes + arena.scratch_bytes() <= own_bytes);
+    // Outside a stage's bracket a scratch claim is an ordinary one (a stage built alone).
+    const std::size_t before = arena.used_bytes(), scratch_before = arena.scratch_bytes();
+    arena.scratch_array<float>(10, "alone");
+    EXPECT_EQ(arena.scratch_bytes(), scratch_before);
+    EXPECT_GT(arena.used_bytes(), before);
+    arena.fill_scratch(0xA5);
+    EXPECT_EQ(reinterpret_cast<std::uint8_t*>(second)[999], 0xA5);
+    int scratch_names = 0;
+    for (int i = 0; i < arena.claim_names(); ++i) scratch_names += arena.claims()[i].scratch;
+    EXPECT_EQ(scratch_names, 2) << "the two stages' scratch claims, by name";
+    arena.trim();
+    EXPECT_EQ(arena.capacity_bytes() % 4096, 0u);
+    EXPECT_GE(arena.capacity_bytes(), arena.used_bytes());
+}
+
+TEST(Arena, TheBudgetHoldsTheOwnClaimsAndTheScratchTogether) {
+    roomsense::algo::Arena arena(std::size_t{1} << 20, "memory.arena_mb");
+    arena.array<std::uint8_t>(600 << 10, "own");
+    arena.begin_scratch();
+    try {
+        arena.scratch_array<std::uint8_t>(600 << 10, "scratch");
+        FAIL() << "1.2 MiB taken from a 1 MiB budget";
+    } catch (const roomsense::algo::ArenaExhausted& e) {
+        EXPECT_NE(std::string(e.what()).find("memory.arena_mb"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("scratch"), std::string::npos) << e.what();
+    }
+    arena.scratch_array<std::uint8_t>(300 << 10, "scratch");
+    arena.end_scratch();
+    EXPECT_THROW(arena.array<std::uint8_t>(200 << 10, "own again"), roomsense::algo::ArenaExhausted);
+}

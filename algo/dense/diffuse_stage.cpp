@@ -16,7 +16,7 @@ DiffuseStage::DiffuseStage(const EdgeRegionsConfig& regions_cfg, const Diffusion
     dense_px_ = arena.mat(size, CV_32FC1, "dense disparity");
     dense_mm_ = arena.mat(size, CV_16UC1, "dense depth");
     confidence_ = arena.mat(size, CV_8UC1, "dense confidence");
-    sparse_px_ = arena.mat(size, CV_32FC1, "diffusion input");
+    sparse_px_ = arena.scratch_mat(size, CV_32FC1, "diffusion input");
 }
 
 void DiffuseStage::run(FrameContext& frame) {

@@ -36,52 +36,55 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
         l.height = h;
         l.stride = w + 2;
         const auto n = static_cast<std::size_t>((w + 2) * (h + 2));
-        l.known = arena.array<float>(n, "diffusion known");
-        l.region = arena.array<std::uint16_t>(n, "diffusion regions");
-        l.value = arena.array<float>(n, "diffusion values");
-        l.links = arena.array<std::uint8_t>(n, "diffusion matrix");
-        l.data = arena.array<float>(n, "diffusion matrix");
-        l.g_row = arena.array<float>(n, "diffusion recurrences");
-        l.g_col = arena.array<float>(n, "diffusion recurrences");
-        l.inv_diag = arena.array<float>(n, "diffusion matrix");
-        // The frame stays empty for good: no region, no couplings, value 0.
-        std::fill(l.known, l.known + n, 0.0f);
-        std::fill(l.region, l.region + n, std::uint16_t{0});
-        std::fill(l.value, l.value + n, 0.0f);
-        std::fill(l.links, l.links + n, std::uint8_t{0});
-        std::fill(l.data, l.data + n, 0.0f);
-        std::fill(l.g_row, l.g_row + n, 1.0f);
-        std::fill(l.g_col, l.g_col + n, 1.0f);
-        std::fill(l.inv_diag, l.inv_diag + n, 1.0f);
+        // Scratch: written on every run, the frame around each level included (clear_frame).
+        l.known = arena.scratch_array<float>(n, "diffusion known");
+        l.region = arena.scratch_array<std::uint16_t>(n, "diffusion regions");
+        l.value = arena.scratch_array<float>(n, "diffusion values");
+        l.links = arena.scratch_array<std::uint8_t>(n, "diffusion matrix");
+        l.data = arena.scratch_array<float>(n, "diffusion matrix");
+        l.g_row = arena.scratch_array<float>(n, "diffusion recurrences");
+        l.g_col = arena.scratch_array<float>(n, "diffusion recurrences");
+        l.inv_diag = arena.scratch_array<float>(n, "diffusion matrix");
         l.blocks_x = (w + T - 1) / T;
         l.blocks_y = (h + T - 1) / T;
-        l.dirty = arena.array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
-        l.has_free = arena.array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
+        l.dirty = arena.scratch_array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
+        l.has_free = arena.scratch_array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
         level_count_ = k + 1;
         if (w < 2 * T || h < 2 * T) break;  // the coarsest level is at least one block
         w = (w + 1) / 2;
         h = (h + 1) / 2;
     }
     const auto pixels = static_cast<std::size_t>(size.width) * static_cast<std::size_t>(size.height);
-    row_start_ = arena.array<float>(static_cast<std::size_t>(size.width), "diffusion components");
-    row_runs_ = arena.array<std::int32_t>(static_cast<std::size_t>(size.height) + 1, "diffusion components");
-    run_x0_ = arena.array<std::int32_t>(pixels, "diffusion components");
-    run_x1_ = arena.array<std::int32_t>(pixels, "diffusion components");
-    run_region_ = arena.array<std::uint16_t>(pixels, "diffusion components");
-    run_parent_ = arena.array<std::int32_t>(pixels, "diffusion components");
-    run_known_ = arena.array<float>(pixels, "diffusion components");
-    run_sum_ = arena.array<float>(pixels, "diffusion components");
+    row_start_ = arena.scratch_array<float>(static_cast<std::size_t>(size.width), "diffusion components");
+    row_runs_ = arena.scratch_array<std::int32_t>(static_cast<std::size_t>(size.height) + 1, "diffusion components");
+    run_x0_ = arena.scratch_array<std::int32_t>(pixels, "diffusion components");
+    run_x1_ = arena.scratch_array<std::int32_t>(pixels, "diffusion components");
+    run_region_ = arena.scratch_array<std::uint16_t>(pixels, "diffusion components");
+    run_parent_ = arena.scratch_array<std::int32_t>(pixels, "diffusion components");
+    run_known_ = arena.scratch_array<float>(pixels, "diffusion components");
+    run_sum_ = arena.scratch_array<float>(pixels, "diffusion components");
     const auto blocks = static_cast<std::size_t>(levels_[0].blocks_x * levels_[0].blocks_y);
-    stale_ = arena.array<std::uint8_t>(blocks, "diffusion blocks");
-    visits_ = arena.array<std::uint8_t>(blocks, "diffusion blocks");
-    block_residual_ = arena.array<float>(blocks, "diffusion blocks");
+    stale_ = arena.scratch_array<std::uint8_t>(blocks, "diffusion blocks");
+    visits_ = arena.scratch_array<std::uint8_t>(blocks, "diffusion blocks");
+    block_residual_ = arena.scratch_array<float>(blocks, "diffusion blocks");
     const auto block_pixels = static_cast<std::size_t>(T * T);
-    block_before_ = arena.array<float>(block_pixels, "diffusion block");
-    block_a_ = arena.array<float>(block_pixels, "diffusion block");
-    block_b_ = arena.array<float>(block_pixels, "diffusion block");
-    block_c_ = arena.array<float>(block_pixels, "diffusion block");
+    block_before_ = arena.scratch_array<float>(block_pixels, "diffusion block");
+    block_a_ = arena.scratch_array<float>(block_pixels, "diffusion block");
+    block_b_ = arena.scratch_array<float>(block_pixels, "diffusion block");
+    block_c_ = arena.scratch_array<float>(block_pixels, "diffusion block");
     zero_line_ = arena.array<float>(static_cast<std::size_t>(T), "diffusion block");
     std::fill(zero_line_, zero_line_ + T, 0.0f);
+}
+
+void Diffusion::clear_frame(Level& l) {
+    // The frame around a level is empty: no region, no couplings, value 0 (pivots and diagonal 1).
+    const int stride = l.stride, rows = l.height + 2;
+    auto clear = [&](int p) {
+        l.known[p] = 0.0f, l.region[p] = 0, l.value[p] = 0.0f, l.links[p] = 0, l.data[p] = 0.0f;
+        l.g_row[p] = 1.0f, l.g_col[p] = 1.0f, l.inv_diag[p] = 1.0f;
+    };
+    for (int x = 0; x < stride; ++x) clear(x), clear((rows - 1) * stride + x);
+    for (int y = 1; y < rows - 1; ++y) clear(y * stride), clear(y * stride + stride - 1);
 }
 
 DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv::Mat& dense, cv::Mat* confidence,
@@ -98,6 +101,7 @@ DiffusionStats Diffusion::run(const cv::Mat& sparse, const cv::Mat& regions, cv:
     DiffusionStats stats;
     // Samples under the search floor are unknown (so every estimate, a mean of samples, is at or above it).
     const float floor_px = std::max(static_cast<float>(cfg_.min_disparity_px), std::numeric_limits<float>::min());
+    for (int k = 0; k < level_count_; ++k) clear_frame(levels_[k]);
     for (int y = 0; y < top.height; ++y) {
         const float* in = sparse.ptr<float>(y);
         float* known = top.known + top.at(0, y);

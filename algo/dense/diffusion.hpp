@@ -146,6 +146,7 @@ private:
         float all = 0, top = 0, bottom = 0, left = 0, right = 0;
     };
     Block block(const Level& l, int index) const;
+    void clear_frame(Level& l);
     void setup(Level& l);
     Change visit(Level& l, const Block& b, bool rows);
     void rows_scalar(Level& l, const Block& b);  // the row half of a visit

@@ -11,7 +11,7 @@ EdgeRegions::EdgeRegions(const EdgeRegionsConfig& cfg, cv::Size size, Arena& are
     : cfg_(cfg), size_(size), labeller_(size, 65535, 1, arena) {
     check_keys(cfg, "regions");
     const auto n = static_cast<std::size_t>(size.area());
-    border_ = arena.array<std::uint8_t>(n, "edge regions");
+    border_ = arena.scratch_array<std::uint8_t>(n, "edge regions");
 }
 
 EdgeRegionsStats EdgeRegions::run(const cv::Mat& gray, const cv::Mat& disparity, cv::Mat& regions,

@@ -18,12 +18,12 @@ RegionLabeller::RegionLabeller(cv::Size size, int max_regions, int min_region_px
     if (min_region_px < 1) throw std::invalid_argument("min_region_px must be >= 1");
     // At most every other pixel of a row starts a run.
     const auto runs = static_cast<std::size_t>(size.height) * static_cast<std::size_t>((size.width + 1) / 2);
-    parent_ = arena.array<std::int32_t>(runs, "region labels");
-    area_ = arena.array<std::int32_t>(runs, "region labels");
-    run_x0_ = arena.array<std::int32_t>(runs, "region labels");
-    run_x1_ = arena.array<std::int32_t>(runs, "region labels");
-    row_runs_ = arena.array<std::int32_t>(static_cast<std::size_t>(size.height) + 1, "region labels");
-    order_ = arena.array<std::int32_t>(static_cast<std::size_t>(size.area()) + 1, "region labels");
+    parent_ = arena.scratch_array<std::int32_t>(runs, "region labels");
+    area_ = arena.scratch_array<std::int32_t>(runs, "region labels");
+    run_x0_ = arena.scratch_array<std::int32_t>(runs, "region labels");
+    run_x1_ = arena.scratch_array<std::int32_t>(runs, "region labels");
+    row_runs_ = arena.scratch_array<std::int32_t>(static_cast<std::size_t>(size.height) + 1, "region labels");
+    order_ = arena.scratch_array<std::int32_t>(static_cast<std::size_t>(size.area()) + 1, "region labels");
 }
 
 RegionLabelStats RegionLabeller::run(const std::uint8_t* border, const cv::Mat& gray, cv::Mat& regions) {

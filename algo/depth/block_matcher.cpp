@@ -19,19 +19,19 @@ BlockMatcher::BlockMatcher(const BlockMatcherConfig& cfg, cv::Size size, Arena& 
     if (cfg.num_disparities + cfg.block_size >= size.width)
         throw std::invalid_argument("stereo.num_disparities is too large for images " + std::to_string(size.width) +
                                     " px wide");
-    pre_left_ = arena.mat(size, CV_8UC1, "block matcher prefiltered left");
-    pre_right_ = arena.mat(size, CV_8UC1, "block matcher prefiltered right");
+    pre_left_ = arena.scratch_mat(size, CV_8UC1, "block matcher prefiltered left");
+    pre_right_ = arena.scratch_mat(size, CV_8UC1, "block matcher prefiltered right");
     const auto D = static_cast<std::size_t>(cfg.num_disparities), W = static_cast<std::size_t>(size.width);
-    column_sum_ = arena.array<std::int16_t>(D * W, "block matcher column sums");
-    if (!cfg.vectorised || !CV_SIMD128) cost_ = arena.array<std::int16_t>(D * W, "block matcher costs");
-    row_cost_ = arena.array<std::int16_t>(D, "block matcher window costs");
-    texture_column_ = arena.array<std::int32_t>(W, "block matcher texture");
+    column_sum_ = arena.scratch_array<std::int16_t>(D * W, "block matcher column sums");
+    if (!cfg.vectorised || !CV_SIMD128) cost_ = arena.scratch_array<std::int16_t>(D * W, "block matcher costs");
+    row_cost_ = arena.scratch_array<std::int16_t>(D, "block matcher window costs");
+    texture_column_ = arena.scratch_array<std::int32_t>(W, "block matcher texture");
     // Two mirrored rows, each followed by D cells that the loops over disparities may read past the
     // image's left edge (their costs are never used; a fixed value keeps the run deterministic).
     reversed_row_ = arena.array<std::uint8_t>(2 * (W + D), "block matcher mirrored rows");
     std::fill(reversed_row_, reversed_row_ + 2 * (W + D), static_cast<std::uint8_t>(cfg.prefilter_cap));
-    right_cost_ = arena.array<std::int16_t>(W, "block matcher right costs");
-    right_best_ = arena.array<std::int16_t>(W, "block matcher right winners");
+    right_cost_ = arena.scratch_array<std::int16_t>(W, "block matcher right costs");
+    right_best_ = arena.scratch_array<std::int16_t>(W, "block matcher right winners");
 }
 
 void BlockMatcher::prefilter(const cv::Mat& in, cv::Mat& out) const {

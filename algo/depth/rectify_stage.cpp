@@ -23,7 +23,7 @@ RectifyStage::RectifyStage(const RectifierConfig& cfg, StageSetup& setup, Arena&
     if (setup.rig.image_size != setup.frame_size) throw std::invalid_argument("calibration and frames differ in size");
     setup.geometry = rectifier_.geometry();
     const cv::Size size = setup.geometry.image_size;  // the processing size
-    if (right_type_ == CV_8UC3) right_gray_raw_ = arena.mat(setup.frame_size, CV_8UC1, "right grey conversion");
+    if (right_type_ == CV_8UC3) right_gray_raw_ = arena.scratch_mat(setup.frame_size, CV_8UC1, "right grey conversion");
     left_ = arena.mat(size, left_type_, "rectified left");
     left_gray_ = left_type_ == CV_8UC1 ? left_ : arena.mat(size, CV_8UC1, "rectified left grey");
     right_gray_ = arena.mat(size, CV_8UC1, "rectified right");

@@ -56,12 +56,12 @@ StereoMatcher::StereoMatcher(const StereoMatcherConfig& cfg, cv::Size size, Aren
     } else {
         throw std::invalid_argument("stereo.algorithm must be bm or sgbm, got '" + cfg.algorithm + "'");
     }
-    raw_left_ = arena.mat(size, CV_16SC1, "stereo raw disparity");
-    raw_right_ = arena.mat(size, CV_16SC1, "stereo right disparity");
-    texture_ = arena.mat(size, CV_16UC1, "stereo texture");
+    raw_left_ = arena.scratch_mat(size, CV_16SC1, "stereo raw disparity");
+    raw_right_ = arena.scratch_mat(size, CV_16SC1, "stereo right disparity");
+    texture_ = arena.scratch_mat(size, CV_16UC1, "stereo texture");
     // cv::filterSpeckles sizes its buffer as pixels * (sizeof(Point2s) + sizeof(int) + 1) bytes.
-    speckle_buffer_ = arena.mat(cv::Size(size.area() * 9, 1), CV_8UC1, "stereo speckle buffer");
-    guard_ = arena.mat(size, CV_8UC1, "stereo discontinuity guard");
+    speckle_buffer_ = arena.scratch_mat(cv::Size(size.area() * 9, 1), CV_8UC1, "stereo speckle buffer");
+    guard_ = arena.scratch_mat(size, CV_8UC1, "stereo discontinuity guard");
     // Texture in grey levels per pixel: the clipped 3x3 Sobel has a gain of 4 (x16 fixed point).
     confidence_of_texture_ = arena.array<std::uint8_t>(65536, "stereo confidence table");
     for (int t = 0; t < 65536; ++t) {

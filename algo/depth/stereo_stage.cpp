@@ -46,14 +46,14 @@ StereoStage::StereoStage(const StereoMatcherConfig& cfg, StageSetup& setup, Aren
     : matcher_(cfg, setup.geometry.image_size, arena),
       half_matcher_(half_config(cfg), half_of(setup.geometry.image_size), arena) {
     const cv::Size half = half_of(setup.geometry.image_size);
-    half_left_ = arena.mat(half, CV_8UC1, "half-size left");
-    half_right_ = arena.mat(half, CV_8UC1, "half-size right");
-    half_disparity_ = arena.mat(half, CV_16SC1, "half-size disparity");
-    half_confidence_ = arena.mat(half, CV_8UC1, "half-size confidence");
+    half_left_ = arena.scratch_mat(half, CV_8UC1, "half-size left");
+    half_right_ = arena.scratch_mat(half, CV_8UC1, "half-size right");
+    half_disparity_ = arena.scratch_mat(half, CV_16SC1, "half-size disparity");
+    half_confidence_ = arena.scratch_mat(half, CV_8UC1, "half-size confidence");
     disparity_ = arena.mat(setup.geometry.image_size, CV_16SC1, "disparity");
     confidence_ = arena.mat(setup.geometry.image_size, CV_8UC1, "confidence");
-    swapped_disparity_ = arena.mat(setup.geometry.image_size, CV_16SC1, "pair check");
-    swapped_confidence_ = arena.mat(setup.geometry.image_size, CV_8UC1, "pair check");
+    swapped_disparity_ = arena.scratch_mat(setup.geometry.image_size, CV_16SC1, "pair check");
+    swapped_confidence_ = arena.scratch_mat(setup.geometry.image_size, CV_8UC1, "pair check");
 }
 
 void StereoStage::match_at_half_size(FrameContext& frame) {

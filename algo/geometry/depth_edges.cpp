@@ -65,34 +65,32 @@ DepthEdges::DepthEdges(const EdgesConfig& cfg, cv::Size size, Arena& arena) : cf
         crease_value_[k] = 1.0f / static_cast<float>(2 * shift_[k]);
     }
     const auto w = static_cast<std::size_t>(w_), h = static_cast<std::size_t>(h_), n = w * h;
-    half_ = arena.array<float>(n, "depth edges");
-    steps_ = arena.array<std::uint8_t>(n, "depth edges");
-    occluding_ = arena.array<std::int32_t>((w + 3) * (h + 3), "depth edges");
-    for (auto& m : mean_) m = arena.array<float>(n, "depth edges");
-    row_a_ = arena.array<float>(w + 1, "depth edges");
-    row_b_ = arena.array<float>(w + 1, "depth edges");
-    row_c_ = arena.array<float>(w + 1, "depth edges");
-    row_d_ = arena.array<float>(w + 1, "depth edges");
-    row_code_ = arena.array<std::int32_t>(w + 1, "depth edges");
-    crease_x_ = arena.array<float>((w + 2) * (h + 2), "depth edges");
-    crease_y_ = arena.array<float>((w + 2) * (h + 2), "depth edges");
-    std::fill(crease_x_, crease_x_ + (w + 2) * (h + 2), 0.0f);
-    std::fill(crease_y_, crease_y_ + (w + 2) * (h + 2), 0.0f);
-    crease_strong_ = arena.array<std::uint8_t>(n, "depth edges");
-    labels_ = arena.array<std::uint8_t>(n, "depth edges");
-    strong_ = arena.array<std::uint8_t>(n, "depth edges");
-    parent_ = arena.array<std::int32_t>(n, "depth edges");
-    size_of_ = arena.array<std::int32_t>(n, "depth edges");
-    strong_of_ = arena.array<std::int32_t>(n, "depth edges");
-    convex_of_ = arena.array<std::int32_t>(n, "depth edges");
-    concave_of_ = arena.array<std::int32_t>(n, "depth edges");
+    half_ = arena.scratch_array<float>(n, "depth edges");
+    steps_ = arena.scratch_array<std::uint8_t>(n, "depth edges");
+    occluding_ = arena.scratch_array<std::int32_t>((w + 3) * (h + 3), "depth edges");
+    for (auto& m : mean_) m = arena.scratch_array<float>(n, "depth edges");
+    row_a_ = arena.scratch_array<float>(w + 1, "depth edges");
+    row_b_ = arena.scratch_array<float>(w + 1, "depth edges");
+    row_c_ = arena.scratch_array<float>(w + 1, "depth edges");
+    row_d_ = arena.scratch_array<float>(w + 1, "depth edges");
+    row_code_ = arena.scratch_array<std::int32_t>(w + 1, "depth edges");
+    crease_x_ = arena.scratch_array<float>((w + 2) * (h + 2), "depth edges");
+    crease_y_ = arena.scratch_array<float>((w + 2) * (h + 2), "depth edges");
+    crease_strong_ = arena.scratch_array<std::uint8_t>(n, "depth edges");
+    labels_ = arena.scratch_array<std::uint8_t>(n, "depth edges");
+    strong_ = arena.scratch_array<std::uint8_t>(n, "depth edges");
+    parent_ = arena.scratch_array<std::int32_t>(n, "depth edges");
+    size_of_ = arena.scratch_array<std::int32_t>(n, "depth edges");
+    strong_of_ = arena.scratch_array<std::int32_t>(n, "depth edges");
+    convex_of_ = arena.scratch_array<std::int32_t>(n, "depth edges");
+    concave_of_ = arena.scratch_array<std::int32_t>(n, "depth edges");
     const std::size_t runs = h * ((w + 1) / 2);
-    row_runs_ = arena.array<std::int32_t>(h + 1, "depth edges");
-    run_x0_ = arena.array<std::int32_t>(runs, "depth edges");
-    run_x1_ = arena.array<std::int32_t>(runs, "depth edges");
-    run_parent_ = arena.array<std::int32_t>(runs, "depth edges");
-    run_size_ = arena.array<std::int32_t>(runs, "depth edges");
-    run_id_ = arena.array<std::int32_t>(runs, "depth edges");
+    row_runs_ = arena.scratch_array<std::int32_t>(h + 1, "depth edges");
+    run_x0_ = arena.scratch_array<std::int32_t>(runs, "depth edges");
+    run_x1_ = arena.scratch_array<std::int32_t>(runs, "depth edges");
+    run_parent_ = arena.scratch_array<std::int32_t>(runs, "depth edges");
+    run_size_ = arena.scratch_array<std::int32_t>(runs, "depth edges");
+    run_id_ = arena.scratch_array<std::int32_t>(runs, "depth edges");
 }
 
 EdgeStats DepthEdges::run(const cv::Mat& disparity_px, cv::Mat& labels_out, cv::Mat& regions_out) {
@@ -101,6 +99,10 @@ EdgeStats DepthEdges::run(const cv::Mat& disparity_px, cv::Mat& labels_out, cv::
         throw std::invalid_argument("edges: expected CV_32FC1 disparity, CV_8UC1 labels and CV_16UC1 regions of the "
                                     "configured size");
     EdgeStats stats;
+    // The creases' one-cell frame reads as no crease; the buffers are scratch, so it is cleared each run.
+    const std::size_t crease_cells = static_cast<std::size_t>(w_ + 2) * static_cast<std::size_t>(h_ + 2);
+    std::fill(crease_x_, crease_x_ + crease_cells, 0.0f);
+    std::fill(crease_y_, crease_y_ + crease_cells, 0.0f);
     downsample(disparity_px);
     find_steps();
     box_means();

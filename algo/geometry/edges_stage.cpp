@@ -8,7 +8,7 @@ namespace roomsense::algo {
 
 EdgesStage::EdgesStage(const EdgesConfig& cfg, StageSetup& setup, Arena& arena)
     : edges_(cfg, setup.geometry.image_size, arena) {
-    measured_px_ = arena.mat(setup.geometry.image_size, CV_32FC1, "edges input");
+    measured_px_ = arena.scratch_mat(setup.geometry.image_size, CV_32FC1, "edges input");
     labels_ = arena.mat(setup.geometry.image_size, CV_8UC1, "edge labels");
     regions_ = arena.mat(setup.geometry.image_size, CV_16UC1, "surface regions");
 }

@@ -103,17 +103,17 @@ PlaneSegmentation::PlaneSegmentation(const PlanesConfig& cfg, const RectifiedGeo
     cols_ = (size.width + cfg.cell_px - 1) / cfg.cell_px;
     rows_ = (size.height + cfg.cell_px - 1) / cfg.cell_px;
     const int cells = cols_ * rows_;
-    cells_ = arena.array<Cell>(static_cast<std::size_t>(cells), "plane cells");
-    order_ = arena.array<int>(static_cast<std::size_t>(cells), "plane seed order");
-    queue_ = arena.array<int>(static_cast<std::size_t>(cells), "plane growth queue");
-    region_moments_ = arena.array<Moments>(static_cast<std::size_t>(cells), "plane region moments");
-    region_cells_ = arena.array<int>(static_cast<std::size_t>(cells), "plane region cells");
-    region_parent_ = arena.array<std::int32_t>(static_cast<std::size_t>(cells), "plane region parents");
+    cells_ = arena.scratch_array<Cell>(static_cast<std::size_t>(cells), "plane cells");
+    order_ = arena.scratch_array<int>(static_cast<std::size_t>(cells), "plane seed order");
+    queue_ = arena.scratch_array<int>(static_cast<std::size_t>(cells), "plane growth queue");
+    region_moments_ = arena.scratch_array<Moments>(static_cast<std::size_t>(cells), "plane region moments");
+    region_cells_ = arena.scratch_array<int>(static_cast<std::size_t>(cells), "plane region cells");
+    region_parent_ = arena.scratch_array<std::int32_t>(static_cast<std::size_t>(cells), "plane region parents");
     const auto pixels = static_cast<std::size_t>(size.area());
-    u_ = arena.array<float>(pixels, "plane samples u");
-    v_ = arena.array<float>(pixels, "plane samples v");
-    inverse_depth_ = arena.array<float>(pixels, "plane samples 1/Z");
-    scratch_ = arena.array<float>(2 * pixels, "plane fit scratch");
+    u_ = arena.scratch_array<float>(pixels, "plane samples u");
+    v_ = arena.scratch_array<float>(pixels, "plane samples v");
+    inverse_depth_ = arena.scratch_array<float>(pixels, "plane samples 1/Z");
+    scratch_ = arena.scratch_array<float>(2 * pixels, "plane fit scratch");
     cell_planes_ = arena.mat(cv::Size(cols_, rows_), CV_8UC1, "plane of each cell");
     planes_ = arena.array<Plane>(static_cast<std::size_t>(cfg.max_planes), "planes");
 }

@@ -4,7 +4,8 @@ namespace roomsense::algo {
 
 PlanesStage::PlanesStage(const PlanesConfig& cfg, StageSetup& setup, Arena& arena)
     : segmentation_(cfg, setup.geometry, setup.geometry.image_size, arena) {
-    plane_ids_ = arena.mat(setup.geometry.image_size, CV_16UC1, "plane ids");
+    // Scratch: filled in images() and written out at once.
+    plane_ids_ = arena.scratch_mat(setup.geometry.image_size, CV_16UC1, "plane ids");
 }
 
 void PlanesStage::run(FrameContext& frame) {

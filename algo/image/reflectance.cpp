@@ -14,17 +14,17 @@ ReflectanceGradients::ReflectanceGradients(const ReflectanceConfig& cfg, cv::Siz
     : cfg_(cfg), size_(size) {
     check_keys(cfg, "reflectance");
     const auto padded = static_cast<std::size_t>((size.width + 2) * (size.height + 2));
-    plane_b_ = arena.array<float>(padded, "reflectance");
-    plane_g_ = arena.array<float>(padded, "reflectance");
-    plane_r_ = arena.array<float>(padded, "reflectance");
-    plane_sum_ = arena.array<std::uint16_t>(padded, "reflectance");
-    pair_rows_ = arena.array<float>(8 * static_cast<std::size_t>(size.width + 2), "reflectance");
-    filtered_rows_ = arena.array<float>(3 * static_cast<std::size_t>(size.width + 2), "reflectance");
-    row_all_ = arena.array<float>(static_cast<std::size_t>(size.width), "reflectance");
-    row_kept_ = arena.array<float>(static_cast<std::size_t>(size.width), "reflectance");
-    inverse_row_ = arena.array<float>(static_cast<std::size_t>(size.width + 2), "reflectance");
+    plane_b_ = arena.scratch_array<float>(padded, "reflectance");
+    plane_g_ = arena.scratch_array<float>(padded, "reflectance");
+    plane_r_ = arena.scratch_array<float>(padded, "reflectance");
+    plane_sum_ = arena.scratch_array<std::uint16_t>(padded, "reflectance");
+    pair_rows_ = arena.scratch_array<float>(8 * static_cast<std::size_t>(size.width + 2), "reflectance");
+    filtered_rows_ = arena.scratch_array<float>(3 * static_cast<std::size_t>(size.width + 2), "reflectance");
+    row_all_ = arena.scratch_array<float>(static_cast<std::size_t>(size.width), "reflectance");
+    row_kept_ = arena.scratch_array<float>(static_cast<std::size_t>(size.width), "reflectance");
+    inverse_row_ = arena.scratch_array<float>(static_cast<std::size_t>(size.width + 2), "reflectance");
     gray_ = arena.mat(size, CV_8UC1, "reflectance");
-    log_i_ = arena.mat(size, CV_32FC1, "reflectance");
+    log_i_ = arena.scratch_mat(size, CV_32FC1, "reflectance");
     chroma_r_ = arena.mat(size, CV_32FC1, "reflectance");
     chroma_g_ = arena.mat(size, CV_32FC1, "reflectance");
     gx_ = arena.mat(size, CV_32FC1, "reflectance");

@@ -20,20 +20,20 @@ Segmenter::Segmenter(const SegmenterConfig& cfg, cv::Size size, Arena& arena)
     check_keys(cfg, "segment");
     if (size.width < 4 || size.height < 4) throw std::invalid_argument("segmenter: the image must be at least 4x4");
     const auto n = static_cast<std::size_t>(grid_.area());
-    bin_ = arena.array<std::uint16_t>(2 * n, "segmentation");
-    order_ = arena.array<std::int32_t>(2 * n, "segmentation");
-    parent_ = arena.array<std::int32_t>(n, "segmentation");
-    area_ = arena.array<std::int32_t>(n, "segmentation");
-    inside_ = arena.array<float>(n, "segmentation");
-    label_ = arena.array<std::int32_t>(n, "segmentation");
-    perimeter_ = arena.array<std::int32_t>(n, "segmentation");
-    absorb_ = arena.array<std::uint8_t>(n, "segmentation");
-    start_parent_ = arena.array<std::int32_t>(n, "segmentation");
-    start_area_ = arena.array<std::int32_t>(n, "segmentation");
-    threshold_ = arena.array<float>(n, "segmentation");
-    candidate_ = arena.array<std::int32_t>(2 * n, "segmentation");
-    cell_r_ = arena.array<float>(n, "segmentation");
-    cell_g_ = arena.array<float>(n, "segmentation");
+    bin_ = arena.scratch_array<std::uint16_t>(2 * n, "segmentation");
+    order_ = arena.scratch_array<std::int32_t>(2 * n, "segmentation");
+    parent_ = arena.scratch_array<std::int32_t>(n, "segmentation");
+    area_ = arena.scratch_array<std::int32_t>(n, "segmentation");
+    inside_ = arena.scratch_array<float>(n, "segmentation");
+    label_ = arena.scratch_array<std::int32_t>(n, "segmentation");
+    perimeter_ = arena.scratch_array<std::int32_t>(n, "segmentation");
+    absorb_ = arena.scratch_array<std::uint8_t>(n, "segmentation");
+    start_parent_ = arena.scratch_array<std::int32_t>(n, "segmentation");
+    start_area_ = arena.scratch_array<std::int32_t>(n, "segmentation");
+    threshold_ = arena.scratch_array<float>(n, "segmentation");
+    candidate_ = arena.scratch_array<std::int32_t>(2 * n, "segmentation");
+    cell_r_ = arena.scratch_array<float>(n, "segmentation");
+    cell_g_ = arena.scratch_array<float>(n, "segmentation");
 }
 
 std::int32_t Segmenter::find(std::int32_t p) {

@@ -19,11 +19,11 @@ double feature_score(double value, bool greater, double soft, double hard, doubl
 
 WallTexture::WallTexture(const TextureConfig& cfg, cv::Size size, Arena& arena) : cfg_(cfg), size_(size) {
     check_keys(cfg, "texture");
-    area_ = arena.array<std::int32_t>(kMaxLabel + 1, "texture");
-    grey_sum_ = arena.array<std::int64_t>(kMaxLabel + 1, "texture");
-    slot_ = arena.array<std::int16_t>(kMaxLabel + 1, "texture");
-    wall_ = arena.array<std::uint8_t>(kMaxLabel + 1, "texture");
-    glcm_ = arena.array<std::uint32_t>(static_cast<std::size_t>(kMaxCandidates * cfg.levels * cfg.levels), "texture");
+    area_ = arena.scratch_array<std::int32_t>(kMaxLabel + 1, "texture");
+    grey_sum_ = arena.scratch_array<std::int64_t>(kMaxLabel + 1, "texture");
+    slot_ = arena.scratch_array<std::int16_t>(kMaxLabel + 1, "texture");
+    wall_ = arena.scratch_array<std::uint8_t>(kMaxLabel + 1, "texture");
+    glcm_ = arena.scratch_array<std::uint32_t>(static_cast<std::size_t>(kMaxCandidates * cfg.levels * cfg.levels), "texture");
 }
 
 int WallTexture::run(const cv::Mat& gray, const cv::Mat& regions, int max_label, cv::Mat& wall_mask) {

@@ -40,29 +40,29 @@ DoorFinder::DoorFinder(const DoorsConfig& cfg, const RoomConfig& room_cfg, cv::S
     cols_ = std::max(1, static_cast<int>(std::ceil(cfg.wall_length_max_m / cfg.cell_m)));
     rows_ = std::max(1, static_cast<int>(std::ceil(cfg.wall_height_max_m / cfg.cell_m)));
     for (int k = 0; k < kMaxRoomWalls; ++k) {
-        counts_[k] = arena.mat(cv::Size(cols_, rows_), CV_16UC4, "door grid counts");
+        counts_[k] = arena.scratch_mat(cv::Size(cols_, rows_), CV_16UC4, "door grid counts");
         state_[k] = arena.mat(cv::Size(cols_, rows_), CV_8UC1, "door grid");
         state_[k] = kNotSeen;
     }
     const std::size_t sums = static_cast<std::size_t>(cols_) * static_cast<std::size_t>(rows_ + 1);
-    beyond_sum_ = arena.array<int>(sums, "door grid sums");
-    on_sum_ = arena.array<int>(sums, "door grid sums");
-    none_sum_ = arena.array<int>(sums, "door grid sums");
-    candidates_ = arena.array<Candidate>(kMaxCandidates, "opening candidates");
-    seen_through_bins_ = arena.array<int>(kSeenBins, "opening depth histogram");
+    beyond_sum_ = arena.scratch_array<int>(sums, "door grid sums");
+    on_sum_ = arena.scratch_array<int>(sums, "door grid sums");
+    none_sum_ = arena.scratch_array<int>(sums, "door grid sums");
+    candidates_ = arena.scratch_array<Candidate>(kMaxCandidates, "opening candidates");
+    seen_through_bins_ = arena.scratch_array<int>(kSeenBins, "opening depth histogram");
     ortho_cols_ = std::max(3, static_cast<int>(std::ceil(cfg.wall_length_max_m / cfg.ortho_cell_m)) + 1);
     ortho_rows_ = std::max(3, static_cast<int>(std::ceil((cfg.closed_height_max_m + 0.3) / cfg.ortho_cell_m)) + 1);
     const cv::Size ortho(ortho_cols_, ortho_rows_);
-    ortho_ = arena.mat(ortho, CV_8UC1, "wall ortho-image");
-    grad_x_ = arena.mat(ortho, CV_16SC1, "wall ortho-image gradient x");
-    grad_y_ = arena.mat(ortho, CV_16SC1, "wall ortho-image gradient y");
-    vertical_ = arena.mat(cv::Size(ortho_cols_, ortho_rows_ + 1), CV_32SC1, "jamb votes");
-    horizontal_ = arena.mat(cv::Size(ortho_cols_ + 1, ortho_rows_), CV_32SC1, "head votes");
-    jamb_ok_ = arena.array<bool>(static_cast<std::size_t>(ortho_cols_), "jamb columns");
-    ortho_u_ = arena.array<float>(2 * (static_cast<std::size_t>(ortho_cols_) + 1), "ortho-image positions");
-    ortho_v_ = arena.array<float>(2 * (static_cast<std::size_t>(ortho_cols_) + 1), "ortho-image positions");
-    sampled_vertical_ = arena.mat(cv::Size(ortho_cols_, ortho_rows_ + 1), CV_32SC1, "ortho-image samples");
-    sampled_horizontal_ = arena.mat(cv::Size(ortho_cols_ + 1, ortho_rows_), CV_32SC1, "ortho-image samples");
+    ortho_ = arena.scratch_mat(ortho, CV_8UC1, "wall ortho-image");
+    grad_x_ = arena.scratch_mat(ortho, CV_16SC1, "wall ortho-image gradient x");
+    grad_y_ = arena.scratch_mat(ortho, CV_16SC1, "wall ortho-image gradient y");
+    vertical_ = arena.scratch_mat(cv::Size(ortho_cols_, ortho_rows_ + 1), CV_32SC1, "jamb votes");
+    horizontal_ = arena.scratch_mat(cv::Size(ortho_cols_ + 1, ortho_rows_), CV_32SC1, "head votes");
+    jamb_ok_ = arena.scratch_array<bool>(static_cast<std::size_t>(ortho_cols_), "jamb columns");
+    ortho_u_ = arena.scratch_array<float>(2 * (static_cast<std::size_t>(ortho_cols_) + 1), "ortho-image positions");
+    ortho_v_ = arena.scratch_array<float>(2 * (static_cast<std::size_t>(ortho_cols_) + 1), "ortho-image positions");
+    sampled_vertical_ = arena.scratch_mat(cv::Size(ortho_cols_, ortho_rows_ + 1), CV_32SC1, "ortho-image samples");
+    sampled_horizontal_ = arena.scratch_mat(cv::Size(ortho_cols_ + 1, ortho_rows_), CV_32SC1, "ortho-image samples");
 }
 
 DoorFinder::WallFrame DoorFinder::frame_of(const RoomModel& room, int k) const {

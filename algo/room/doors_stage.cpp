@@ -52,7 +52,8 @@ DoorsStage::DoorsStage(const RoomConfig& room_cfg, const DoorsConfig& cfg, Stage
     labels_ = arena.mat(setup.geometry.image_size, CV_8UC1, "pixel labels with doors");
     wall_mask_ = arena.mat(setup.geometry.image_size, CV_8UC1, "wall-like mask less doors");
     const cv::Mat one = finder_.grid(0);
-    grids_ = arena.mat(cv::Size(one.cols, one.rows * kMaxRoomWalls), CV_8UC3, "door grids for --dump");
+    // Scratch: drawn in images() and written out at once.
+    grids_ = arena.scratch_mat(cv::Size(one.cols, one.rows * kMaxRoomWalls), CV_8UC3, "door grids for --dump");
 }
 
 void DoorsStage::run(FrameContext& frame) {
