@@ -606,6 +606,9 @@ room:
   # A wall's points and contact lines extend this far along it (5th to 95th percentile): a surface, not a vertical line such as a corner's edge, a pipe or a leg seen end-on.
   # unit: m; a number in 0..10; default: 0.15
   wall_min_width_m: 0.15
+  # Walls meet at corners (seed 000's cuboid): a wall candidate with the points of a wall beside it more than this far beyond its plane, seen past its ends (not through an opening in it), is a furniture face, and its direction is swept again beyond it (0: not asked).
+  # unit: m; a number in 0..10; default: 0.25
+  corner_margin_m: 0.25
   # A wall's points are at least this share in the texture stage's wall-like mask (seed 000 ranks walls by texture); 0 = not asked.
   # a number in 0..1; default: 0
   wall_like_min: 0

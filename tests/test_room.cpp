@@ -504,6 +504,57 @@ TEST(RoomOfACuboid, AVerticalPoleIsNoWall) {
     EXPECT_FALSE(pole_is_a_wall(RoomConfig{}.wall_min_width_m));
 }
 
+TEST(RoomOfACuboid, ATallUnitsSideIsNoWallWhereTheWallBehindItIsSeenPastItsNearEnd) {
+    // A tall unit 0.6 m wide and deep against the wall ahead, to the left: its side facing the camera
+    // stands 0.6 m to the left, tall and wide, where the left wall is out of view. The wall ahead is seen
+    // on both sides of the side's plane: right of the unit and left of it, past the side's near end,
+    // which a wall's corner with the wall ahead cannot be.
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {3.0, 1.5, 2.0, 2.0};
+    const CuboidRoom scene(0.5, 5, 0, walls);
+    cv::Mat disparity, depth, labels;
+    scene.render(g, disparity, depth, labels);
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 0; x < g.image_size.width; ++x) {
+            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+            double nearest = depth.at<std::uint16_t>(y, x) * 1e-3;
+            bool hit = false;
+            auto face = [&](const cv::Vec3d& n, double d, auto inside) {
+                const double t = -d / n.dot(ray);
+                const cv::Vec3d p = ray * t;
+                const double above_floor = scene.up.dot(p) + 0.5;
+                if (t > 0 && t < nearest && above_floor > 0 && above_floor < 2.2 && inside(p)) nearest = t, hit = true;
+            };
+            face(-scene.forward, 2.4, [&](const cv::Vec3d& p) {  // the front, 2.4 m ahead
+                const double lateral = p.dot(scene.right);
+                return lateral > -1.2 && lateral < -0.6;
+            });
+            face(scene.right, 0.6, [&](const cv::Vec3d& p) {  // the side, 0.6 m to the left
+                const double ahead = p.dot(scene.forward);
+                return ahead > 2.4 && ahead < 3.0;
+            });
+            if (!hit) continue;
+            disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / nearest * 16));
+            depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(nearest * 1000));
+        }
+    auto side_is_a_wall = [&](double corner_margin_m) {
+        RoomConfig rc;
+        rc.corner_margin_m = corner_margin_m;
+        Built b(PlanesConfig{}, rc, g);
+        b.run(disparity, depth, g);
+        bool side = false, ahead = false;
+        for (int i = 0; i < b.room.wall_count; ++i) {
+            side |= angle_deg(b.room.walls[i].plane.n, scene.right) < 3 && std::abs(b.room.walls[i].plane.d - 0.6) < 0.1;
+            ahead |= angle_deg(b.room.walls[i].plane.n, -scene.forward) < 3 && std::abs(b.room.walls[i].plane.d - 3.0) < 0.1;
+        }
+        EXPECT_TRUE(ahead);
+        expect_finite(b.room);
+        return side;
+    };
+    EXPECT_TRUE(side_is_a_wall(0)) << "without the corner test the side is taken (the scene tests the rule)";
+    EXPECT_FALSE(side_is_a_wall(RoomConfig{}.corner_margin_m));
+}
+
 TEST(RoomOfACuboid, AMatteCeilingIsPlacedByTheWallsTopEdgesThroughTheDepthsNoise) {
     // A matte ceiling (no depth of its own) over far walls, the depth from disparity with a quarter
     // pixel of noise: at 4-5 m the creases' points scatter by a few decimetres, some above the ceiling.

@@ -72,6 +72,8 @@ constexpr int kRunsPerRow = 32;        // a row's runs of one box surface (the b
 constexpr std::uint8_t kUnmeasured = 0x80;  // label()'s mark, till its second pass, of pixels the box alone labels
 constexpr int kContactWeight = 4;       // a contact point stands for a short line of its surface
 constexpr int kMinFeet = 5;             // contact points that make a line of a wall's foot, not a point
+constexpr int kPastEndMin = 10;         // points of the walls beside seen past a candidate's end: it is no wall
+constexpr int kCornerTries = 3;         // candidates asked per direction
 constexpr int kSweepPoints = 35000;     // measured points the sweeps look at, about
 constexpr int kHeadingPoints = 3000;    // the measured points that decide the heading, at most
 constexpr int kMinHeadingPoints = 50;   // fewer: no heading, no walls
@@ -231,8 +233,22 @@ bool RoomBuilder::stands_tall(double d, double half_window, const CameraPlane& f
     return under_wall >= kMinFeet && 2 * under_wall > feet;
 }
 
+void RoomBuilder::distances_along(const cv::Vec3d& n) {
+    const double n0 = n[0], n1 = n[1], n2 = n[2];
+    for (int i = 0; i < points_; ++i) {
+        const double x = x_[i], y = y_[i], z = z_[i];
+        s_[i] = -(n0 * x + n1 * y + n2 * z);  // on a plane facing n at distance d: s = d
+    }
+}
+
 double RoomBuilder::extent_along(const cv::Vec3d& along, double d, double half_window, std::uint8_t skip_bits,
                                  const int* extra, int extra_count) const {
+    double lo = 0, hi = 0;
+    return extent_interval(along, d, half_window, skip_bits, extra, extra_count, lo, hi) ? hi - lo : 0.0;
+}
+
+bool RoomBuilder::extent_interval(const cv::Vec3d& along, double d, double half_window, std::uint8_t skip_bits,
+                                  const int* extra, int extra_count, double& lo, double& hi) const {
     // Bins of 2 kBinM over -12..12 m: a percentile to a few centimetres without sorting.
     constexpr double kExtentBinM = 2 * kBinM;
     std::fill(extent_bins_, extent_bins_ + kBins, 0);
@@ -247,7 +263,7 @@ double RoomBuilder::extent_along(const cv::Vec3d& along, double d, double half_w
     for (int i = 0; i < points_; ++i)
         if ((on_[i] & skip_bits) == 0) add(i, 1);
     for (int e = 0; e < extra_count; ++e) add(extra[e], kContactWeight);
-    if (total == 0) return 0;
+    if (total == 0) return false;
     const int low = total / 20, high = total - 1 - total / 20;  // the 5th and 95th percentile's ranks
     int first = -1, last = -1, seen = 0;
     for (int b = 0; b < kBins && last < 0; ++b) {
@@ -255,7 +271,34 @@ double RoomBuilder::extent_along(const cv::Vec3d& along, double d, double half_w
         if (first < 0 && seen > low) first = b;
         if (seen > high) last = b;
     }
-    return (last - first) * kExtentBinM;
+    lo = (first - kBins / 2) * kExtentBinM, hi = (last - kBins / 2) * kExtentBinM;
+    return true;
+}
+
+int RoomBuilder::seen_past_end(const cv::Vec3d& n, double d, const cv::Vec3d& along, double lo, double hi,
+                               const CameraPlane& beside, double half_beside, std::uint8_t skip_bits) const {
+    // A point X beyond the plane n.X + d = 0 is seen through it where its ray meets it: at X d / s, s = -n.X.
+    constexpr double kEndMarginM = 0.1;  // the extent's percentiles leave a little of the wall out
+    // Only past the end away from the corner with the wall beside: between the candidate's points and that
+    // corner may be an opening (a boundary at the room's corner), and through it the wall beside goes on.
+    // The directions are the Manhattan frame's, so `along` is the beside wall's normal or its opposite.
+    const double corner = -along.dot(beside.n) * beside.d;
+    const bool corner_high = corner > 0.5 * (lo + hi);  // the corner at the candidate's high end
+    int past = 0, before = 0;
+    for (int i = 0; i < points_; ++i) {
+        if ((on_[i] & skip_bits) != 0) continue;
+        const cv::Vec3d p(x_[i], y_[i], z_[i]);
+        if (std::abs(beside.n.dot(p) + beside.d) > half_beside) continue;
+        const double s = -n.dot(p);
+        const double margin = std::max(cfg_.corner_margin_m, cfg_.label_tolerance_rel * p[2]);
+        before += s < d - margin;
+        if (s <= d + margin) continue;
+        const double a = along.dot(p) * d / s;
+        past += corner_high ? a < lo - kEndMarginM : a > hi + kEndMarginM;
+    }
+    // The wall beside crosses the candidate's plane: seen on both sides of it (all of it beyond is a
+    // surface seen through an opening, which says nothing of the candidate).
+    return before >= kPastEndMin ? past : 0;
 }
 
 void RoomBuilder::slanted_planes(const cv::Vec3d& n, const Plane* planes, bool slanted[256]) const {
@@ -343,7 +386,7 @@ cv::Vec3d RoomBuilder::level_up(const cv::Vec3d& base_up, const Plane* planes, c
 
 RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits, const int* extra,
                                       int extra_count, const CameraPlane* floor, const Plane* planes,
-                                      const cv::Vec3d* along) {
+                                      const cv::Vec3d* along, double min_d) {
     int* counts = counts_;
     double* sums = sums_;
     std::uint64_t* masks = masks_;
@@ -351,11 +394,7 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits
     std::fill(sums, sums + kBins, 0.0);
     std::fill(masks, masks + kBins, 0ull);
     // Every point's distance along n, once: the candidates' tests below read it.
-    const double n0 = n[0], n1 = n[1], n2 = n[2];
-    for (int i = 0; i < points_; ++i) {
-        const double x = x_[i], y = y_[i], z = z_[i];
-        s_[i] = -(n0 * x + n1 * y + n2 * z);  // on a plane facing n at distance d: s = d
-    }
+    distances_along(n);
     for (int i = 0; i < points_; ++i) {
         if ((on_[i] & skip_bits) != 0) continue;
         const double s = s_[i];
@@ -392,13 +431,15 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits
     auto span_of = [](std::uint64_t mask) { return static_cast<double>(__builtin_popcountll(mask)) / kSlots; };
     double widest = 0;
     for (int b = 1; b + 1 < kBins; ++b)
-        if (window_counts[b] > 0 && window_counts[b] >= window_counts[b - 1] && window_counts[b] > window_counts[b + 1])
+        if (window_counts[b] > 0 && window_counts[b] >= window_counts[b - 1] && window_counts[b] > window_counts[b + 1] &&
+            window_sums[b] / window_counts[b] >= min_d)
             widest = std::max(widest, span_of(window_masks[b]));
     Sweep out;
     if (widest < cfg_.min_span) return out;
     for (int b = kBins - 2; b >= 1; --b) {  // the farthest first
         if (!(window_counts[b] > 0 && window_counts[b] >= window_counts[b - 1] && window_counts[b] > window_counts[b + 1]))
             continue;
+        if (window_sums[b] / window_counts[b] < min_d) break;  // and the nearer ones
         const double span = span_of(window_masks[b]);
         if (span < cfg_.min_span || span < cfg_.span_ratio * widest) continue;
         const double d = window_sums[b] / window_counts[b];
@@ -706,10 +747,37 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
     }
     double wall_d[4] = {-1, -1, -1, -1};
     if (have_walls) {
+        Sweep found[4];
         for (int k = 0; k < 4; ++k) {
             const cv::Vec3d along = up.cross(room.directions[k]);
-            const Sweep w = sweep(room.directions[k], skip_bits, contact_, contacts,
-                                  room.has_floor ? &room.floor.plane : nullptr, nullptr, &along);
+            found[k] = sweep(room.directions[k], skip_bits, contact_, contacts,
+                             room.has_floor ? &room.floor.plane : nullptr, nullptr, &along);
+        }
+        // The cuboid (seed 000): walls meet at corners, so no point of a wall beside a wall lies beyond it,
+        // but what is seen through an opening in it. A candidate with such points seen past its ends stands
+        // inside the room (a wardrobe's side, a cabinet's) and the sweep goes on beyond it.
+        const Sweep first[4] = {found[0], found[1], found[2], found[3]};
+        for (int k = 0; k < 4 && cfg_.corner_margin_m > 0; ++k) {
+            const cv::Vec3d along = up.cross(room.directions[k]);
+            for (int tries = 0; tries < kCornerTries && found[k].d > 0; ++tries) {
+                const double d = found[k].d, half = std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * d);
+                distances_along(room.directions[k]);
+                double lo = 0, hi = 0;
+                if (!extent_interval(along, d, half, skip_bits, contact_, contacts, lo, hi)) break;
+                int past = 0;
+                for (const int j : {(k + 1) % 4, (k + 3) % 4}) {
+                    if (first[j].d <= 0) continue;
+                    const double half_j = std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * first[j].d);
+                    past += seen_past_end(room.directions[k], d, along, lo, hi,
+                                          CameraPlane{room.directions[j], first[j].d}, half_j, skip_bits);
+                }
+                if (past < kPastEndMin) break;
+                found[k] = sweep(room.directions[k], skip_bits, contact_, contacts,
+                                 room.has_floor ? &room.floor.plane : nullptr, nullptr, &along, d + 2 * half);
+            }
+        }
+        for (int k = 0; k < 4; ++k) {
+            const Sweep& w = found[k];
             if (w.d <= 0) continue;
             wall_d[k] = w.d;
             RoomSurface& surface = room.walls[room.wall_count];

@@ -41,6 +41,7 @@ struct RoomConfig {
     double wall_tall_share_min = 0.02;
     double wall_foot_max_m = 0.15;
     double wall_min_width_m = 0.15;
+    double corner_margin_m = 0.25;
     int label_dense_confidence_min = 128;
     int label_region_votes_min = 20;
     double label_on_wall_border_min = 0.9;
@@ -105,6 +106,10 @@ void describe(RoomConfig& c, V& v) {
     v("wall_min_width_m", c.wall_min_width_m, Range{.min = 0, .max = 10}, "m",
       "A wall's points and contact lines extend this far along it (5th to 95th percentile): a surface, not a "
       "vertical line such as a corner's edge, a pipe or a leg seen end-on.");
+    v("corner_margin_m", c.corner_margin_m, Range{.min = 0, .max = 10}, "m",
+      "Walls meet at corners (seed 000's cuboid): a wall candidate with the points of a wall beside it more than "
+      "this far beyond its plane, seen past its ends (not through an opening in it), is a furniture face, and "
+      "its direction is swept again beyond it (0: not asked).");
     v("wall_like_min", c.wall_like_min, Range{.min = 0, .max = 1}, "",
       "A wall's points are at least this share in the texture stage's wall-like mask (seed 000 ranks walls by "
       "texture); 0 = not asked.");
@@ -235,8 +240,9 @@ public:
     // a surface's points must not be mostly on slanted planes (a floor, not a wall's foot).
     // `skip_bits`: points marked on these surfaces (kOnFloor, kOnCeiling, by mark_on()) are left out.
     // `along`: when given, a surface's points must extend wall_min_width_m along it in this direction.
+    // `min_d`: surfaces nearer than this are not asked (nor count for the widest's span).
     Sweep sweep(const cv::Vec3d& n, std::uint8_t skip_bits, const int* extra, int extra_count,
-                const CameraPlane* floor, const Plane* planes, const cv::Vec3d* along = nullptr);
+                const CameraPlane* floor, const Plane* planes, const cv::Vec3d* along = nullptr, double min_d = 0);
 
 private:
     static constexpr std::uint8_t kOnFloor = 1, kOnCeiling = 2;
@@ -258,6 +264,16 @@ private:
     cv::Vec3d level_up(const cv::Vec3d& base_up, const Plane* planes, const cv::Vec3d* wall_normal);
     // The 5th-to-95th percentile extent along `along` of the unskipped points within half_window of d
     // (s_), the contact points `extra` weighted as in the sweep.
+    // The points on the wall `beside` (within half_beside of it) that lie beyond the wall candidate
+    // (n, d) by more than the corner margin and are seen past its ends: their rays cross its plane
+    // outside [lo, hi] along `along` (its own points' extent), not through an opening in it.
+    int seen_past_end(const cv::Vec3d& n, double d, const cv::Vec3d& along, double lo, double hi,
+                      const CameraPlane& beside, double half_beside, std::uint8_t skip_bits) const;
+    // s_: every point's distance along -n (a plane facing n at distance d: s = d).
+    void distances_along(const cv::Vec3d& n);
+    // The 5th and 95th percentiles along `along` of a surface's points and contact points; false with none.
+    bool extent_interval(const cv::Vec3d& along, double d, double half_window, std::uint8_t skip_bits, const int* extra,
+                         int extra_count, double& lo, double& hi) const;
     double extent_along(const cv::Vec3d& along, double d, double half_window, std::uint8_t skip_bits, const int* extra,
                         int extra_count) const;
 
