@@ -56,6 +56,8 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
     }
     const auto pixels = static_cast<std::size_t>(size.width) * static_cast<std::size_t>(size.height);
     row_start_ = arena.scratch_array<float>(static_cast<std::size_t>(size.width), "diffusion components");
+    support_d_ = arena.scratch_array<float>(static_cast<std::size_t>(size.width), "diffusion confidence rows");
+    support_v_ = arena.scratch_array<float>(static_cast<std::size_t>(size.width), "diffusion confidence rows");
     row_runs_ = arena.scratch_array<std::int32_t>(static_cast<std::size_t>(size.height) + 1, "diffusion components");
     run_x0_ = arena.scratch_array<std::int32_t>(pixels, "diffusion components");
     run_x1_ = arena.scratch_array<std::int32_t>(pixels, "diffusion components");
@@ -166,49 +168,92 @@ int Diffusion::support(cv::Mat& confidence) {
     // (steps 1 and sqrt 2, a diagonal step only where one of the two 4-neighbour paths stays in the
     // region), a forward and a backward raster pass. The finest level's pivots are free after the solve
     // (setup computes them again every run): they hold the distances.
+    // Each pass takes, per pixel, the first of the nearest among: itself, the pixel before it on its row,
+    // then the three of the row before (above, then the diagonals). The three depend only on the row
+    // before, finished: they are taken for the whole row first (a loop without a carried dependency),
+    // and only the pixel before is walked along the row.
     Level& l = levels_[0];
     const int W = l.width, H = l.height, S = l.stride;
     const std::uint16_t* region = l.region;
     const float* known = l.known;
     float* dist = l.g_row;
     float* nearest = l.g_col;  // the value of that sample
+    float* row_d = support_d_;  // per pixel of the row: the nearest of the row before's three, and its value
+    float* row_v = support_v_;
     constexpr float kFar = 1e30f, kDiagonal = 1.41421356f;
     auto estimated = [&](int p) { return (l.links[p] & kFree) || l.data[p] > 0; };
-    for (int y = 0; y < H; ++y)
-        for (int p = l.at(0, y); p < l.at(W, y); ++p) {
+    // The nearest of the three neighbours on the row `side` away (-S: above, +S: below) of row y's
+    // pixels, each in the region and, for a diagonal, reached through a 4-neighbour in it; kFar if none.
+    // `first_diagonal` is the one on the side the row is walked from (it needs that side's neighbour).
+    auto take_row = [&](int y, int side, int toward) {
+        const int row = l.at(0, y);
+        int x = 0;
+#if ROOMSENSE_SIMD128
+        // Four pixels at a time, the same comparisons in the same order (the first of equals wins).
+        const cv::v_float32x4 far4 = cv::v_setall_f32(kFar), zero4 = cv::v_setzero_f32();
+        const cv::v_float32x4 one4 = cv::v_setall_f32(1.0f), diagonal4 = cv::v_setall_f32(kDiagonal);
+        auto same = [&](const std::uint16_t* at, const cv::v_uint32x4& r) {
+            return cv::v_reinterpret_as_f32(cv::v_load_expand(at) == r);
+        };
+        for (; x + 4 <= W; x += 4) {
+            const int p = row + x, q = p + side;
+            const cv::v_uint32x4 r = cv::v_load_expand(region + p);
+            const cv::v_float32x4 from = same(region + p - toward, r), straight = same(region + q, r),
+                                  to = same(region + p + toward, r);
+            const cv::v_float32x4 ds = cv::v_load(dist + q) + one4, dd1 = cv::v_load(dist + q - toward) + diagonal4,
+                                  dd2 = cv::v_load(dist + q + toward) + diagonal4;
+            cv::v_float32x4 d = far4, v = zero4;
+            cv::v_float32x4 m = straight & (ds < d);
+            d = cv::v_select(m, ds, d), v = cv::v_select(m, cv::v_load(nearest + q), v);
+            m = same(region + q - toward, r) & (from | straight) & (dd1 < d);
+            d = cv::v_select(m, dd1, d), v = cv::v_select(m, cv::v_load(nearest + q - toward), v);
+            m = same(region + q + toward, r) & (to | straight) & (dd2 < d);
+            d = cv::v_select(m, dd2, d), v = cv::v_select(m, cv::v_load(nearest + q + toward), v);
+            cv::v_store(row_d + x, d);
+            cv::v_store(row_v + x, v);
+        }
+#endif
+        for (; x < W; ++x) {
+            const int p = row + x, q = p + side;
+            const std::uint16_t r = region[p];
+            const bool from = region[p - toward] == r, straight = region[q] == r, to = region[p + toward] == r;
+            float d = kFar, v = 0.0f;
+            const float ds = dist[q] + 1.0f, dd1 = dist[q - toward] + kDiagonal, dd2 = dist[q + toward] + kDiagonal;
+            if (straight && ds < d) d = ds, v = nearest[q];
+            if (region[q - toward] == r && (from || straight) && dd1 < d) d = dd1, v = nearest[q - toward];
+            if (region[q + toward] == r && (to || straight) && dd2 < d) d = dd2, v = nearest[q + toward];
+            row_d[x] = d, row_v[x] = v;
+        }
+    };
+    for (int y = 0; y < H; ++y) {
+        take_row(y, -S, 1);
+        const int row = l.at(0, y);
+        for (int x = 0; x < W; ++x) {
+            const int p = row + x;
             const std::uint16_t r = region[p];
             float d = estimated(p) && known[p] > 0 ? 0.0f : kFar, v = known[p];
-            auto take = [&](int q, float step) {
-                if (dist[q] + step < d) d = dist[q] + step, v = nearest[q];
-            };
             if (r != 0 && d > 0) {
-                const bool left = region[p - 1] == r, up = region[p - S] == r, right = region[p + 1] == r;
-                if (left) take(p - 1, 1.0f);
-                if (up) take(p - S, 1.0f);
-                if (region[p - S - 1] == r && (left || up)) take(p - S - 1, kDiagonal);
-                if (region[p - S + 1] == r && (right || up)) take(p - S + 1, kDiagonal);
+                if (region[p - 1] == r && dist[p - 1] + 1.0f < d) d = dist[p - 1] + 1.0f, v = nearest[p - 1];
+                if (row_d[x] < d) d = row_d[x], v = row_v[x];
             }
             dist[p] = d;
             nearest[p] = v;
         }
+    }
     const float radius = static_cast<float>(cfg_.support_radius_px);
     const float max_change = static_cast<float>(cfg_.support_change_px);
     int supported = 0;
     for (int y = H - 1; y >= 0; --y) {
+        take_row(y, S, -1);
         auto* out = confidence.ptr<std::uint8_t>(y);
+        const int row = l.at(0, y);
         for (int x = W - 1; x >= 0; --x) {
-            const int p = l.at(x, y);
+            const int p = row + x;
             const std::uint16_t r = region[p];
             float d = dist[p], v = nearest[p];
-            auto take = [&](int q, float step) {
-                if (dist[q] + step < d) d = dist[q] + step, v = nearest[q];
-            };
             if (r != 0 && d > 0) {
-                const bool right = region[p + 1] == r, down = region[p + S] == r, left = region[p - 1] == r;
-                if (right) take(p + 1, 1.0f);
-                if (down) take(p + S, 1.0f);
-                if (region[p + S + 1] == r && (right || down)) take(p + S + 1, kDiagonal);
-                if (region[p + S - 1] == r && (left || down)) take(p + S - 1, kDiagonal);
+                if (region[p + 1] == r && dist[p + 1] + 1.0f < d) d = dist[p + 1] + 1.0f, v = nearest[p + 1];
+                if (row_d[x] < d) d = row_d[x], v = row_v[x];
                 dist[p] = d;
                 nearest[p] = v;
             }

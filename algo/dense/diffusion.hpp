@@ -170,6 +170,8 @@ private:
     float* run_known_ = nullptr;          // known pixels of the run (of the component at its root)
     float* run_sum_ = nullptr;            // their sum
     float* row_start_ = nullptr;          // one row: the start value of each pixel's component (0: none)
+    float* support_d_ = nullptr;          // one row: support()'s nearest of the row before, and its value
+    float* support_v_ = nullptr;
     // Per block of the level being solved: its residual needs a new check (it or a neighbour moved),
     // and its last checked residual.
     std::uint8_t* stale_ = nullptr;
