@@ -168,7 +168,8 @@ std::string memory_report(const algo::Arena& arena) {
     std::string text = "roomsense: memory: largest claims:";
     for (std::size_t i = 0; i < order.size() && i < 8; ++i)
         text += hal::format_text("%s %s%s %.1f MiB", i == 0 ? "" : ",", order[i]->what,
-                                 order[i]->scratch ? " (scratch)" : "", static_cast<double>(order[i]->bytes) / (1 << 20));
+                                 order[i]->scratch ? " (scratch)" : "",
+                                 static_cast<double>(order[i]->bytes) / (1 << 20));
     text += "\n";
     if (arena.scratch_bytes() > 0)
         text += hal::format_text("roomsense: memory: scratch shared by the stages %.1f MiB (the largest stage's)\n",

@@ -470,7 +470,8 @@ class Simulate(unittest.TestCase):
                 self.assertTrue(plain[0] and plain[1])
                 for byte in (0, 255):
                     filled = outputs(capture, d, "fill%d_%d" % (i, byte), "--set", "memory.scratch_fill=%d" % byte)
-                    self.assertEqual(filled[0], plain[0], "JSON of %s with the scratch filled with %d" % (capture, byte))
+                    self.assertEqual(filled[0], plain[0],
+                                     "JSON of %s with the scratch filled with %d" % (capture, byte))
                     changed = [n for n in plain[1] if filled[1].get(n) != plain[1][n]]
                     self.assertEqual(changed, [], "files of %s with the scratch filled with %d" % (capture, byte))
 

@@ -534,7 +534,8 @@ TEST(RoomOfACuboid, ATallUnitsSideIsNoWallWhereTheWallBehindItIsSeenPastItsNearE
                 return ahead > 2.4 && ahead < 3.0;
             });
             if (!hit) continue;
-            disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / nearest * 16));
+            disparity.at<std::int16_t>(y, x) =
+                static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / nearest * 16));
             depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(nearest * 1000));
         }
     auto side_is_a_wall = [&](double corner_margin_m) {
@@ -544,8 +545,9 @@ TEST(RoomOfACuboid, ATallUnitsSideIsNoWallWhereTheWallBehindItIsSeenPastItsNearE
         b.run(disparity, depth, g);
         bool side = false, ahead = false;
         for (int i = 0; i < b.room.wall_count; ++i) {
-            side |= angle_deg(b.room.walls[i].plane.n, scene.right) < 3 && std::abs(b.room.walls[i].plane.d - 0.6) < 0.1;
-            ahead |= angle_deg(b.room.walls[i].plane.n, -scene.forward) < 3 && std::abs(b.room.walls[i].plane.d - 3.0) < 0.1;
+            const RoomSurface& w = b.room.walls[i];
+            side |= angle_deg(w.plane.n, scene.right) < 3 && std::abs(w.plane.d - 0.6) < 0.1;
+            ahead |= angle_deg(w.plane.n, -scene.forward) < 3 && std::abs(w.plane.d - 3.0) < 0.1;
         }
         EXPECT_TRUE(ahead);
         expect_finite(b.room);

@@ -47,8 +47,9 @@ Diffusion::Diffusion(const DiffusionConfig& cfg, cv::Size size, Arena& arena) : 
         l.inv_diag = arena.scratch_array<float>(n, "diffusion matrix");
         l.blocks_x = (w + T - 1) / T;
         l.blocks_y = (h + T - 1) / T;
-        l.dirty = arena.scratch_array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
-        l.has_free = arena.scratch_array<std::uint8_t>(static_cast<std::size_t>(l.blocks_x * l.blocks_y), "diffusion blocks");
+        const auto level_blocks = static_cast<std::size_t>(l.blocks_x * l.blocks_y);
+        l.dirty = arena.scratch_array<std::uint8_t>(level_blocks, "diffusion blocks");
+        l.has_free = arena.scratch_array<std::uint8_t>(level_blocks, "diffusion blocks");
         level_count_ = k + 1;
         if (w < 2 * T || h < 2 * T) break;  // the coarsest level is at least one block
         w = (w + 1) / 2;

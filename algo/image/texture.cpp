@@ -23,7 +23,8 @@ WallTexture::WallTexture(const TextureConfig& cfg, cv::Size size, Arena& arena) 
     grey_sum_ = arena.scratch_array<std::int64_t>(kMaxLabel + 1, "texture");
     slot_ = arena.scratch_array<std::int16_t>(kMaxLabel + 1, "texture");
     wall_ = arena.scratch_array<std::uint8_t>(kMaxLabel + 1, "texture");
-    glcm_ = arena.scratch_array<std::uint32_t>(static_cast<std::size_t>(kMaxCandidates * cfg.levels * cfg.levels), "texture");
+    glcm_ = arena.scratch_array<std::uint32_t>(static_cast<std::size_t>(kMaxCandidates * cfg.levels * cfg.levels),
+                                               "texture");
 }
 
 int WallTexture::run(const cv::Mat& gray, const cv::Mat& regions, int max_label, cv::Mat& wall_mask) {

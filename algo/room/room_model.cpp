@@ -431,8 +431,8 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits
     auto span_of = [](std::uint64_t mask) { return static_cast<double>(__builtin_popcountll(mask)) / kSlots; };
     double widest = 0;
     for (int b = 1; b + 1 < kBins; ++b)
-        if (window_counts[b] > 0 && window_counts[b] >= window_counts[b - 1] && window_counts[b] > window_counts[b + 1] &&
-            window_sums[b] / window_counts[b] >= min_d)
+        if (window_counts[b] > 0 && window_counts[b] >= window_counts[b - 1] &&
+            window_counts[b] > window_counts[b + 1] && window_sums[b] / window_counts[b] >= min_d)
             widest = std::max(widest, span_of(window_masks[b]));
     Sweep out;
     if (widest < cfg_.min_span) return out;
