@@ -83,6 +83,12 @@ struct CuboidRoom {
     }
 };
 
+// A surface measured at pixel (x, y), `t` metres along the optical axis: its disparity and depth.
+void measure(const RectifiedGeometry& g, cv::Mat& disparity_x16, cv::Mat& depth_mm, int y, int x, double t) {
+    disparity_x16.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
+    depth_mm.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+}
+
 double angle_deg(const cv::Vec3d& a, const cv::Vec3d& b) {
     return std::acos(std::clamp(a.dot(b) / (cv::norm(a) * cv::norm(b)), -1.0, 1.0)) * 180 / kPi;
 }
@@ -187,8 +193,7 @@ TEST(RoomOfACuboid, ClutterInFrontOfAWallIsLabelledClutterAndIsNotTheWall) {
             const cv::Vec3d p = ray * t;
             const double above_floor = scene.up.dot(p) + 0.3;
             if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 0.8) {
-                disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
-                depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+                measure(g, disparity, depth, y, x, t);
                 truth_labels.at<std::uint8_t>(y, x) = kLabelClutter;
             }
         }
@@ -224,8 +229,7 @@ TEST(RoomOfACuboid, APlainCabinetMeasuredOnlyAtItsEdgesIsClutterThroughItsColour
             const double t = -cabinet.d / cabinet.n.dot(ray);
             const double above_floor = scene.up.dot(ray * t) + 0.3;
             if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 0.8) {
-                disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
-                depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+                measure(g, disparity, depth, y, x, t);
                 truth_labels.at<std::uint8_t>(y, x) = kLabelClutter;
                 regions.at<std::uint16_t>(y, x) = 2;
                 wall_mask.at<std::uint8_t>(y, x) = 0;
@@ -368,8 +372,7 @@ TEST(RoomOfACuboid, ACabinetBeforeAMatteWallIsNoWallForTheFewTallPointsCrossingI
             const double t = -cabinet.d / cabinet.n.dot(ray);
             const double above_floor = scene.up.dot(ray * t) + 0.3;
             if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 1.0) {
-                disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
-                depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+                measure(g, disparity, depth, y, x, t);
             }
         }
     ASSERT_GT(tall_crossing, 0) << "the side wall crosses the cabinet's plane in view";
@@ -484,8 +487,7 @@ TEST(RoomOfACuboid, AVerticalPoleIsNoWall) {
             const cv::Vec3d p = ray * t;
             const double above_floor = scene.up.dot(p) + 0.5;
             if (std::abs(p.dot(scene.right) - 0.9) > 0.05 || above_floor < 0 || above_floor > scene.height_m) continue;
-            disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
-            depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+            measure(g, disparity, depth, y, x, t);
         }
     auto pole_is_a_wall = [&](double min_width_m) {
         RoomConfig rc;
@@ -534,9 +536,7 @@ TEST(RoomOfACuboid, ATallUnitsSideIsNoWallWhereTheWallBehindItIsSeenPastItsNearE
                 return ahead > 2.4 && ahead < 3.0;
             });
             if (!hit) continue;
-            disparity.at<std::int16_t>(y, x) =
-                static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / nearest * 16));
-            depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(nearest * 1000));
+            measure(g, disparity, depth, y, x, nearest);
         }
     auto side_is_a_wall = [&](double corner_margin_m) {
         RoomConfig rc;
@@ -673,8 +673,7 @@ TEST(RoomOfACuboid, ATableStandingAskewDoesNotTurnTheRoom) {
         for (int x = 0; x < g.image_size.width; ++x) {
             const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
             auto put = [&](double t) {
-                disparity.at<std::int16_t>(y, x) = static_cast<std::int16_t>(std::lround(g.fx * g.baseline_m / t * 16));
-                depth.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
+                measure(g, disparity, depth, y, x, t);
             };
             double t0 = 0, t1 = 1e9;  // the ray against the table's three slabs
             for (int k = 0; k < 3; ++k) {

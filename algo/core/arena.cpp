@@ -12,6 +12,11 @@ namespace roomsense::algo {
 namespace {
 constexpr std::size_t kPage = 4096;
 std::size_t whole_pages(std::size_t bytes) { return (bytes + kPage - 1) & ~(kPage - 1); }
+// A cv::Mat header's row step: rows 64-byte aligned (padded), or one after the other.
+std::size_t row_step(cv::Size size, int type, bool padded) {
+    const std::size_t row_bytes = static_cast<std::size_t>(size.width) * CV_ELEM_SIZE(type);
+    return padded ? (row_bytes + 63) & ~std::size_t{63} : row_bytes;
+}
 }  // namespace
 
 Arena::Arena(std::size_t capacity_bytes, std::string budget_key)
@@ -130,29 +135,18 @@ void Arena::count_claim(const char* what, std::size_t bytes, bool scratch) {
 }
 
 cv::Mat Arena::mat(cv::Size size, int type, const char* what) {
-    const std::size_t row_bytes = static_cast<std::size_t>(size.width) * CV_ELEM_SIZE(type);
-    const std::size_t step = (row_bytes + 63) & ~std::size_t{63};
-    void* data = allocate(step * static_cast<std::size_t>(size.height), 64, what);
-    return cv::Mat(size, type, data, step);
+    const std::size_t step = row_step(size, type, true);
+    return cv::Mat(size, type, allocate(step * static_cast<std::size_t>(size.height), 64, what), step);
 }
 
 cv::Mat Arena::packed_mat(cv::Size size, int type, const char* what) {
-    const std::size_t row_bytes = static_cast<std::size_t>(size.width) * CV_ELEM_SIZE(type);
-    void* data = allocate(row_bytes * static_cast<std::size_t>(size.height), 64, what);
-    return cv::Mat(size, type, data, row_bytes);
+    const std::size_t step = row_step(size, type, false);
+    return cv::Mat(size, type, allocate(step * static_cast<std::size_t>(size.height), 64, what), step);
 }
 
 cv::Mat Arena::scratch_mat(cv::Size size, int type, const char* what) {
-    const std::size_t row_bytes = static_cast<std::size_t>(size.width) * CV_ELEM_SIZE(type);
-    const std::size_t step = (row_bytes + 63) & ~std::size_t{63};
-    void* data = allocate_scratch(step * static_cast<std::size_t>(size.height), 64, what);
-    return cv::Mat(size, type, data, step);
-}
-
-cv::Mat Arena::scratch_packed_mat(cv::Size size, int type, const char* what) {
-    const std::size_t row_bytes = static_cast<std::size_t>(size.width) * CV_ELEM_SIZE(type);
-    void* data = allocate_scratch(row_bytes * static_cast<std::size_t>(size.height), 64, what);
-    return cv::Mat(size, type, data, row_bytes);
+    const std::size_t step = row_step(size, type, true);
+    return cv::Mat(size, type, allocate_scratch(step * static_cast<std::size_t>(size.height), 64, what), step);
 }
 
 }  // namespace roomsense::algo

@@ -41,17 +41,16 @@ public:
 
     template <typename T>
     T* array(std::size_t count, const char* what) {
-        return static_cast<T*>(allocate(sizeof(T) * count, alignof(T) < 16 ? 16 : alignof(T), what));
+        return static_cast<T*>(allocate(sizeof(T) * count, alignment_of<T>(), what));
     }
 
     // Scratch claims: the same as above, but from the shared scratch region while a stage is built
     // between begin_scratch() and end_scratch(); outside them (a stage built alone) an ordinary claim.
     void* allocate_scratch(std::size_t bytes, std::size_t alignment, const char* what);
     cv::Mat scratch_mat(cv::Size size, int type, const char* what);
-    cv::Mat scratch_packed_mat(cv::Size size, int type, const char* what);
     template <typename T>
     T* scratch_array(std::size_t count, const char* what) {
-        return static_cast<T*>(allocate_scratch(sizeof(T) * count, alignof(T) < 16 ? 16 : alignof(T), what));
+        return static_cast<T*>(allocate_scratch(sizeof(T) * count, alignment_of<T>(), what));
     }
     // One stage's scratch begins (its claims start at the region's start again) and ends.
     void begin_scratch();
@@ -86,6 +85,10 @@ public:
     int claim_names() const { return claim_names_; }
 
 private:
+    template <typename T>
+    static constexpr std::size_t alignment_of() {
+        return alignof(T) < 16 ? 16 : alignof(T);
+    }
     void* take(std::byte* base, std::size_t& used, std::size_t bytes, std::size_t alignment, const char* what,
                bool scratch);
     void count_claim(const char* what, std::size_t bytes, bool scratch);

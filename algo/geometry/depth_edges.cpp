@@ -99,10 +99,14 @@ EdgeStats DepthEdges::run(const cv::Mat& disparity_px, cv::Mat& labels_out, cv::
         throw std::invalid_argument("edges: expected CV_32FC1 disparity, CV_8UC1 labels and CV_16UC1 regions of the "
                                     "configured size");
     EdgeStats stats;
-    // The creases' one-cell frame reads as no crease; the buffers are scratch, so it is cleared each run.
-    const std::size_t crease_cells = static_cast<std::size_t>(w_ + 2) * static_cast<std::size_t>(h_ + 2);
-    std::fill(crease_x_, crease_x_ + crease_cells, 0.0f);
-    std::fill(crease_y_, crease_y_ + crease_cells, 0.0f);
+    // The creases' one-cell frame reads as no crease. The grids are scratch: find_creases() writes their
+    // inside every run, the frame is cleared here.
+    const std::ptrdiff_t cw = w_ + 2, ch = h_ + 2;
+    for (float* grid : {crease_x_, crease_y_}) {
+        std::fill(grid, grid + cw, 0.0f);
+        std::fill(grid + (ch - 1) * cw, grid + ch * cw, 0.0f);
+        for (std::ptrdiff_t y = 1; y + 1 < ch; ++y) grid[y * cw] = grid[y * cw + cw - 1] = 0.0f;
+    }
     downsample(disparity_px);
     find_steps();
     box_means();

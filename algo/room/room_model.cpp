@@ -233,6 +233,8 @@ bool RoomBuilder::stands_tall(double d, double half_window, const CameraPlane& f
     return under_wall >= kMinFeet && 2 * under_wall > feet;
 }
 
+double RoomBuilder::window_m(double d) const { return std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * d); }
+
 void RoomBuilder::distances_along(const cv::Vec3d& n) {
     const double n0 = n[0], n1 = n[1], n2 = n[2];
     for (int i = 0; i < points_; ++i) {
@@ -275,9 +277,10 @@ bool RoomBuilder::extent_interval(const cv::Vec3d& along, double d, double half_
     return true;
 }
 
-int RoomBuilder::seen_past_end(const cv::Vec3d& n, double d, const cv::Vec3d& along, double lo, double hi,
-                               const CameraPlane& beside, double half_beside, std::uint8_t skip_bits) const {
-    // A point X beyond the plane n.X + d = 0 is seen through it where its ray meets it: at X d / s, s = -n.X.
+int RoomBuilder::seen_past_end(double d, const cv::Vec3d& along, double lo, double hi, const CameraPlane& beside,
+                               double half_beside, std::uint8_t skip_bits) const {
+    // A point X beyond the candidate's plane (facing n at distance d; s_ = -n.X) is seen through it where
+    // its ray meets it: at X d / s.
     constexpr double kEndMarginM = 0.1;  // the extent's percentiles leave a little of the wall out
     // Only past the end away from the corner with the wall beside: between the candidate's points and that
     // corner may be an opening (a boundary at the room's corner), and through it the wall beside goes on.
@@ -289,7 +292,7 @@ int RoomBuilder::seen_past_end(const cv::Vec3d& n, double d, const cv::Vec3d& al
         if ((on_[i] & skip_bits) != 0) continue;
         const cv::Vec3d p(x_[i], y_[i], z_[i]);
         if (std::abs(beside.n.dot(p) + beside.d) > half_beside) continue;
-        const double s = -n.dot(p);
+        const double s = s_[i];
         const double margin = std::max(cfg_.corner_margin_m, cfg_.label_tolerance_rel * p[2]);
         before += s < d - margin;
         if (s <= d + margin) continue;
@@ -420,7 +423,7 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits
     std::uint64_t* window_masks = masks_ + kBins;
     for (int b = 0; b < kBins; ++b) {
         const double s = (b + 0.5) * kBinM;
-        const int half = std::max(1, static_cast<int>(std::lround(std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * s) / kBinM)));
+        const int half = std::max(1, static_cast<int>(std::lround(window_m(s) / kBinM)));
         int c = 0;
         double sum = 0;
         std::uint64_t mask = 0;
@@ -443,7 +446,7 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits
         const double span = span_of(window_masks[b]);
         if (span < cfg_.min_span || span < cfg_.span_ratio * widest) continue;
         const double d = window_sums[b] / window_counts[b];
-        const double half = std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * d);
+        const double half = window_m(d);
         // A surface facing the sweep gathers its points into a peak; a surface seen edge-on (a wall in
         // the floor's sweep) spreads them evenly: a peak stands at least twice as high as three windows off.
         const int away = 3 * static_cast<int>(std::lround(half / kBinM)) + 1;
@@ -465,7 +468,7 @@ RoomBuilder::Sweep RoomBuilder::sweep(const cv::Vec3d& n, std::uint8_t skip_bits
 double RoomBuilder::share_beyond(double d, std::uint8_t skip_bits) const {
     // Farther than the surface's window and than the depth's own error at the point's depth (the labels'
     // tolerance): a far crease's points scatter by more than the window.
-    const double half = std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * d);
+    const double half = window_m(d);
     int total = 0, beyond = 0;
     for (int i = 0; i < points_; ++i) {
         if ((on_[i] & skip_bits) != 0 || s_[i] <= 0) continue;
@@ -758,19 +761,18 @@ RoomModel RoomBuilder::build(const Plane* planes, int plane_count, const cv::Mat
         // inside the room (a wardrobe's side, a cabinet's) and the sweep goes on beyond it.
         const Sweep first[4] = {found[0], found[1], found[2], found[3]};
         for (int k = 0; k < 4 && cfg_.corner_margin_m > 0; ++k) {
+            if (found[k].d <= 0) continue;
             const cv::Vec3d along = up.cross(room.directions[k]);
+            distances_along(room.directions[k]);  // (a sweep again along it leaves them so)
             for (int tries = 0; tries < kCornerTries && found[k].d > 0; ++tries) {
-                const double d = found[k].d, half = std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * d);
-                distances_along(room.directions[k]);
+                const double d = found[k].d, half = window_m(d);
                 double lo = 0, hi = 0;
                 if (!extent_interval(along, d, half, skip_bits, contact_, contacts, lo, hi)) break;
                 int past = 0;
-                for (const int j : {(k + 1) % 4, (k + 3) % 4}) {
-                    if (first[j].d <= 0) continue;
-                    const double half_j = std::max(cfg_.sweep_window_m, cfg_.sweep_window_rel * first[j].d);
-                    past += seen_past_end(room.directions[k], d, along, lo, hi,
-                                          CameraPlane{room.directions[j], first[j].d}, half_j, skip_bits);
-                }
+                for (const int j : {(k + 1) % 4, (k + 3) % 4})
+                    if (first[j].d > 0)
+                        past += seen_past_end(d, along, lo, hi, CameraPlane{room.directions[j], first[j].d},
+                                              window_m(first[j].d), skip_bits);
                 if (past < kPastEndMin) break;
                 found[k] = sweep(room.directions[k], skip_bits, contact_, contacts,
                                  room.has_floor ? &room.floor.plane : nullptr, nullptr, &along, d + 2 * half);

@@ -264,11 +264,14 @@ private:
     cv::Vec3d level_up(const cv::Vec3d& base_up, const Plane* planes, const cv::Vec3d* wall_normal);
     // The 5th-to-95th percentile extent along `along` of the unskipped points within half_window of d
     // (s_), the contact points `extra` weighted as in the sweep.
-    // The points on the wall `beside` (within half_beside of it) that lie beyond the wall candidate
-    // (n, d) by more than the corner margin and are seen past its ends: their rays cross its plane
-    // outside [lo, hi] along `along` (its own points' extent), not through an opening in it.
-    int seen_past_end(const cv::Vec3d& n, double d, const cv::Vec3d& along, double lo, double hi,
-                      const CameraPlane& beside, double half_beside, std::uint8_t skip_bits) const;
+    // The points on the wall `beside` (within half_beside of it) that lie beyond the wall candidate at
+    // distance d along the direction of s_ (distances_along()) by more than the corner margin and are
+    // seen past its ends: their rays cross its plane outside [lo, hi] along `along` (its own points'
+    // extent), not through an opening in it.
+    int seen_past_end(double d, const cv::Vec3d& along, double lo, double hi, const CameraPlane& beside,
+                      double half_beside, std::uint8_t skip_bits) const;
+    // The sweep's half window at distance d: the depth's error there.
+    double window_m(double d) const;
     // s_: every point's distance along -n (a plane facing n at distance d: s = d).
     void distances_along(const cv::Vec3d& n);
     // The 5th and 95th percentiles along `along` of a surface's points and contact points; false with none.
