@@ -618,6 +618,9 @@ room:
   # A pixel without depth that the texture stage does not call wall-like is clutter, not the room surface its ray meets, when its colour region (seed 000's reflectance segmentation: one region, one surface) has at least this many pixels with a depth on or in front of the room's surfaces and more of them in front (0: the box alone decides).
   # unit: px; an integer in 0..1000000; default: 20
   label_region_votes_min: 20
+  # A measured pixel in front of the room's surface is that surface, not clutter, when at most this share of its colour region's measured pixels (label_region_votes_min at least) stand in front: a region is one surface (seed 000's segmentation), and its few pixels off it are stereo's mismatches (a repeated pattern, a floor nearer than the disparity range) (0: off).
+  # a number in 0..1; default: 0.5
+  label_region_outlier_share: 0.5
   # A patch of colour regions the texture stage does not call wall-like (a picture, a mirror, a hanging cabinet) whose border runs at least this share along wall-like regions labelled wall is clutter: an object on the wall, a few centimetres proud of it, within the depth's tolerance (0: off).
   # a number in 0..1; default: 0.9
   label_on_wall_border_min: 0.9
@@ -695,6 +698,9 @@ doors:
   # An opening leads somewhere: the farthest of what is seen through it (the 90th percentile of its pixels' distance behind the wall's plane) lies farther than a wall is thick. Shallower is a niche, a gap between cabinets, or a wall placed in front of the true one.
   # unit: m; a number in 0..10; default: 0.3
   seen_through_min_m: 0.3
+  # An opening's side moves out by up to this to its jamb's reveal (the face of the wall's thickness, seen through the opening at its far side): the reveal's first centimetres lie within the depth's tolerance of the wall, so the grid calls them wall and the opening narrower by about the tolerance times the view's obliquity (0: the grid's edge).
+  # unit: m; a number in 0..2; default: 0.3
+  reveal_reach_m: 0.3
   # Pixels the room stage saw beyond a wall (label 4) outside every opening found are labelled wall: a wall placed a little in front of its plane, or stereo noise, more often than an opening missed.
   # true or false; default: true
   stray_beyond_is_wall: true

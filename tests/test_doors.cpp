@@ -37,6 +37,7 @@ struct WallScene {
     enum Kind { opening, door, panel } kind = opening;
     double recess_m = 0.02, proud_m = 0.5;
     double beyond_m = 2;  // an opening: how far behind the wall the ray meets something
+    double thickness_m = 0;  // an opening: the wall's thickness, its jambs' reveals (seen through it)
     bool gap_only = false;  // a door: leaf and wall alike but for the one-pixel dark gap around the leaf
     bool depth = true;
 
@@ -76,8 +77,15 @@ struct WallScene {
                     const cv::Vec3d p = ray * to_wall;
                     const double along = right.dot(p), above = u.dot(p) + height_m;
                     const bool inside = along > along0_m && along < along1_m && above < top_m;
-                    if (inside && kind == opening)
+                    if (inside && kind == opening) {
                         t = (wall_m + beyond_m) / -n.dot(ray), label = kLabelBeyond, grey = 60;
+                        for (double jamb : {along0_m, along1_m}) {  // a reveal: the plane along = jamb, in the wall
+                            const double to_jamb = std::abs(ray[0]) > 1e-9 ? jamb / ray[0] : -1;
+                            const double behind = -n.dot(ray) * to_jamb - wall_m;
+                            if (to_jamb > 0 && to_jamb < t && behind >= 0 && behind <= thickness_m)
+                                t = to_jamb, grey = 170;
+                        }
+                    }
                     if (inside && kind == door) t = (wall_m + recess_m) / -n.dot(ray), label = kLabelDoor, grey = gap_only ? 150 : 210;
                     const double half_px = 0.5 * to_wall / g.fx;  // half a pixel on the wall
                     const bool on_gap = above < top_m + half_px && along > along0_m - half_px && along < along1_m + half_px &&
@@ -233,6 +241,37 @@ TEST(Doors, TheBandWithoutDepthInsideTheRightJambBelongsToTheOpening) {
     EXPECT_NEAR(along0, scene.along0_m, 0.03);
     edges_with_band(false, along0, along1);  // no rule takes the left band: the left jamb moves in
     EXPECT_GT(along0, scene.along0_m + 0.03);
+}
+
+// The wall is thick: through the opening the camera sees the reveal of the jamb on the far side from it
+// (the face of the wall's thickness at right angles to the wall). The reveal's first centimetres lie
+// within the depth's tolerance of the wall's plane, and the grid calls them wall; the reveal's points all
+// lie at the jamb's place along the wall, which gives the side back.
+TEST(Doors, AnOpeningsSideIsAtItsJambsRevealNotWhereTheRevealLeavesTheWallsTolerance) {
+    const RectifiedGeometry g = geometry();
+    WallScene scene;
+    scene.wall_m = 2, scene.thickness_m = 0.15;
+    scene.along0_m = 0.8, scene.along1_m = 1.7;  // to the camera's right: the right jamb's reveal is seen
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(f.doors.count, 1);
+    EXPECT_NEAR(f.doors.doors[0].along1_m, scene.along1_m, 0.025);
+    EXPECT_NEAR(f.doors.doors[0].along0_m, scene.along0_m, 0.025);
+    const cv::Mat beyond = truth == kLabelBeyond;
+    const auto seen = [&](const cv::Mat& labels) {
+        return static_cast<double>(cv::countNonZero(beyond & (labels == kLabelBeyond))) / cv::countNonZero(beyond);
+    };
+    EXPECT_GT(seen(f.labels), 0.97);
+    DoorsConfig grid_only;
+    grid_only.reveal_reach_m = 0;
+    Found k(grid_only, g);
+    k.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(k.doors.count, 1);
+    EXPECT_LT(k.doors.doors[0].along1_m, scene.along1_m - 0.04);
+    EXPECT_NEAR(k.doors.doors[0].along0_m, scene.along0_m, 0.025);
+    EXPECT_LT(seen(k.labels), seen(f.labels) - 0.03);
 }
 
 // An opening leads somewhere: a door-sized recess whose back is 20 cm behind the wall's face (a niche, a

@@ -269,6 +269,55 @@ TEST(RoomOfACuboid, APlainCabinetMeasuredOnlyAtItsEdgesIsClutterThroughItsColour
     EXPECT_LT(share(labels, cabinet_core, kLabelClutter), 0.01);
 }
 
+// A repeated pattern (a striped panelling) fools the matcher here and there: pixels scattered over the
+// wall ahead measured 40 % nearer. Their colour region is the wall's, whose measured pixels mostly lie on
+// it: they are the wall. A cabinet, its own region, all of it in front, stays clutter.
+TEST(RoomOfACuboid, StrayMismatchesInAWallsColourRegionAreTheWallAndACabinetStaysClutter) {
+    const RectifiedGeometry g = geometry();
+    const double walls[4] = {3.0, 1.5, 2.0, 1.2};
+    CuboidRoom scene(0.3, 10, 0, walls);
+    cv::Mat disparity, depth, truth_labels;
+    scene.render(g, disparity, depth, truth_labels);
+    cv::Mat regions(g.image_size, CV_16UC1, cv::Scalar(1));
+    const cv::Mat wall_mask(g.image_size, CV_8UC1, cv::Scalar(255));
+    const Surface cabinet{scene.surfaces[2].n, 2.0, kLabelClutter};
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 110; x < 210; ++x) {
+            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+            const double t = -cabinet.d / cabinet.n.dot(ray);
+            const double above_floor = scene.up.dot(ray * t) + 0.3;
+            if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 0.8) {
+                measure(g, disparity, depth, y, x, t);
+                truth_labels.at<std::uint8_t>(y, x) = kLabelClutter;
+                regions.at<std::uint16_t>(y, x) = 2;
+            }
+        }
+    Built b(PlanesConfig{}, RoomConfig{}, g);
+    b.run(disparity, depth, g);
+    ASSERT_TRUE(b.room.found);
+    cv::Mat fooled = depth.clone(), stray(g.image_size, CV_8UC1, cv::Scalar(0));
+    cv::RNG rng(3);
+    for (int y = 0; y < g.image_size.height; y += 2)
+        for (int x = 0; x < g.image_size.width; x += 2)
+            if (truth_labels.at<std::uint8_t>(y, x) == kLabelWall && rng.uniform(0.0, 1.0) < 0.15) {
+                fooled.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(depth.at<std::uint16_t>(y, x) * 0.6);
+                stray.at<std::uint8_t>(y, x) = 255;
+            }
+    ASSERT_GT(cv::countNonZero(stray), 500);
+    const cv::Mat is_cabinet = truth_labels == kLabelClutter;
+    cv::Mat labels(g.image_size, CV_8UC1);
+    b.builder.label(b.room, g, fooled, cv::Mat(), cv::Mat(), labels, regions, wall_mask);
+    EXPECT_GT(share(labels, stray, kLabelWall), 0.99);
+    EXPECT_GT(share(labels, is_cabinet, kLabelClutter), 0.95);  // (its foot is within the floor's tolerance)
+    RoomConfig off;
+    off.label_region_outlier_share = 0;
+    Built without(PlanesConfig{}, off, g);
+    without.run(disparity, depth, g);
+    without.builder.label(without.room, g, fooled, cv::Mat(), cv::Mat(), labels, regions, wall_mask);
+    EXPECT_LT(share(labels, stray, kLabelWall), 0.01);
+    EXPECT_GT(share(labels, is_cabinet, kLabelClutter), 0.95);
+}
+
 // A picture hangs on the wall ahead, within the depth's tolerance of it: its frame is not wall-like (the
 // texture stage), its canvas is, inside the frame. The patch is set in the wall: clutter. A plain
 // region that stands on the floor (a door's leaf) is not set in the wall and stays wall.

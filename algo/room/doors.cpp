@@ -28,6 +28,10 @@ constexpr double kSeenBinM = 0.01;     // seen_through_m()'s bins, up to kSeenBi
 constexpr int kSeenBins = 1000;
 constexpr double kSeenQuantile = 0.9;
 constexpr int kSeenSamplesMin = 20;    // fewer measured pixels seen through: the depth does not say
+constexpr double kRevealBinM = 0.01;     // reveal_side_m()'s bins of the points' place along the wall
+constexpr double kRevealLowM = 0.3;      // ... of the points this high above the floor (not the floor beyond) ...
+constexpr double kRevealHighM = 1.8;     // ... up to this (not the head's soffit)
+constexpr double kRevealPeakShare = 0.3; // a reveal: this share of the side's points within 3 bins
 
 }  // namespace
 
@@ -337,10 +341,6 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
             if (on > kBandWallShare * c.top || unmeasured < kBandUnmeasuredShare * c.top) break;
             right = col;
         }
-        const double width_m = (right - c.c0 + 1) * cfg_.cell_m;
-        const bool door = width_m <= cfg_.door_width_max_m ||
-                          (width_m < cfg_.boundary_width_min_m &&
-                           width_m - cfg_.door_width_max_m < cfg_.boundary_width_min_m - width_m);
         const double share = c.evidence > 0 ? static_cast<double>(c.beyond) / c.evidence : 0;
         // A top out of view: the opening is as high as it is seen in all its columns (its empty cells may
         // run on to the grid's top where nothing is seen), or a doorway's usual height where it is seen less.
@@ -354,8 +354,17 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
             }
             height_m = std::max(std::min(top_m, seen_rows * cfg_.cell_m), cfg_.door_height_nominal_m);
         }
-        if (!add(g, k, door ? DoorState::open : DoorState::boundary, along_m(c.c0), along_m(right + 1), 0, height_m,
-                 top_seen, share * (top_seen ? 1.0 : 0.8), out))
+        Door grid_sides;  // its sides out to the jambs' reveals
+        grid_sides.wall = k, grid_sides.along0_m = along_m(c.c0), grid_sides.along1_m = along_m(right + 1);
+        grid_sides.height_m = height_m;
+        const double a0 = reveal_side_m(room, g, grid_sides, 0, depth_mm, dense_mm, confidence);
+        const double a1 = reveal_side_m(room, g, grid_sides, 1, depth_mm, dense_mm, confidence);
+        const double width_m = a1 - a0;
+        const bool door = width_m <= cfg_.door_width_max_m ||
+                          (width_m < cfg_.boundary_width_min_m &&
+                           width_m - cfg_.door_width_max_m < cfg_.boundary_width_min_m - width_m);
+        if (!add(g, k, door ? DoorState::open : DoorState::boundary, a0, a1, 0, height_m, top_seen,
+                 share * (top_seen ? 1.0 : 0.8), out))
             continue;
         const double seen_m = seen_through_m(room, g, out.doors[out.count - 1], depth_mm, dense_mm, confidence);
         if (seen_m >= 0 && seen_m < cfg_.seen_through_min_m) --out.count;  // a niche, not a way through
@@ -407,6 +416,91 @@ double DoorFinder::seen_through_m(const RoomModel& room, const RectifiedGeometry
     for (int b = 0; b < kSeenBins; ++b)
         if ((seen += seen_through_bins_[b]) > rank) return (b + 0.5) * kSeenBinM;
     return (kSeenBins - 0.5) * kSeenBinM;
+}
+
+// A jamb's reveal is a face of the wall's thickness at right angles to the wall, at the opening's side:
+// the points seen behind the wall's plane (by more than half the labels' tolerance, less than
+// seen_through_min_m: no farther than a wall is thick) above the floor beyond, near the side, all lie at
+// one place along the wall there. The histogram of their places has its peak at the side; scattered
+// points (noise on the wall's face, what is seen through) have none.
+double DoorFinder::reveal_side_m(const RoomModel& room, const RectifiedGeometry& g, const Door& d, int side,
+                                 const cv::Mat& depth_mm, const cv::Mat& dense_mm, const cv::Mat& confidence) {
+    const double edge = side == 0 ? d.along0_m : d.along1_m;
+    const double reach = cfg_.reveal_reach_m;
+    const WallFrame& f = frames_[d.wall];
+    // Only the jamb on the far side from the camera (at 0 along the wall) shows its reveal.
+    const bool faces_camera = side == 0 ? edge < 0 : edge > 0;
+    if (!(reach > 0) || !f.ok || !faces_camera || depth_mm.size() != size_) return edge;
+    const int bins = std::min(kSeenBins, static_cast<int>(std::ceil(2 * reach / kRevealBinM)));
+    Door window = d;  // the image box of the wall's stretch around the side
+    window.along0_m = edge - reach, window.along1_m = edge + reach;
+    const double high = std::min(kRevealHighM, d.height_m);
+    window.corners[0] = point_at(f, window.along0_m, kRevealLowM), window.corners[1] = point_at(f, window.along1_m, kRevealLowM);
+    window.corners[2] = point_at(f, window.along1_m, high), window.corners[3] = point_at(f, window.along0_m, high);
+    if (!(high > kRevealLowM) || !set_image_box(window, g)) return edge;
+    const bool dense = !dense_mm.empty() && !confidence.empty();
+    const CameraPlane& wall = room.walls[d.wall].plane;
+    const CameraPlane& floor = floor_of(room);
+    const cv::Vec3d& up = floor.n;
+    const int y0 = static_cast<int>(window.bbox[1]), y1 = std::min(size_.height - 1, static_cast<int>(std::ceil(window.bbox[3])));
+    const int x0 = static_cast<int>(window.bbox[0]), x1 = std::min(size_.width - 1, static_cast<int>(std::ceil(window.bbox[2])));
+    // The histogram of the places along the wall of the points seen through the opening (their ray crosses
+    // the wall's plane from `inside_min` inside `from` on) that lie behind the wall's plane by at least
+    // `behind_min` times the labels' tolerance, no farther than a wall is thick; returns their number.
+    auto place_histogram = [&](double from, double inside_min, double behind_min) {
+        std::fill_n(seen_through_bins_, bins, 0);
+        int samples = 0;
+        for (int y = y0; y <= y1; ++y) {
+            const double ry = (y - g.cy) / g.fy;
+            const BoxRow box(room, g, y);
+            const auto* measured = depth_mm.ptr<std::uint16_t>(y);
+            const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
+            const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
+            for (int x = x0; x <= x1; ++x) {
+                float inverse = 0;
+                const int surface = box.nearest(x, inverse);
+                if (surface < 0 || box.wall[surface] != d.wall || inverse < kInverseDepthMin) continue;
+                const double z_wall = 1.0 / inverse;
+                const cv::Vec3d ray((x - g.cx) / g.fx, ry, 1);
+                const cv::Vec3d on_wall = ray * z_wall;
+                const double crossing = f.along.dot(on_wall), above = up.dot(on_wall) + floor.d;
+                const double inside = side == 0 ? crossing - from : from - crossing;
+                if (inside < inside_min || inside > reach || above < kRevealLowM || above > high) continue;
+                const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, dense_confidence_min_);
+                if (depth == 0) continue;
+                const cv::Vec3d p = ray * (depth * 1e-3);
+                const double behind = -(wall.n.dot(p) + wall.d);
+                if (behind < behind_min * std::max(tolerance_m_, tolerance_rel_ * z_wall) || behind > cfg_.seen_through_min_m)
+                    continue;
+                const int bin = static_cast<int>(std::floor((f.along.dot(p) - window.along0_m) / kRevealBinM));
+                if (bin < 0 || bin >= bins) continue;
+                ++seen_through_bins_[bin];
+                ++samples;
+            }
+        }
+        return samples;
+    };
+    // First the peak of the points the grid saw beyond the wall (deeper than the tolerance) ...
+    const int samples = place_histogram(edge, -cfg_.cell_m, 1.0);
+    if (samples < kSeenSamplesMin) return edge;
+    int best = -1, best_sum = 0;
+    for (int b = 1; b + 1 < bins; ++b) {
+        const int sum = seen_through_bins_[b - 1] + seen_through_bins_[b] + seen_through_bins_[b + 1];
+        if (sum > best_sum) best_sum = sum, best = b;
+    }
+    if (best < 0 || best_sum < kSeenSamplesMin || best_sum < kRevealPeakShare * samples) return edge;
+    const double peak = window.along0_m + (best + 0.5) * kRevealBinM;
+    // ... but depth noise carries a point out along its ray, deeper and past the cut at the tolerance more
+    // often than in and shallower: the peak lies out. So then the median place of all the points whose
+    // ray crosses the plane inside the peak, shallow ones too (those the grid called wall).
+    const int inner = place_histogram(peak, 0.0, -1.0);
+    double at = peak;
+    for (int b = 0, seen = 0; b < bins && inner >= kSeenSamplesMin; ++b)
+        if ((seen += seen_through_bins_[b]) > inner / 2) {
+            at = window.along0_m + (b + 0.5) * kRevealBinM;
+            break;
+        }
+    return side == 0 ? std::min(edge, at) : std::max(edge, at);  // the grid's open cells are open: it only widens
 }
 
 // Seed 003: a generalized Hough transform for the door outline in the wall's ortho-image. The edge

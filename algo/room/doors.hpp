@@ -51,6 +51,7 @@ struct DoorsConfig {
     bool closed_without_floor = true;
     double frame_width_m = 0.07;
     double seen_through_min_m = 0.3;
+    double reveal_reach_m = 0.3;
     bool stray_beyond_is_wall = true;
 };
 
@@ -107,6 +108,11 @@ void describe(DoorsConfig& c, V& v) {
       "An opening leads somewhere: the farthest of what is seen through it (the 90th percentile of its pixels' "
       "distance behind the wall's plane) lies farther than a wall is thick. Shallower is a niche, a gap between "
       "cabinets, or a wall placed in front of the true one.");
+    v("reveal_reach_m", c.reveal_reach_m, Range{.min = 0, .max = 2}, "m",
+      "An opening's side moves out by up to this to its jamb's reveal (the face of the wall's thickness, seen "
+      "through the opening at its far side): the reveal's first centimetres lie within the depth's tolerance of "
+      "the wall, so the grid calls them wall and the opening narrower by about the tolerance times the view's "
+      "obliquity (0: the grid's edge).");
     v("stray_beyond_is_wall", c.stray_beyond_is_wall,
       "Pixels the room stage saw beyond a wall (label 4) outside every opening found are labelled wall: a wall "
       "placed a little in front of its plane, or stereo noise, more often than an opening missed.");
@@ -179,6 +185,9 @@ private:
                        const cv::Mat& dense_mm, const cv::Mat& confidence, DoorList& out);
     double seen_through_m(const RoomModel& room, const RectifiedGeometry& g, const Door& d, const cv::Mat& depth_mm,
                           const cv::Mat& dense_mm, const cv::Mat& confidence) const;
+    // Where the opening `d`'s side (0: along0_m, 1: along1_m) is by its jamb's reveal, or the side as it is.
+    double reveal_side_m(const RoomModel& room, const RectifiedGeometry& g, const Door& d, int side,
+                         const cv::Mat& depth_mm, const cv::Mat& dense_mm, const cv::Mat& confidence);
     void find_closed(const RoomModel& room, const RectifiedGeometry& g, int k, const cv::Mat& gray,
                      const cv::Mat& depth_mm, DoorList& out);
     bool add(const RectifiedGeometry& g, int k, DoorState state, double a0, double a1, double bottom_m, double top_m,
@@ -201,7 +210,7 @@ private:
     cv::Mat counts_[kMaxRoomWalls];  // CV_16UC4: on, beyond, hidden, no depth per cell
     cv::Mat state_[kMaxRoomWalls];   // CV_8UC1 Cell
     int *beyond_sum_ = nullptr, *on_sum_ = nullptr, *none_sum_ = nullptr;  // per column, from the floor up
-    int* seen_through_bins_ = nullptr;  // seen_through_m()'s histogram
+    int* seen_through_bins_ = nullptr;  // seen_through_m()'s histogram, and reveal_side_m()'s
     struct Candidate {
         int c0, c1, top, score, beyond, evidence;
     };

@@ -70,6 +70,7 @@ cv::Vec3d up_from_walls(const Plane* planes, int plane_count, double min_cells, 
 constexpr float kEdgeRows = 12;
 constexpr int kRunsPerRow = 32;        // a row's runs of one box surface (the box has 6; rounding adds a few)
 constexpr std::uint8_t kUnmeasured = 0x80;  // label()'s mark, till its second pass, of pixels the box alone labels
+constexpr std::uint8_t kInFront = 0x40;     // ... and of measured pixels in front of the surface (the low bits)
 constexpr int kContactWeight = 4;       // a contact point stands for a short line of its surface
 constexpr int kMinFeet = 5;             // contact points that make a line of a wall's foot, not a point
 constexpr int kPastEndMin = 10;         // points of the walls beside seen past a candidate's end: it is no wall
@@ -876,6 +877,7 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
     const bool by_region = (cfg_.label_region_votes_min > 0 || cfg_.label_on_wall_border_min > 0) &&
                            regions.size() == labels.size() && wall_mask.size() == labels.size();
     const bool vote = by_region && cfg_.label_region_votes_min > 0;
+    const bool outliers = vote && cfg_.label_region_outlier_share > 0;
     // Stereo's depth error grows with the square of the depth: label_tolerance_px of disparity is
     // z^2 dd / (f B) of depth.
     const double tolerance_per_z2 = g.fx * g.baseline_m > 0 ? cfg_.label_tolerance_px / (g.fx * g.baseline_m) : 0.0;
@@ -919,6 +921,10 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
                         t.on_surface += label == room_label;
                         t.in_front += label == kLabelClutter;
                         max_region = std::max(max_region, static_cast<int>(region[x]));
+                        if (outliers && label == kLabelClutter) {
+                            label = room_label | kInFront;
+                            marked = true;
+                        }
                     }
                 } else if (vote && region[x] != 0 && room_label != kLabelUnknown && wall_like[x] == 0) {
                     label |= kUnmeasured;
@@ -940,12 +946,19 @@ void RoomBuilder::label(const RoomModel& room, const RectifiedGeometry& g, const
     // depth only along its edges. (Without the texture test the rule also turns true walls to clutter where
     // the box's wall is wrong.)
     const auto votes_min = static_cast<std::uint32_t>(cfg_.label_region_votes_min);
+    const double outlier_share = cfg_.label_region_outlier_share;
     for (int y = 0; (marked || on_a_wall) && y < labels.rows; ++y) {
         auto* out = labels.ptr<std::uint8_t>(y);
         const auto* region = regions.ptr<std::uint16_t>(y);
         for (int x = 0; x < labels.cols; ++x) {
             const std::uint8_t first = out[x];
-            if (first == kLabelWall) {
+            if ((first & kInFront) != 0) {
+                const RegionTally& t = tally_[region[x]];
+                const std::uint32_t votes = t.in_front + t.on_surface;
+                const bool stray = votes >= votes_min && t.in_front <= outlier_share * votes;
+                const std::uint8_t label = first & ~kInFront;
+                out[x] = stray && !(label == kLabelWall && on_wall_[region[x]] != 0) ? label : std::uint8_t{kLabelClutter};
+            } else if (first == kLabelWall) {
                 if (on_wall_[region[x]] != 0) out[x] = kLabelClutter;
             } else if ((first & kUnmeasured) != 0) {
                 const std::uint8_t label = first & ~kUnmeasured;

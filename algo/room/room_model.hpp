@@ -45,6 +45,7 @@ struct RoomConfig {
     int label_dense_confidence_min = 128;
     int label_region_votes_min = 20;
     double label_on_wall_border_min = 0.9;
+    double label_region_outlier_share = 0.5;
     double wall_like_min = 0;
 };
 
@@ -121,6 +122,11 @@ void describe(RoomConfig& c, V& v) {
       "its ray meets, when its colour region (seed 000's reflectance segmentation: one region, one surface) "
       "has at least this many pixels with a depth on or in front of the room's surfaces and more of them in "
       "front (0: the box alone decides).");
+    v("label_region_outlier_share", c.label_region_outlier_share, Range{.min = 0, .max = 1}, "",
+      "A measured pixel in front of the room's surface is that surface, not clutter, when at most this share of "
+      "its colour region's measured pixels (label_region_votes_min at least) stand in front: a region is one "
+      "surface (seed 000's segmentation), and its few pixels off it are stereo's mismatches (a repeated "
+      "pattern, a floor nearer than the disparity range) (0: off).");
     v("label_on_wall_border_min", c.label_on_wall_border_min, Range{.min = 0, .max = 1}, "",
       "A patch of colour regions the texture stage does not call wall-like (a picture, a mirror, a hanging "
       "cabinet) whose border runs at least this share along wall-like regions labelled wall is clutter: an "
