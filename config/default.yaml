@@ -686,6 +686,9 @@ doors:
   # Least share of each side of a door outline (jambs and head) covered by voting edges.
   # a number in 0..1; default: 0.55
   outline_support_min: 0.55
+  # A weaker step (at least this, under edge_min) votes too where it runs on along its own direction into one of edge_min (Canny's hysteresis, its low threshold half the high): a door's jamb is a thin line whose contrast dips along it (edge_min: no weak votes).
+  # unit: grey levels; a number in 0..180; default: 6
+  edge_weak_min: 6
   # Least share of a closed door's cells with depth that lie on the wall's plane (not clutter in front).
   # a number in 0..1; default: 0.5
   on_wall_share_min: 0.5

@@ -39,6 +39,7 @@ struct WallScene {
     double beyond_m = 2;  // an opening: how far behind the wall the ray meets something
     double thickness_m = 0;  // an opening: the wall's thickness, its jambs' reveals (seen through it)
     bool gap_only = false;  // a door: leaf and wall alike but for the one-pixel dark gap around the leaf
+    bool gap_contrast_dips = false;  // gap_only: the gap's step from the wall's grey 8-32 levels, in waves up it
     bool depth = true;
 
     cv::Vec3d up() const {
@@ -91,7 +92,9 @@ struct WallScene {
                     const bool on_gap = above < top_m + half_px && along > along0_m - half_px && along < along1_m + half_px &&
                                         (std::abs(along - along0_m) < half_px || std::abs(along - along1_m) < half_px ||
                                          std::abs(above - top_m) < half_px);
-                    if (kind == door && gap_only && on_gap) grey = 60;
+                    if (kind == door && gap_only && on_gap)
+                        grey = gap_contrast_dips ? static_cast<std::uint8_t>(std::lround(130 - 12 * std::cos(2 * kPi * above / 0.3)))
+                                                 : 60;
                     if (kind == panel && along > along0_m - 0.1 && along < along1_m + 0.1 && above < top_m + 0.3) {
                         t = (wall_m - proud_m) / -n.dot(ray), label = kLabelClutter, grey = 120;  // the wardrobe
                         const cv::Vec3d q = ray * t;
@@ -494,6 +497,37 @@ TEST(Doors, AClosedDoorSeenOnlyByItsGapFromCloseIsFound) {
     ASSERT_EQ(f.doors.count, 1);
     EXPECT_EQ(f.doors.doors[0].state, DoorState::closed);
     EXPECT_NEAR(f.doors.doors[0].width_m, 0.8, 0.06);
+}
+
+// A jamb is a thin line whose contrast dips along it: here the gap's step from the wall's grey rises and
+// falls in waves up it, over edge_min on less than outline_support_min of its height. The weaker steps vote
+// where they run on along the jamb into strong ones (Canny's hysteresis); without them, no door.
+TEST(Doors, AClosedDoorsJambsWhoseContrastDipsAlongThemStillVote) {
+    RectifiedGeometry g = geometry();
+    g.image_size = cv::Size(640, 480);
+    g.fx = g.fy = 480;
+    g.cx = g.cx_right = 319.5;
+    g.cy = 239.5;
+    WallScene scene;
+    scene.kind = WallScene::door;
+    scene.gap_only = true;
+    scene.gap_contrast_dips = true;  // per pixel 4-16 levels: over edge_min on 39 % of its height, edge_weak_min on 77 %
+    scene.wall_m = 1.6;
+    scene.height_m = 0.9;
+    scene.pitch_deg = 0;
+    scene.along0_m = -0.4, scene.along1_m = 0.4;
+    cv::Mat depth, gray, truth;
+    scene.render(g, depth, gray, truth);
+    Found f(DoorsConfig{}, g);
+    f.run(scene, g, depth, gray, room_labels(truth));
+    ASSERT_EQ(f.doors.count, 1);
+    EXPECT_EQ(f.doors.doors[0].state, DoorState::closed);
+    EXPECT_NEAR(f.doors.doors[0].width_m, 0.8, 0.06);
+    DoorsConfig strong_only;
+    strong_only.edge_weak_min = strong_only.edge_min;
+    Found k(strong_only, g);
+    k.run(scene, g, depth, gray, room_labels(truth));
+    EXPECT_EQ(k.doors.count, 0);
 }
 
 TEST(Doors, ADoorLikePanelOnAWardrobeInFrontOfTheWallIsNoDoor) {

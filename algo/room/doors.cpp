@@ -58,6 +58,7 @@ DoorFinder::DoorFinder(const DoorsConfig& cfg, const RoomConfig& room_cfg, cv::S
     ortho_rows_ = std::max(3, static_cast<int>(std::ceil((cfg.closed_height_max_m + 0.3) / cfg.ortho_cell_m)) + 1);
     const cv::Size ortho(ortho_cols_, ortho_rows_);
     ortho_ = arena.scratch_mat(ortho, CV_8UC1, "wall ortho-image");
+    edge_class_ = arena.scratch_mat(ortho, CV_8UC1, "wall ortho-image edge votes");
     grad_x_ = arena.scratch_mat(ortho, CV_16SC1, "wall ortho-image gradient x");
     grad_y_ = arena.scratch_mat(ortho, CV_16SC1, "wall ortho-image gradient y");
     vertical_ = arena.scratch_mat(cv::Size(ortho_cols_, ortho_rows_ + 1), CV_32SC1, "jamb votes");
@@ -624,9 +625,52 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
     std::fill_n(vertical_.ptr<std::int32_t>(0), width, 0);  // (Mat::setTo takes heap memory)
     std::fill_n(sampled_vertical_.ptr<std::int32_t>(0), width, 0);
     const int edge_min = static_cast<int>(std::lround(cfg_.edge_min));
-    for (int j = 0; j < height; ++j) {
+    const int edge_weak = std::min(edge_min, static_cast<int>(std::lround(cfg_.edge_weak_min)));
+    // Each pixel's votes: a step across the wall's horizontal is a jamb's edge, one across its vertical a
+    // head's (at least twice the other); strong at edge_min, weak at edge_weak (a strong one is weak too).
+    enum : std::uint8_t { kJambWeak = 1, kHeadWeak = 4, kHeadStrong = 8, kJambVote = 16, kHeadVote = 32 };
+    // A weak one votes where it runs on along its edge's own direction (a jamb's column, a head's row) into
+    // a strong one (Canny's hysteresis): passes down (with the votes' classes) and up the rows for the
+    // jambs, right and left along the rows where a head may be. (Row by row: a column's stride would miss
+    // the cache.)
+    for (int j = 0; j < height; ++j)  // (outside first_row..last_row nothing was sampled: no votes)
+        if (j < first_row || j >= last_row) std::fill_n(edge_class_.ptr<std::uint8_t>(j), width, std::uint8_t{0});
+    for (int j = first_row; j < last_row; ++j) {
         const auto* gx = grad_x_.ptr<std::int16_t>(j);
         const auto* gy = grad_y_.ptr<std::int16_t>(j);
+        auto* e = edge_class_.ptr<std::uint8_t>(j);
+        const auto* above = edge_class_.ptr<std::uint8_t>(std::max(first_row, j - 1));
+        const std::uint8_t linkable = j > first_row ? kJambVote : 0;
+        for (int i = 0; i < width; ++i) {
+            const int ax = std::abs(gx[i]), ay = std::abs(gy[i]);
+            const int jamb = ax >= 2 * ay, head = ay >= 2 * ax;
+            const int jamb_weak = jamb & (ax >= edge_weak), jamb_strong = jamb & (ax >= edge_min);
+            const int jamb_vote = jamb_strong | (jamb_weak & ((above[i] & linkable) != 0));
+            e[i] = static_cast<std::uint8_t>(jamb_weak * kJambWeak | jamb_vote * kJambVote | (head & (ay >= edge_weak)) * kHeadWeak |
+                                             (head & (ay >= edge_min)) * kHeadStrong);
+        }
+    }
+    for (int j = last_row - 2; j >= first_row; --j) {
+        auto* e = edge_class_.ptr<std::uint8_t>(j);
+        const auto* below = edge_class_.ptr<std::uint8_t>(j + 1);
+        for (int i = 0; i < width; ++i)
+            e[i] = static_cast<std::uint8_t>(e[i] | (((e[i] & kJambWeak) != 0) & ((below[i] & kJambVote) != 0)) * kJambVote);
+    }
+    for (int j = std::max(first_row, floor_row - h_max); j <= floor_row - h_min && j < last_row; ++j) {
+        auto* e = edge_class_.ptr<std::uint8_t>(j);
+        int run = 0;
+        for (int i = 0; i < width; ++i) {
+            run = ((e[i] & kHeadStrong) != 0) | (((e[i] & kHeadWeak) != 0) & run);
+            e[i] = static_cast<std::uint8_t>(e[i] | run * kHeadVote);
+        }
+        run = 0;
+        for (int i = width - 1; i >= 0; --i) {
+            run = ((e[i] & kHeadVote) != 0) | (((e[i] & kHeadWeak) != 0) & run);
+            e[i] = static_cast<std::uint8_t>(e[i] | run * kHeadVote);
+        }
+    }
+    for (int j = 0; j < height; ++j) {
+        const auto* ev = edge_class_.ptr<std::uint8_t>(j);
         const auto* above = vertical_.ptr<std::int32_t>(j);
         auto* vsum = vertical_.ptr<std::int32_t>(j + 1);
         auto* hsum = horizontal_.ptr<std::int32_t>(j);
@@ -637,10 +681,8 @@ void DoorFinder::find_closed(const RoomModel& room, const RectifiedGeometry& g, 
         hsum[0] = 0;
         srow[0] = 0;
         for (int i = 0; i < width; ++i) {
-            // A step across the wall's horizontal is a jamb's edge; one across its vertical a head's.
-            const int ax = std::abs(gx[i]), ay = std::abs(gy[i]);
-            const bool jamb = ax >= edge_min && ax >= 2 * ay;
-            const bool head = ay >= edge_min && ay >= 2 * ax;
+            const bool jamb = (ev[i] & kJambVote) != 0;
+            const bool head = (ev[i] & kHeadVote) != 0;
             vsum[i] = above[i] + (jamb ? 1 : 0);
             hsum[i + 1] = hsum[i] + (head ? 1 : 0);
             ssum[i] = sampled_above[i] + (o[i] != 0 ? 1 : 0);

@@ -47,6 +47,7 @@ struct DoorsConfig {
     double closed_height_max_m = 2.4;
     double edge_min = 12;
     double outline_support_min = 0.55;
+    double edge_weak_min = 6;
     double on_wall_share_min = 0.5;
     bool closed_without_floor = true;
     double frame_width_m = 0.07;
@@ -95,6 +96,10 @@ void describe(DoorsConfig& c, V& v) {
       "Least grey-level step across an ortho-image edge for it to vote (per pixel, Sobel scaled to one level).");
     v("outline_support_min", c.outline_support_min, Range{.min = 0, .max = 1}, "",
       "Least share of each side of a door outline (jambs and head) covered by voting edges.");
+    v("edge_weak_min", c.edge_weak_min, Range{.min = 0, .max = 180}, "grey levels",
+      "A weaker step (at least this, under edge_min) votes too where it runs on along its own direction into one of "
+      "edge_min (Canny's hysteresis, its low threshold half the high): a door's jamb is a thin line whose contrast "
+      "dips along it (edge_min: no weak votes).");
     v("on_wall_share_min", c.on_wall_share_min, Range{.min = 0, .max = 1}, "",
       "Least share of a closed door's cells with depth that lie on the wall's plane (not clutter in front).");
     v("closed_without_floor", c.closed_without_floor,
@@ -217,7 +222,8 @@ private:
     static constexpr int kMaxCandidates = 4096;
     Candidate* candidates_ = nullptr;
     int ortho_cols_ = 0, ortho_rows_ = 0;
-    cv::Mat ortho_, grad_x_, grad_y_;  // the wall's ortho-image and its Sobel gradients
+    cv::Mat ortho_, grad_x_, grad_y_;  // the wall's ortho-image (sampled or not) and its gradients
+    cv::Mat edge_class_;               // CV_8UC1 per ortho pixel: its jamb and head votes, strong and weak
     cv::Mat vertical_, horizontal_;    // CV_32SC1 column- and row-wise running sums of the voting edges
     cv::Mat sampled_vertical_, sampled_horizontal_;
     float *ortho_u_ = nullptr, *ortho_v_ = nullptr;
