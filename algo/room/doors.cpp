@@ -420,10 +420,10 @@ double DoorFinder::seen_through_m(const RoomModel& room, const RectifiedGeometry
 }
 
 // A jamb's reveal is a face of the wall's thickness at right angles to the wall, at the opening's side:
-// the points seen behind the wall's plane (by more than half the labels' tolerance, less than
-// seen_through_min_m: no farther than a wall is thick) above the floor beyond, near the side, all lie at
-// one place along the wall there. The histogram of their places has its peak at the side; scattered
-// points (noise on the wall's face, what is seen through) have none.
+// the points seen through the opening behind the wall's plane (less than seen_through_min_m: no farther
+// than a wall is thick), above the floor beyond, near the side, all lie at one place along the wall. The
+// histogram of their places has its peak at the side; scattered points (noise on the wall's face, what is
+// seen through) have none. docs/method.md has the two passes.
 double DoorFinder::reveal_side_m(const RoomModel& room, const RectifiedGeometry& g, const Door& d, int side,
                                  const cv::Mat& depth_mm, const cv::Mat& dense_mm, const cv::Mat& confidence) {
     const double edge = side == 0 ? d.along0_m : d.along1_m;
