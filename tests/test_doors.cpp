@@ -155,6 +155,25 @@ struct ClosedDoor {
     }
 };
 
+// A narrow view at 1.6 m of a closed door seen only by its gap (leaf and wall alike), the wall from 0.1 to
+// 1.7 m in view: the jambs, not the head.
+struct GapDoor {
+    RectifiedGeometry g = geometry();
+    WallScene scene;
+    GapDoor() {
+        g.image_size = cv::Size(640, 480);
+        g.fx = g.fy = 480;
+        g.cx = g.cx_right = 319.5;
+        g.cy = 239.5;
+        scene.kind = WallScene::door;
+        scene.gap_only = true;
+        scene.wall_m = 1.6;
+        scene.height_m = 0.9;
+        scene.pitch_deg = 0;
+        scene.along0_m = -0.4, scene.along1_m = 0.4;
+    }
+};
+
 }  // namespace
 
 TEST(Doors, AnOpenDoorwayWhoseHeadIsOutOfViewIsADoorwaysUsualHeight) {
@@ -476,20 +495,11 @@ TEST(Doors, MoreDoorsThanMaxDoorsAreCountedAsOverflow) {
 }
 
 TEST(Doors, AClosedDoorSeenOnlyByItsGapFromCloseIsFound) {
-    // A narrow view at 1.6 m: a 2 cm ortho pixel covers six image pixels and the gap one of them, so
-    // the votes are the image's own differences over the footprint, not a sample of it.
-    RectifiedGeometry g = geometry();
-    g.image_size = cv::Size(640, 480);
-    g.fx = g.fy = 480;
-    g.cx = g.cx_right = 319.5;
-    g.cy = 239.5;
-    WallScene scene;
-    scene.kind = WallScene::door;
-    scene.gap_only = true;
-    scene.wall_m = 1.6;
-    scene.height_m = 0.9;
-    scene.pitch_deg = 0;  // the wall from 0.1 to 1.7 m in view: the jambs, not the head
-    scene.along0_m = -0.4, scene.along1_m = 0.4;
+    // At 1.6 m a 2 cm ortho pixel covers six image pixels and the gap one of them, so the votes are the
+    // image's own differences over the footprint, not a sample of it.
+    GapDoor door;
+    const RectifiedGeometry& g = door.g;
+    const WallScene& scene = door.scene;
     cv::Mat depth, gray, truth;
     scene.render(g, depth, gray, truth);
     Found f(DoorsConfig{}, g);
@@ -503,19 +513,10 @@ TEST(Doors, AClosedDoorSeenOnlyByItsGapFromCloseIsFound) {
 // falls in waves up it, over edge_min on less than outline_support_min of its height. The weaker steps vote
 // where they run on along the jamb into strong ones (Canny's hysteresis); without them, no door.
 TEST(Doors, AClosedDoorsJambsWhoseContrastDipsAlongThemStillVote) {
-    RectifiedGeometry g = geometry();
-    g.image_size = cv::Size(640, 480);
-    g.fx = g.fy = 480;
-    g.cx = g.cx_right = 319.5;
-    g.cy = 239.5;
-    WallScene scene;
-    scene.kind = WallScene::door;
-    scene.gap_only = true;
-    scene.gap_contrast_dips = true;  // per pixel 4-16 levels: over edge_min on 39 % of its height, edge_weak_min on 77 %
-    scene.wall_m = 1.6;
-    scene.height_m = 0.9;
-    scene.pitch_deg = 0;
-    scene.along0_m = -0.4, scene.along1_m = 0.4;
+    GapDoor door;
+    door.scene.gap_contrast_dips = true;  // per pixel 4-16 levels: over edge_min on 39 % of its height, edge_weak_min on 77 %
+    const RectifiedGeometry& g = door.g;
+    const WallScene& scene = door.scene;
     cv::Mat depth, gray, truth;
     scene.render(g, depth, gray, truth);
     Found f(DoorsConfig{}, g);

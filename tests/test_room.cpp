@@ -89,6 +89,26 @@ void measure(const RectifiedGeometry& g, cv::Mat& disparity_x16, cv::Mat& depth_
     depth_mm.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::lround(t * 1000));
 }
 
+// A cabinet front 1 m nearer than the wall ahead (2 m off), 0.8 m high, in image columns 110..209: measured
+// into `disparity` and `depth`, clutter in `truth`; returns its pixels.
+cv::Mat add_cabinet(const CuboidRoom& scene, const RectifiedGeometry& g, cv::Mat& disparity, cv::Mat& depth, cv::Mat& truth) {
+    const Surface cabinet{scene.surfaces[2].n, 2.0, kLabelClutter};
+    const double camera_height_m = scene.surfaces[0].d;
+    cv::Mat pixels(g.image_size, CV_8UC1, cv::Scalar(0));
+    for (int y = 0; y < g.image_size.height; ++y)
+        for (int x = 110; x < 210; ++x) {
+            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
+            const double t = -cabinet.d / cabinet.n.dot(ray);
+            const double above_floor = scene.up.dot(ray * t) + camera_height_m;
+            if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 0.8) {
+                measure(g, disparity, depth, y, x, t);
+                truth.at<std::uint8_t>(y, x) = kLabelClutter;
+                pixels.at<std::uint8_t>(y, x) = 255;
+            }
+        }
+    return pixels;
+}
+
 double angle_deg(const cv::Vec3d& a, const cv::Vec3d& b) {
     return std::acos(std::clamp(a.dot(b) / (cv::norm(a) * cv::norm(b)), -1.0, 1.0)) * 180 / kPi;
 }
@@ -184,19 +204,7 @@ TEST(RoomOfACuboid, ClutterInFrontOfAWallIsLabelledClutterAndIsNotTheWall) {
     CuboidRoom scene(0.3, 10, 0, walls);
     cv::Mat disparity, depth, truth_labels;
     scene.render(g, disparity, depth, truth_labels);
-    // A cabinet front 1 m nearer than the wall ahead, 0.8 m high, in the middle of the image.
-    Surface cabinet{scene.surfaces[2].n, 2.0, kLabelClutter};
-    for (int y = 0; y < g.image_size.height; ++y)
-        for (int x = 110; x < 210; ++x) {
-            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
-            const double t = -cabinet.d / cabinet.n.dot(ray);
-            const cv::Vec3d p = ray * t;
-            const double above_floor = scene.up.dot(p) + 0.3;
-            if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 0.8) {
-                measure(g, disparity, depth, y, x, t);
-                truth_labels.at<std::uint8_t>(y, x) = kLabelClutter;
-            }
-        }
+    add_cabinet(scene, g, disparity, depth, truth_labels);  // in the middle of the image
     Built b(PlanesConfig{}, RoomConfig{}, g);
     b.run(disparity, depth, g);
     bool wall_ahead = false;
@@ -220,21 +228,11 @@ TEST(RoomOfACuboid, APlainCabinetMeasuredOnlyAtItsEdgesIsClutterThroughItsColour
     CuboidRoom scene(0.3, 10, 0, walls);
     cv::Mat disparity, depth, truth_labels;
     scene.render(g, disparity, depth, truth_labels);
-    const Surface cabinet{scene.surfaces[2].n, 2.0, kLabelClutter};
     cv::Mat regions(g.image_size, CV_16UC1, cv::Scalar(1));  // 1: the room's surfaces
     cv::Mat wall_mask(g.image_size, CV_8UC1, cv::Scalar(255));
-    for (int y = 0; y < g.image_size.height; ++y)
-        for (int x = 110; x < 210; ++x) {
-            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
-            const double t = -cabinet.d / cabinet.n.dot(ray);
-            const double above_floor = scene.up.dot(ray * t) + 0.3;
-            if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 0.8) {
-                measure(g, disparity, depth, y, x, t);
-                truth_labels.at<std::uint8_t>(y, x) = kLabelClutter;
-                regions.at<std::uint16_t>(y, x) = 2;
-                wall_mask.at<std::uint8_t>(y, x) = 0;
-            }
-        }
+    const cv::Mat cabinet = add_cabinet(scene, g, disparity, depth, truth_labels);
+    regions.setTo(2, cabinet);
+    wall_mask.setTo(0, cabinet);
     // A textured band of the wall ahead (not wall-like, its own region) above the cabinet, running out of
     // view at the top (a patch set in the wall would be an object on it: a picture).
     const cv::Rect patch(130, 0, 60, 40);
@@ -280,18 +278,7 @@ TEST(RoomOfACuboid, StrayMismatchesInAWallsColourRegionAreTheWallAndACabinetStay
     scene.render(g, disparity, depth, truth_labels);
     cv::Mat regions(g.image_size, CV_16UC1, cv::Scalar(1));
     const cv::Mat wall_mask(g.image_size, CV_8UC1, cv::Scalar(255));
-    const Surface cabinet{scene.surfaces[2].n, 2.0, kLabelClutter};
-    for (int y = 0; y < g.image_size.height; ++y)
-        for (int x = 110; x < 210; ++x) {
-            const cv::Vec3d ray((x - g.cx) / g.fx, (y - g.cy) / g.fy, 1);
-            const double t = -cabinet.d / cabinet.n.dot(ray);
-            const double above_floor = scene.up.dot(ray * t) + 0.3;
-            if (t > 0 && t < depth.at<std::uint16_t>(y, x) * 1e-3 && above_floor > 0 && above_floor < 0.8) {
-                measure(g, disparity, depth, y, x, t);
-                truth_labels.at<std::uint8_t>(y, x) = kLabelClutter;
-                regions.at<std::uint16_t>(y, x) = 2;
-            }
-        }
+    regions.setTo(2, add_cabinet(scene, g, disparity, depth, truth_labels));
     Built b(PlanesConfig{}, RoomConfig{}, g);
     b.run(disparity, depth, g);
     ASSERT_TRUE(b.room.found);

@@ -372,6 +372,32 @@ void DoorFinder::find_openings(const RoomModel& room, const RectifiedGeometry& g
     }
 }
 
+// Each pixel of the image box x0..x1, y0..y1 whose ray meets wall `k` first and that has a depth (measured,
+// or the trusted dense one, as the labels take it): visit(ray, z_wall, z), the ray at unit Z, the
+// wall's Z and the pixel's, in metres.
+template <class Visit>
+void DoorFinder::visit_wall_pixels(const RoomModel& room, const RectifiedGeometry& g, int k, int x0, int y0, int x1,
+                                   int y1, const cv::Mat& depth_mm, const cv::Mat& dense_mm, const cv::Mat& confidence,
+                                   Visit&& visit) const {
+    const bool dense = !dense_mm.empty() && !confidence.empty();
+    y1 = std::min(size_.height - 1, y1), x1 = std::min(size_.width - 1, x1);
+    for (int y = std::max(0, y0); y <= y1; ++y) {
+        const double ry = (y - g.cy) / g.fy;
+        const BoxRow box(room, g, y);
+        const auto* measured = depth_mm.ptr<std::uint16_t>(y);
+        const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
+        const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
+        for (int x = std::max(0, x0); x <= x1; ++x) {
+            float inverse = 0;
+            const int surface = box.nearest(x, inverse);
+            if (surface < 0 || box.wall[surface] != k || inverse < kInverseDepthMin) continue;
+            const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, dense_confidence_min_);
+            if (depth == 0) continue;
+            visit(cv::Vec3d((x - g.cx) / g.fx, ry, 1), 1.0 / inverse, depth * 1e-3);
+        }
+    }
+}
+
 // How far behind the wall's plane what is seen through an opening lies: a quantile of the distance of the
 // pixels inside its rectangle whose depth (measured, or trusted dense) is beyond the wall; -1 when too
 // few are.
@@ -379,38 +405,23 @@ double DoorFinder::seen_through_m(const RoomModel& room, const RectifiedGeometry
                                   const cv::Mat& depth_mm, const cv::Mat& dense_mm, const cv::Mat& confidence) const {
     const WallFrame& f = frames_[d.wall];
     if (!f.ok || depth_mm.size() != size_) return -1;
-    const bool dense = !dense_mm.empty() && !confidence.empty();
     const CameraPlane& wall = room.walls[d.wall].plane;
     const CameraPlane& floor = floor_of(room);
     const cv::Vec3d& up = floor.n;
     std::fill_n(seen_through_bins_, kSeenBins, 0);
     int samples = 0;
-    const int y0 = static_cast<int>(d.bbox[1]), y1 = std::min(size_.height - 1, static_cast<int>(std::ceil(d.bbox[3])));
-    const int x0 = static_cast<int>(d.bbox[0]), x1 = std::min(size_.width - 1, static_cast<int>(std::ceil(d.bbox[2])));
-    for (int y = y0; y <= y1; ++y) {
-        const double ry = (y - g.cy) / g.fy;
-        const BoxRow box(room, g, y);
-        const auto* measured = depth_mm.ptr<std::uint16_t>(y);
-        const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
-        const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
-        for (int x = x0; x <= x1; ++x) {
-            float inverse = 0;
-            const int surface = box.nearest(x, inverse);
-            if (surface < 0 || box.wall[surface] != d.wall || inverse < kInverseDepthMin) continue;
-            const double z_wall = 1.0 / inverse;
-            const cv::Vec3d ray((x - g.cx) / g.fx, ry, 1);
-            const cv::Vec3d on_wall = ray * z_wall;
-            const double along = f.along.dot(on_wall), above = up.dot(on_wall) + floor.d;
-            if (along < d.along0_m || along > d.along1_m || above < 0 || above > d.height_m) continue;
-            const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, dense_confidence_min_);
-            if (depth == 0) continue;
-            const double z = depth * 1e-3;
-            if (z <= z_wall + std::max(tolerance_m_, tolerance_rel_ * z_wall)) continue;
-            const double behind = -(wall.n.dot(ray * z) + wall.d);
-            ++seen_through_bins_[std::clamp(static_cast<int>(behind / kSeenBinM), 0, kSeenBins - 1)];
-            ++samples;
-        }
-    }
+    visit_wall_pixels(room, g, d.wall, static_cast<int>(d.bbox[0]), static_cast<int>(d.bbox[1]),
+                      static_cast<int>(std::ceil(d.bbox[2])), static_cast<int>(std::ceil(d.bbox[3])), depth_mm, dense_mm,
+                      confidence,
+                      [&](const cv::Vec3d& ray, double z_wall, double z) {
+                          const cv::Vec3d on_wall = ray * z_wall;
+                          const double along = f.along.dot(on_wall), above = up.dot(on_wall) + floor.d;
+                          if (along < d.along0_m || along > d.along1_m || above < 0 || above > d.height_m) return;
+                          if (z <= z_wall + std::max(tolerance_m_, tolerance_rel_ * z_wall)) return;
+                          const double behind = -(wall.n.dot(ray * z) + wall.d);
+                          ++seen_through_bins_[std::clamp(static_cast<int>(behind / kSeenBinM), 0, kSeenBins - 1)];
+                          ++samples;
+                      });
     if (samples < kSeenSamplesMin) return -1;
     const int rank = static_cast<int>(kSeenQuantile * (samples - 1));
     int seen = 0;
@@ -439,46 +450,32 @@ double DoorFinder::reveal_side_m(const RoomModel& room, const RectifiedGeometry&
     window.corners[0] = point_at(f, window.along0_m, kRevealLowM), window.corners[1] = point_at(f, window.along1_m, kRevealLowM);
     window.corners[2] = point_at(f, window.along1_m, high), window.corners[3] = point_at(f, window.along0_m, high);
     if (!(high > kRevealLowM) || !set_image_box(window, g)) return edge;
-    const bool dense = !dense_mm.empty() && !confidence.empty();
     const CameraPlane& wall = room.walls[d.wall].plane;
     const CameraPlane& floor = floor_of(room);
     const cv::Vec3d& up = floor.n;
-    const int y0 = static_cast<int>(window.bbox[1]), y1 = std::min(size_.height - 1, static_cast<int>(std::ceil(window.bbox[3])));
-    const int x0 = static_cast<int>(window.bbox[0]), x1 = std::min(size_.width - 1, static_cast<int>(std::ceil(window.bbox[2])));
     // The histogram of the places along the wall of the points seen through the opening (their ray crosses
     // the wall's plane from `inside_min` inside `from` on) that lie behind the wall's plane by at least
     // `behind_min` times the labels' tolerance, no farther than a wall is thick; returns their number.
     auto place_histogram = [&](double from, double inside_min, double behind_min) {
         std::fill_n(seen_through_bins_, bins, 0);
         int samples = 0;
-        for (int y = y0; y <= y1; ++y) {
-            const double ry = (y - g.cy) / g.fy;
-            const BoxRow box(room, g, y);
-            const auto* measured = depth_mm.ptr<std::uint16_t>(y);
-            const auto* diffused = dense ? dense_mm.ptr<std::uint16_t>(y) : nullptr;
-            const auto* trust = dense ? confidence.ptr<std::uint8_t>(y) : nullptr;
-            for (int x = x0; x <= x1; ++x) {
-                float inverse = 0;
-                const int surface = box.nearest(x, inverse);
-                if (surface < 0 || box.wall[surface] != d.wall || inverse < kInverseDepthMin) continue;
-                const double z_wall = 1.0 / inverse;
-                const cv::Vec3d ray((x - g.cx) / g.fx, ry, 1);
-                const cv::Vec3d on_wall = ray * z_wall;
-                const double crossing = f.along.dot(on_wall), above = up.dot(on_wall) + floor.d;
-                const double inside = side == 0 ? crossing - from : from - crossing;
-                if (inside < inside_min || inside > reach || above < kRevealLowM || above > high) continue;
-                const std::uint16_t depth = label_depth_mm(measured, diffused, trust, x, dense_confidence_min_);
-                if (depth == 0) continue;
-                const cv::Vec3d p = ray * (depth * 1e-3);
-                const double behind = -(wall.n.dot(p) + wall.d);
-                if (behind < behind_min * std::max(tolerance_m_, tolerance_rel_ * z_wall) || behind > cfg_.seen_through_min_m)
-                    continue;
-                const int bin = static_cast<int>(std::floor((f.along.dot(p) - window.along0_m) / kRevealBinM));
-                if (bin < 0 || bin >= bins) continue;
-                ++seen_through_bins_[bin];
-                ++samples;
-            }
-        }
+        visit_wall_pixels(room, g, d.wall, static_cast<int>(window.bbox[0]), static_cast<int>(window.bbox[1]),
+                          static_cast<int>(std::ceil(window.bbox[2])), static_cast<int>(std::ceil(window.bbox[3])),
+                          depth_mm, dense_mm, confidence, [&](const cv::Vec3d& ray, double z_wall, double z) {
+                              const cv::Vec3d on_wall = ray * z_wall;
+                              const double crossing = f.along.dot(on_wall), above = up.dot(on_wall) + floor.d;
+                              const double inside = side == 0 ? crossing - from : from - crossing;
+                              if (inside < inside_min || inside > reach || above < kRevealLowM || above > high) return;
+                              const cv::Vec3d p = ray * z;
+                              const double behind = -(wall.n.dot(p) + wall.d);
+                              if (behind < behind_min * std::max(tolerance_m_, tolerance_rel_ * z_wall) ||
+                                  behind > cfg_.seen_through_min_m)
+                                  return;
+                              const int bin = static_cast<int>(std::floor((f.along.dot(p) - window.along0_m) / kRevealBinM));
+                              if (bin < 0 || bin >= bins) return;
+                              ++seen_through_bins_[bin];
+                              ++samples;
+                          });
         return samples;
     };
     // First the peak of the points the grid saw beyond the wall (deeper than the tolerance) ...

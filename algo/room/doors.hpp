@@ -190,6 +190,10 @@ private:
                        const cv::Mat& dense_mm, const cv::Mat& confidence, DoorList& out);
     double seen_through_m(const RoomModel& room, const RectifiedGeometry& g, const Door& d, const cv::Mat& depth_mm,
                           const cv::Mat& dense_mm, const cv::Mat& confidence) const;
+    template <class Visit>
+    void visit_wall_pixels(const RoomModel& room, const RectifiedGeometry& g, int k, int x0, int y0, int x1, int y1,
+                           const cv::Mat& depth_mm, const cv::Mat& dense_mm, const cv::Mat& confidence,
+                           Visit&& visit) const;
     // Where the opening `d`'s side (0: along0_m, 1: along1_m) is by its jamb's reveal, or the side as it is.
     double reveal_side_m(const RoomModel& room, const RectifiedGeometry& g, const Door& d, int side,
                          const cv::Mat& depth_mm, const cv::Mat& dense_mm, const cv::Mat& confidence);
